@@ -79,8 +79,36 @@ pub fn eval_line(bsdf: &dyn Bsdf, wi: DVec3, wo: DVec3, unit: Unit, c: Component
     nums.map(format_f64).join(" ")
 }
 
-/// Lines evaluated together (in parallel, printed in input order).
+/// Lines read and evaluated together (parsed in parallel, printed in input order).
 const EVAL_CHUNK: usize = 1 << 14;
+/// Pairs per batch call (the batches of a chunk run in parallel).
+const EVAL_BATCH: usize = 1 << 13;
+
+/// The output lines of a batch of pairs: one `eval_batch`, `pdf_batch` and
+/// `reflectance_batch` call each.
+pub fn eval_lines(
+    bsdf: &dyn Bsdf,
+    pairs: &[(DVec3, DVec3)],
+    unit: Unit,
+    c: Component,
+) -> Vec<String> {
+    let wi: Vec<DVec3> = pairs.iter().map(|p| p.0).collect();
+    let wo: Vec<DVec3> = pairs.iter().map(|p| p.1).collect();
+    let mut e = vec![crate::Spectrum::ZERO; pairs.len()];
+    let mut p = vec![0.0; pairs.len()];
+    let mut r = vec![crate::Spectrum::ZERO; pairs.len()];
+    bsdf.eval_batch(&wi, &wo, c, unit, &mut e);
+    bsdf.pdf_batch(&wi, &wo, c, unit, &mut p);
+    bsdf.reflectance_batch(&wo, c, unit, &mut r);
+    (0..pairs.len())
+        .map(|k| {
+            let (e, r) = (e[k].0, r[k].0);
+            [e[0], e[1], e[2], p[k], r[0], r[1], r[2]]
+                .map(format_f64)
+                .join(" ")
+        })
+        .collect()
+}
 
 /// Evaluate every line of `input`, writing results to `out` in input order. Stops at the
 /// first malformed line (the lines before it are printed, nothing after).
@@ -103,18 +131,34 @@ pub fn eval_stream(
         if chunk.is_empty() {
             break;
         }
-        let results: Vec<Result<Option<String>>> = chunk
+        let parsed: Vec<Result<Option<(DVec3, DVec3)>>> = chunk
             .par_iter()
             .enumerate()
-            .map(|(i, line)| {
-                parse_line(line, first + i)
-                    .map(|p| p.map(|(wi, wo)| eval_line(bsdf, wi, wo, unit, component)))
-            })
+            .map(|(i, line)| parse_line(line, first + i))
             .collect();
-        for r in results {
-            if let Some(text) = r? {
-                writeln!(out, "{text}").map_err(werr)?;
+        // The pairs before the first malformed line, evaluated in batches.
+        let mut pairs = vec![];
+        let mut error = None;
+        for r in parsed {
+            match r {
+                Ok(Some(p)) => pairs.push(p),
+                Ok(None) => {}
+                Err(e) => {
+                    error = Some(e);
+                    break;
+                }
             }
+        }
+        let text: Vec<Vec<String>> = pairs
+            .par_chunks(EVAL_BATCH)
+            .map(|b| eval_lines(bsdf, b, unit, component))
+            .collect();
+        for t in text.iter().flatten() {
+            writeln!(out, "{t}").map_err(werr)?;
+        }
+        if let Some(e) = error {
+            out.flush().map_err(werr)?;
+            return Err(e);
         }
         first += chunk.len();
     }

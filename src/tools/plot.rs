@@ -17,7 +17,8 @@
 //! Every value is multiplied by `scale`. Randomness: one xoshiro256++ stream per image row
 //! (eval, pdf) or per chunk of [`SAMPLE_CHUNK`] draws (sample), seeded from the run's seed and
 //! the unit's index; sample counts are integers summed exactly, so the image is bit-identical
-//! for any number of threads.
+//! for any number of threads. The model is asked in batches: `eval_batch` / `pdf_batch` of up
+//! to [`UNIT_QUERIES`] queries (units of whole rows), `sample_batch` per chunk of draws.
 
 use crate::bsdf::{Bsdf, Component, Unit};
 use crate::error::Result;
@@ -146,49 +147,105 @@ fn total_draws(o: &PlotOptions) -> u64 {
         .saturating_mul(o.height as u64)
 }
 
+/// Queries per batch call of the eval and pdf plots (a unit of rows asks in batches of this).
+pub const UNIT_QUERIES: usize = 1 << 16;
+
 fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
-    let (w, h) = (o.width as f64, o.height as f64);
-    let n = o.samples;
-    let solid = 2.0 * PI * PI / (w * h);
-    let kind = o.kind;
-    let view = o.view;
+    let w = o.width;
+    let per_row = (w as u64).saturating_mul(o.samples);
+    let rows = (UNIT_QUERIES as u64 / per_row.max(1)).max(1) as usize;
     img.pixels_mut()
-        .par_chunks_mut(o.width)
+        .par_chunks_mut(w * rows)
         .enumerate()
-        .for_each(|(y, row)| {
-            let mut rng = rng_stream(o.seed, STREAM_PLOT_ROWS, y as u64);
-            for (x, px) in row.iter_mut().enumerate() {
-                let mut sum = [0.0f64; 3];
-                for _ in 0..n {
-                    let xi_phi: f64 = rng.gen();
-                    let xi_theta: f64 = rng.gen();
-                    let phi = 2.0 * PI * (x as f64 + xi_phi) / w;
-                    let theta = PI * (y as f64 + xi_theta) / h;
-                    let dir = spherical::from_angles(phi, theta);
-                    if o.mask_zero && dir.z <= 0.0 {
-                        continue;
-                    }
-                    match kind {
-                        PlotKind::Eval => {
-                            let v = bsdf.eval(dir, view, Component::ALL, Unit::Radiance) * dir.z;
-                            for (s, c) in sum.iter_mut().zip(v.0) {
-                                *s += c;
-                            }
-                        }
-                        _ => {
-                            let p = bsdf.pdf(dir, view, Component::ALL, Unit::Radiance)
-                                * solid
-                                * theta.sin().abs();
-                            for s in &mut sum {
-                                *s += p;
-                            }
-                        }
+        .for_each(|(u, block)| {
+            plot_rows(bsdf, o, u * rows, block);
+            progress.inc((block.len() / w) as u64);
+        });
+}
+
+/// The jittered queries of one unit of rows, asked in batches of [`UNIT_QUERIES`] and summed
+/// per pixel in sample order (the same sums as one query at a time).
+struct Batch<'a> {
+    bsdf: &'a dyn Bsdf,
+    o: &'a PlotOptions,
+    /// (pixel within the unit, direction, θ).
+    queries: Vec<(usize, DVec3, f64)>,
+    sums: Vec<[f64; 3]>,
+}
+
+impl Batch<'_> {
+    fn push(&mut self, pixel: usize, dir: DVec3, theta: f64) {
+        self.queries.push((pixel, dir, theta));
+        if self.queries.len() == UNIT_QUERIES {
+            self.flush();
+        }
+    }
+    fn flush(&mut self) {
+        if self.queries.is_empty() {
+            return;
+        }
+        let view = vec![self.o.view; self.queries.len()];
+        let dirs: Vec<DVec3> = self.queries.iter().map(|q| q.1).collect();
+        match self.o.kind {
+            PlotKind::Eval => {
+                let mut f = vec![crate::Spectrum::ZERO; dirs.len()];
+                self.bsdf
+                    .eval_batch(&dirs, &view, Component::ALL, Unit::Radiance, &mut f);
+                for (&(k, dir, _), v) in self.queries.iter().zip(f) {
+                    for (s, c) in self.sums[k].iter_mut().zip((v * dir.z).0) {
+                        *s += c;
                     }
                 }
-                *px = sum.map(|s| s / n as f64);
             }
-            progress.inc(1);
-        });
+            _ => {
+                let solid = 2.0 * PI * PI / (self.o.width as f64 * self.o.height as f64);
+                let mut p = vec![0.0; dirs.len()];
+                self.bsdf
+                    .pdf_batch(&dirs, &view, Component::ALL, Unit::Radiance, &mut p);
+                for (&(k, _, theta), p) in self.queries.iter().zip(p) {
+                    let v = p * solid * theta.sin().abs();
+                    for s in &mut self.sums[k] {
+                        *s += v;
+                    }
+                }
+            }
+        }
+        self.queries.clear();
+    }
+}
+
+/// Plot the rows from `y0` on into `block` (whole rows), each row with its own stream.
+fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]) {
+    let (w, h) = (o.width as f64, o.height as f64);
+    let mut batch = Batch {
+        bsdf,
+        o,
+        queries: Vec::with_capacity(
+            UNIT_QUERIES.min(block.len().saturating_mul(o.samples as usize)),
+        ),
+        sums: vec![[0.0; 3]; block.len()],
+    };
+    for (row, pixels) in block.chunks(o.width).enumerate() {
+        let y = y0 + row;
+        let mut rng = rng_stream(o.seed, STREAM_PLOT_ROWS, y as u64);
+        for x in 0..pixels.len() {
+            for _ in 0..o.samples {
+                let xi_phi: f64 = rng.gen();
+                let xi_theta: f64 = rng.gen();
+                let phi = 2.0 * PI * (x as f64 + xi_phi) / w;
+                let theta = PI * (y as f64 + xi_theta) / h;
+                let dir = spherical::from_angles(phi, theta);
+                if o.mask_zero && dir.z <= 0.0 {
+                    continue;
+                }
+                batch.push(row * o.width + x, dir, theta);
+            }
+        }
+    }
+    batch.flush();
+    for (px, s) in block.iter_mut().zip(&batch.sums) {
+        *px = s.map(|s| s / o.samples as f64);
+    }
 }
 
 fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
@@ -202,12 +259,19 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
             |mut hist, chunk| {
                 let mut rng = rng_stream(o.seed, STREAM_PLOT_SAMPLES, chunk);
                 let start = chunk * SAMPLE_CHUNK;
-                let end = (start + SAMPLE_CHUNK).min(total);
-                for _ in start..end {
-                    let u = [rng.gen::<f64>(), rng.gen::<f64>()];
-                    let Some(s) = bsdf.sample(o.view, u, Component::ALL, Unit::Radiance) else {
-                        continue;
-                    };
+                let n = ((start + SAMPLE_CHUNK).min(total) - start) as usize;
+                let u: Vec<[f64; 2]> = (0..n)
+                    .map(|_| [rng.gen::<f64>(), rng.gen::<f64>()])
+                    .collect();
+                let mut drawn = vec![None; n];
+                bsdf.sample_batch(
+                    &vec![o.view; n],
+                    &u,
+                    Component::ALL,
+                    Unit::Radiance,
+                    &mut drawn,
+                );
+                for s in drawn.into_iter().flatten() {
                     let masked = o.mask_zero
                         && (s.pdf.partial_cmp(&EPS) != Some(std::cmp::Ordering::Greater)
                             || s.direction.z <= 0.0);

@@ -64,36 +64,61 @@ pub fn sphere_normal(x: usize, y: usize, width: usize, height: usize) -> Option<
     (len2 < 1.0).then(|| DVec3::new(nx, ny, (1.0 - len2).sqrt()))
 }
 
+/// The shading directions (in, out) of a surface point with camera-space normal `n`.
+#[inline]
+fn shading_directions(n: DVec3, light: DVec3) -> (DVec3, DVec3) {
+    let frame = Frame::from_normal(n);
+    (frame.to_local(light), frame.to_local(DVec3::Z))
+}
+
 /// The shaded value of a surface point with camera-space normal `n`.
 #[inline]
 pub fn shade(bsdf: &dyn Bsdf, n: DVec3, light: DVec3) -> [f64; 3] {
-    let frame = Frame::from_normal(n);
-    let wi = frame.to_local(light);
-    let wo = frame.to_local(DVec3::Z);
+    let (wi, wo) = shading_directions(n, light);
     let v = bsdf.eval(wi, wo, Component::ALL, Unit::Radiance) * wi.z.abs();
     v.0
 }
 
-/// Render the sphere (rows in parallel; no randomness, so any thread count gives the same
-/// image).
+/// Pixels per work unit: a unit of whole rows is shaded with one `eval_batch`.
+pub const UNIT_PIXELS: usize = 1 << 16;
+
+/// Render the sphere (units of rows in parallel, one `eval_batch` per unit; no randomness, so
+/// any thread count gives the same image).
 pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress) -> Image {
     let (w, h) = (opts.width, opts.height);
     let mut img = Image::new(w, h);
     if w == 0 || h == 0 {
         return img;
     }
+    let rows = (UNIT_PIXELS / w).max(1);
     img.pixels_mut()
-        .par_chunks_mut(w)
+        .par_chunks_mut(w * rows)
         .enumerate()
-        .for_each(|(y, row)| {
-            for (x, px) in row.iter_mut().enumerate() {
-                if let Some(n) = sphere_normal(x, y, w, h) {
-                    *px = shade(bsdf, n, opts.light);
-                }
-            }
-            progress.inc(1);
+        .for_each(|(u, block)| {
+            shade_rows(bsdf, opts, u * rows, block);
+            progress.inc((block.len() / w) as u64);
         });
     img
+}
+
+/// Shade the rows from `y0` on into `block` (whole rows).
+fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f64; 3]]) {
+    let (w, h) = (opts.width, opts.height);
+    let mut index = vec![];
+    let (mut wi, mut wo) = (vec![], vec![]);
+    for (k, _) in block.iter().enumerate() {
+        if let Some(n) = sphere_normal(k % w, y0 + k / w, w, h) {
+            let (i, o) = shading_directions(n, opts.light);
+            index.push(k);
+            wi.push(i);
+            wo.push(o);
+        }
+    }
+    let mut f = vec![crate::Spectrum::ZERO; wi.len()];
+    bsdf.eval_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut f);
+    for ((k, v), i) in index.into_iter().zip(f).zip(&wi) {
+        block[k] = (v * i.z.abs()).0;
+    }
 }
 
 /// Run `render-sphere`: load the BSDF, render, write the image.

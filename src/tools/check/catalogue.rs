@@ -3,7 +3,7 @@
 //! roughness parameters, and an anisotropic one where it has a 2-vector roughness), and the
 //! validation report (Markdown or JSON) built from the results.
 
-use super::{stats::sidak, CheckReport, Options, Status, CHECKS};
+use super::{stats::sidak, CheckReport, Options, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
@@ -179,6 +179,14 @@ pub fn configs(
                     label,
                     bsdf,
                 }),
+                // The data file was given for these: that it does not work is an error.
+                Err(e) if needs_file => {
+                    return Err(Error::Usage(format!(
+                        "{}: cannot build {} from it: {e}",
+                        data_file.unwrap_or_default(),
+                        reg.name
+                    )))
+                }
                 Err(e) => skipped.push(Skipped {
                     model: reg.name.into(),
                     label,
@@ -212,8 +220,11 @@ pub struct Row {
 }
 
 impl Row {
+    pub fn outcome(&self) -> Outcome {
+        Outcome::of(self.reports.iter().map(|r| r.outcome()))
+    }
     pub fn passed(&self) -> bool {
-        self.reports.iter().all(|r| r.passed())
+        self.outcome() == Outcome::Pass
     }
 }
 
@@ -235,8 +246,12 @@ impl Catalogue {
         }
     }
 
+    pub fn outcome(&self) -> Outcome {
+        Outcome::of(self.rows.iter().map(|r| r.outcome()))
+    }
+
     pub fn passed(&self) -> bool {
-        self.rows.iter().all(|r| r.passed())
+        self.outcome() == Outcome::Pass
     }
 
     pub fn json(&self) -> serde_json::Value {
@@ -245,8 +260,10 @@ impl Catalogue {
             "significance": self.significance,
             "significance_per_criterion": self.per_criterion,
             "passed": self.passed(),
+            "outcome": self.outcome(),
             "results": self.rows.iter().map(|r| json!({
                 "model": r.model, "label": r.label, "bsdf": r.bsdf, "passed": r.passed(),
+                "outcome": r.outcome(),
                 "checks": r.reports.iter().map(|c| c.json()).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "skipped": self.skipped.iter().map(|s| json!({
@@ -265,10 +282,7 @@ impl Catalogue {
         for r in &self.rows {
             s.push_str(&format!("{:<28} {:<12}", r.model, r.label));
             for c in &r.reports {
-                s.push_str(&format!(
-                    " {:<12}",
-                    if c.passed() { "PASS" } else { "FAIL" }
-                ));
+                s.push_str(&format!(" {:<12}", c.outcome().label()));
             }
             s.push('\n');
         }
@@ -278,11 +292,12 @@ impl Catalogue {
                 k.model, k.label, k.reason
             ));
         }
-        let fails = self.rows.iter().filter(|r| !r.passed()).count();
+        let count = |o: Outcome| self.rows.iter().filter(|r| r.outcome() == o).count();
         s.push_str(&format!(
-            "{} model configurations, {} with a failure, {} skipped.\n",
+            "{} model configurations, {} with a failure, {} inconclusive, {} skipped.\n",
             self.rows.len(),
-            fails,
+            count(Outcome::Fail),
+            count(Outcome::Inconclusive),
             self.skipped.len()
         ));
         s
@@ -330,11 +345,11 @@ impl Catalogue {
         for r in &self.rows {
             s.push_str(&format!("| {} | {} |", r.model, r.label));
             for c in &r.reports {
-                s.push_str(&format!(
-                    " {} {} |",
-                    if c.passed() { "PASS" } else { "**FAIL**" },
-                    c.summary.replace('|', "\\|")
-                ));
+                let label = match c.outcome() {
+                    Outcome::Fail => "**FAIL**",
+                    o => o.label(),
+                };
+                s.push_str(&format!(" {label} {} |", c.summary.replace('|', "\\|")));
             }
             s.push('\n');
         }
@@ -343,6 +358,7 @@ impl Catalogue {
             s.push_str(&format!("- {} ({}): `{}`\n", r.model, r.label, r.bsdf));
         }
         let failing: Vec<&Row> = self.rows.iter().filter(|r| !r.passed()).collect();
+        // (FAIL and INCONCLUSIVE rows, each with its failed or unjudged criteria.)
         if !failing.is_empty() {
             s.push_str("\n## Failures\n\n");
             for r in failing {
@@ -354,10 +370,18 @@ impl Catalogue {
                     s.push_str(&format!("Known and explained: {}\n\n", k.reason));
                 }
                 for c in &r.reports {
-                    for f in c.failures() {
+                    let judged = c
+                        .criteria
+                        .iter()
+                        .filter(|k| matches!(k.status, Status::Fail | Status::Inconclusive));
+                    for f in judged {
                         s.push_str(&format!(
-                            "- {}: FAIL {}: {}; measured {}\n",
-                            c.check, f.name, f.rule, f.measured
+                            "- {}: {} {}: {}; measured {}\n",
+                            c.check,
+                            f.status.label(),
+                            f.name,
+                            f.rule,
+                            f.measured
                         ));
                     }
                 }
@@ -550,7 +574,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
                 .reports
                 .iter()
                 .filter(|r| !r.passed())
-                .map(|r| r.check.to_string())
+                .map(|r| format!("{} {}", r.outcome().label(), r.check))
                 .collect();
             eprintln!(
                 "{:<28} {:<12} {}",
@@ -559,7 +583,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
                 if fails.is_empty() {
                     "PASS".to_string()
                 } else {
-                    format!("FAIL {}", fails.join(", "))
+                    fails.join(", ")
                 }
             );
         }
@@ -575,27 +599,69 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
     })
 }
 
-/// Write a report: `.md` Markdown, `.json` JSON (to a temporary file, then renamed).
-pub fn write_report(cat: &Catalogue, path: &Path) -> Result<()> {
+/// The format of a report path, by extension: Markdown or JSON.
+fn report_format(path: &Path) -> Result<bool> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
-    let text = match ext.as_deref() {
-        Some("md") | Some("markdown") => cat.markdown(),
-        Some("json") => serde_json::to_string_pretty(&cat.json()).expect("json") + "\n",
-        _ => {
-            return Err(Error::Usage(format!(
-                "{}: unknown report format (use .md or .json)",
-                path.display()
-            )))
-        }
+    match ext.as_deref() {
+        Some("md") | Some("markdown") => Ok(true),
+        Some("json") => Ok(false),
+        _ => Err(Error::Usage(format!(
+            "{}: unknown report format (use .md or .json)",
+            path.display()
+        ))),
+    }
+}
+
+/// Refuse a report path before any work: an unknown format, a directory, a missing folder.
+pub fn check_report_path(path: &Path) -> Result<()> {
+    report_format(path)?;
+    if path.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: is a directory (give the report file's name)",
+            path.display()
+        )));
+    }
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(Error::Usage(format!(
+            "{}: the folder {} does not exist",
+            path.display(),
+            d.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Refuse a data file (`--merl`) that cannot be read, before any work.
+pub fn check_data_file(file: &str) -> Result<()> {
+    let path = Path::new(file);
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(_) => Err(Error::Usage(format!(
+            "{file}: not a file (--merl takes a data file)"
+        ))),
+        Err(e) => Err(Error::io(path, e)),
+    }
+}
+
+/// The bounds of every check at the catalogue's options, before any work.
+pub fn validate_catalogue(opts: &Options) -> Result<()> {
+    for c in CHECKS {
+        super::limits::validate(c, &options_for(c, opts))?;
+    }
+    Ok(())
+}
+
+/// Write a report: `.md` Markdown, `.json` JSON (to a temporary file, then renamed; nothing
+/// is left behind on failure).
+pub fn write_report(cat: &Catalogue, path: &Path) -> Result<()> {
+    check_report_path(path)?;
+    let text = if report_format(path)? {
+        cat.markdown()
+    } else {
+        serde_json::to_string_pretty(&cat.json()).expect("json") + "\n"
     };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{}.tmp-{name}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::image::write_atomic(path, |f| std::io::Write::write_all(f, text.as_bytes()))
 }

@@ -3,25 +3,34 @@
 //! (every test on every registered model, with a Markdown / JSON report).
 //!
 //! Every test prints the figures BBM prints, then one line per criterion:
-//! `PASS|FAIL|INFO <criterion>: <rule>; measured <value>`. `--json` prints the same as JSON.
-//! Exit code 0 when every criterion passes, 1 when one fails; usage and input errors are
-//! returned as errors (exit code 2). How each check works: `docs/checks.md`.
+//! `PASS|FAIL|INFO|INCONCLUSIVE <criterion>: <rule>; measured <value>`. `--json` prints the
+//! same as JSON. Exit code 0 when every criterion passes, 1 when one fails, 3 when none fails
+//! but one had too few samples to judge (INCONCLUSIVE); usage and input errors are returned as
+//! errors (exit code 2). Each check lives in the file of its name; what they share is in
+//! `common.rs`. How each check works: `docs/checks.md`.
 
+pub mod adjoint;
 pub mod catalogue;
-pub mod checks;
-pub mod chi2;
+pub mod common;
 pub mod defects;
+pub mod limits;
+pub mod pdf;
+pub mod pdf_int;
 pub mod plot;
 pub mod quadrature;
+pub mod reciprocity;
+pub mod reflectance;
+pub mod report;
+pub mod sample;
 pub mod stats;
+mod symmetry;
+
+pub use common::{declared_reciprocal, declared_samples_eval, g6, gv};
+pub use report::{summary_table, CheckReport, Criterion, Outcome, Status, EXIT_INCONCLUSIVE};
+pub use symmetry::RECIPROCITY_TOLERANCE;
 
 use crate::bsdf::Bsdf;
 use crate::error::{Error, Result};
-use crate::math::DVec3;
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
-use serde::Serialize;
 use std::path::PathBuf;
 
 /// The tests, in BBM's order.
@@ -155,124 +164,6 @@ impl Default for Options {
     }
 }
 
-/// Outcome of one criterion.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Pass,
-    Fail,
-    /// Reported, not judged.
-    Info,
-}
-
-impl Status {
-    pub fn label(self) -> &'static str {
-        match self {
-            Status::Pass => "PASS",
-            Status::Fail => "FAIL",
-            Status::Info => "INFO",
-        }
-    }
-}
-
-/// One judged (or reported) criterion of a check.
-#[derive(Clone, Debug, Serialize)]
-pub struct Criterion {
-    /// Short name, e.g. `energy`.
-    pub name: String,
-    pub status: Status,
-    /// The rule, e.g. `albedo <= 1 + 3.1 standard errors`.
-    pub rule: String,
-    /// The measured value in words.
-    pub measured: String,
-    /// The key measured number, when there is one.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub value: Option<f64>,
-}
-
-impl Criterion {
-    pub fn new(
-        name: &str,
-        pass: bool,
-        rule: impl Into<String>,
-        measured: impl Into<String>,
-        value: Option<f64>,
-    ) -> Self {
-        Criterion {
-            name: name.into(),
-            status: if pass { Status::Pass } else { Status::Fail },
-            rule: rule.into(),
-            measured: measured.into(),
-            value,
-        }
-    }
-    pub fn info(name: &str, rule: impl Into<String>, measured: impl Into<String>) -> Self {
-        Criterion {
-            name: name.into(),
-            status: Status::Info,
-            rule: rule.into(),
-            measured: measured.into(),
-            value: None,
-        }
-    }
-    pub fn line(&self) -> String {
-        format!(
-            "{} {}: {}; measured {}",
-            self.status.label(),
-            self.name,
-            self.rule,
-            self.measured
-        )
-    }
-}
-
-/// The result of one check on one model.
-#[derive(Clone, Debug, Serialize)]
-pub struct CheckReport {
-    pub check: &'static str,
-    pub bsdf: String,
-    /// The figures, in BBM's wording.
-    pub lines: Vec<String>,
-    pub criteria: Vec<Criterion>,
-    /// A short figure for tables.
-    pub summary: String,
-    /// Machine-readable figures.
-    pub figures: serde_json::Value,
-}
-
-impl CheckReport {
-    pub fn passed(&self) -> bool {
-        self.criteria.iter().all(|c| c.status != Status::Fail)
-    }
-    /// The criteria that failed.
-    pub fn failures(&self) -> impl Iterator<Item = &Criterion> {
-        self.criteria.iter().filter(|c| c.status == Status::Fail)
-    }
-    /// The full text: figures then verdict lines.
-    pub fn text(&self) -> String {
-        let mut s = String::new();
-        for l in &self.lines {
-            s.push_str(l);
-            s.push('\n');
-        }
-        for c in &self.criteria {
-            s.push_str(&c.line());
-            s.push('\n');
-        }
-        s.push_str(&format!(
-            "{} {}\n",
-            if self.passed() { "PASS" } else { "FAIL" },
-            self.check
-        ));
-        s
-    }
-    pub fn json(&self) -> serde_json::Value {
-        let mut v = serde_json::to_value(self).expect("serialisable");
-        v["passed"] = self.passed().into();
-        v
-    }
-}
-
 /// Canonical test name (BBM's spelling) for a user's spelling.
 pub fn canonical_check(name: &str) -> Option<&'static str> {
     let n = name.to_ascii_lowercase().replace(['-', '_'], "");
@@ -283,17 +174,20 @@ pub fn canonical_check(name: &str) -> Option<&'static str> {
         .find(|c| c.to_ascii_lowercase() == n)
 }
 
-/// Run one check by name.
+/// Run one check by name. Its options are checked first (bounds, memory; see `limits.rs`).
 pub fn run_check(name: &str, bsdf: &dyn Bsdf, opts: &Options) -> Result<CheckReport> {
     let check = canonical_check(name).ok_or_else(|| unknown_test(name))?;
+    if check == "all" {
+        return Err(Error::Usage("`all` is not a single test".into()));
+    }
+    limits::validate(check, opts)?;
     Ok(match check {
-        "reflectance" => checks::reflectance(bsdf, opts),
-        "reciprocity" => checks::reciprocity(bsdf, opts),
-        "adjoint" => checks::adjoint(bsdf, opts),
-        "pdf" => checks::pdf(bsdf, opts),
-        "pdfInt" => checks::pdf_int(bsdf, opts),
-        "sample" => chi2::sample(bsdf, opts)?,
-        _ => return Err(Error::Usage("`all` is not a single test".into())),
+        "reflectance" => reflectance::reflectance(bsdf, opts),
+        "reciprocity" => reciprocity::reciprocity(bsdf, opts),
+        "adjoint" => adjoint::adjoint(bsdf, opts),
+        "pdf" => pdf::pdf(bsdf, opts),
+        "pdfInt" => pdf_int::pdf_int(bsdf, opts),
+        _ => sample::sample(bsdf, opts)?,
     })
 }
 
@@ -416,10 +310,50 @@ impl Options {
     }
 }
 
-/// Run `bbm check` and return the process exit code (0 pass, 1 fail); usage and input errors
-/// are returned as errors (exit code 2).
+/// Run `bbm check` and return the process exit code (0 pass, 1 fail, 3 inconclusive); usage
+/// and input errors are returned as errors (exit code 2). Everything that can be checked
+/// (options, bounds, output paths, data files) is checked before any work.
 pub fn run_cli(args: &CheckArgs, ctx: &crate::tools::Context) -> Result<i32> {
-    // TEST and BSDF: positionals, or --test / --bsdfmodel (BBM's keywords).
+    let (check, bsdf_arg) = test_and_bsdf(args)?;
+    validate_args(args, check)?;
+    let opts = Options::from_args(args, ctx.seed)?;
+    if args.all_models {
+        if bsdf_arg.is_some() {
+            return Err(Error::Usage(
+                "--all-models takes no BSDF (it checks every registered model)".into(),
+            ));
+        }
+        return run_catalogue_cli(args, &opts, ctx);
+    }
+    let Some(bsdf_arg) = bsdf_arg else {
+        return Err(Error::Usage(
+            "no BSDF specified (give it as BSDF, --bsdfmodel or bsdfmodel=...)".into(),
+        ));
+    };
+    if check == "all" {
+        for c in CHECKS {
+            limits::validate(c, &catalogue::options_for(c, &opts))?;
+        }
+    } else {
+        limits::validate(check, &opts)?;
+    }
+    let imported = ctx.load_bsdf(&bsdf_arg)?;
+    let bsdf = imported.bsdf.as_ref();
+    if check == "all" {
+        return run_all_cli(args, bsdf, &opts);
+    }
+    let report = run_check(check, bsdf, &opts)?;
+    let text = if args.json {
+        json_text(&report.json())
+    } else {
+        format!("Using BSDF: {}\n{}", report.bsdf, report.text())
+    };
+    print!("{text}");
+    Ok(report.outcome().exit_code())
+}
+
+/// The test and the BSDF argument: positionals, or --test / --bsdfmodel (BBM's keywords).
+fn test_and_bsdf(args: &CheckArgs) -> Result<(&'static str, Option<String>)> {
     let mut positionals: Vec<&str> = [args.test_name.as_deref(), args.bsdf_arg.as_deref()]
         .into_iter()
         .flatten()
@@ -448,6 +382,11 @@ pub fn run_cli(args: &CheckArgs, ctx: &crate::tools::Context) -> Result<i32> {
         (None, []) => None,
     };
     let check = canonical_check(&test).ok_or_else(|| unknown_test(&test))?;
+    Ok((check, bsdf_arg))
+}
+
+/// Options that the test does not take, and options that apply to `all` only.
+fn validate_args(args: &CheckArgs, check: &str) -> Result<()> {
     let invalid: Vec<&str> = given_options(args)
         .into_iter()
         .filter(|o| !allowed(check).contains(o))
@@ -465,200 +404,72 @@ pub fn run_cli(args: &CheckArgs, ctx: &crate::tools::Context) -> Result<i32> {
     if args.all_models && check != "all" {
         return Err(Error::Usage("--all-models applies to `all` only".into()));
     }
-    let opts = Options::from_args(args, ctx.seed)?;
-
-    if args.all_models {
-        if bsdf_arg.is_some() {
-            return Err(Error::Usage(
-                "--all-models takes no BSDF (it checks every registered model)".into(),
-            ));
-        }
-        let report = catalogue::run_catalogue(&opts, args.merl.as_deref(), ctx.quiet || args.json)?;
-        if let Some(path) = &args.report {
-            catalogue::write_report(&report, path)?;
-        }
-        if args.json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report.json()).expect("json")
-            );
-        } else {
-            print!("{}", report.table());
-        }
-        return Ok(if report.passed() { 0 } else { 1 });
-    }
-
-    let Some(bsdf_arg) = bsdf_arg else {
+    if args.merl.is_some() && !args.all_models {
         return Err(Error::Usage(
-            "no BSDF specified (give it as BSDF, --bsdfmodel or bsdfmodel=...)".into(),
+            "--merl applies to `all --all-models` only (give a Merl model its file in the BSDF string)"
+                .into(),
         ));
-    };
-    let imported = ctx.load_bsdf(&bsdf_arg)?;
-    let bsdf = imported.bsdf.as_ref();
+    }
+    if let Some(path) = &args.report {
+        catalogue::check_report_path(path)?;
+    }
+    if let Some(file) = &args.merl {
+        catalogue::check_data_file(file)?;
+    }
+    Ok(())
+}
+
+fn json_text(v: &serde_json::Value) -> String {
+    serde_json::to_string_pretty(v).expect("json") + "\n"
+}
+
+/// `check all BSDF`: every test, then a table (or one JSON object).
+fn run_all_cli(args: &CheckArgs, bsdf: &dyn Bsdf, opts: &Options) -> Result<i32> {
     let name = crate::bsdf::to_bsdf_string(bsdf);
-    if check == "all" {
-        let reports = catalogue::run_model(bsdf, &opts)?;
-        let passed = reports.iter().all(|r| r.passed());
-        if let Some(path) = &args.report {
-            let cat = catalogue::Catalogue::single(&name, bsdf.name(), &opts, reports.clone());
-            catalogue::write_report(&cat, path)?;
-        }
-        if args.json {
-            let v = serde_json::json!({
-                "bsdf": name,
-                "passed": passed,
-                "checks": reports.iter().map(|r| r.json()).collect::<Vec<_>>(),
-            });
-            println!("{}", serde_json::to_string_pretty(&v).expect("json"));
-        } else {
-            println!("Using BSDF: {name}");
-            for r in &reports {
-                println!("== {} ==", r.check);
-                print!("{}", r.text());
-            }
-            println!();
-            print!("{}", summary_table(&reports));
-        }
-        return Ok(if passed { 0 } else { 1 });
+    let reports = catalogue::run_model(bsdf, opts)?;
+    let outcome = Outcome::of(reports.iter().map(|r| r.outcome()));
+    if let Some(path) = &args.report {
+        let cat = catalogue::Catalogue::single(&name, bsdf.name(), opts, reports.clone());
+        catalogue::write_report(&cat, path)?;
     }
-    let report = run_check(check, bsdf, &opts)?;
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report.json()).expect("json")
-        );
+    let text = if args.json {
+        json_text(&serde_json::json!({
+            "bsdf": name,
+            "passed": outcome == Outcome::Pass,
+            "outcome": outcome,
+            "checks": reports.iter().map(|r| r.json()).collect::<Vec<_>>(),
+        }))
     } else {
-        println!("Using BSDF: {name}");
-        print!("{}", report.text());
-    }
-    Ok(if report.passed() { 0 } else { 1 })
-}
-
-/// A plain-text table: one row per check with its verdict and key figure.
-pub fn summary_table(reports: &[CheckReport]) -> String {
-    let mut s = format!("{:<12} {:<6} {}\n", "test", "result", "figure");
-    for r in reports {
-        s.push_str(&format!(
-            "{:<12} {:<6} {}\n",
-            r.check,
-            if r.passed() { "PASS" } else { "FAIL" },
-            r.summary
-        ));
-    }
-    s
-}
-
-// ---------------------------------------------------------------------------------------------
-// Shared helpers: random streams, chunked parallel loops, number formatting.
-
-/// Samples per work unit of the parallel loops (fixed: results do not depend on threads).
-pub(crate) const CHUNK: usize = 4096;
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The random stream of one work unit: (base seed, what it is for, which one).
-pub(crate) fn stream(seed: u64, tag: u64, index: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(splitmix(seed ^ splitmix(tag ^ splitmix(index))))
-}
-
-/// Stream tags (one per use).
-pub(crate) mod tag {
-    pub const REFLECTANCE_COS: u64 = 0x100;
-    pub const REFLECTANCE_IMP: u64 = 0x200;
-    pub const RECIPROCITY: u64 = 0x300;
-    pub const ADJOINT: u64 = 0x400;
-    pub const PDF: u64 = 0x500;
-    pub const PDF_INT_DIR: u64 = 0x600;
-    pub const PDF_INT: u64 = 0x700;
-    pub const PDF_INT_LOSS: u64 = 0x800;
-    pub const SAMPLE_DIR: u64 = 0x900;
-    pub const SAMPLE: u64 = 0xA00;
-}
-
-#[inline]
-pub(crate) fn u2(rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
-    [rng.gen::<f64>(), rng.gen::<f64>()]
-}
-
-/// Run `f` over `n` items in fixed chunks of [`CHUNK`], each with its own stream
-/// `stream(seed, tag, chunk)`, in parallel; results in chunk order.
-pub(crate) fn chunked<T, F>(n: usize, seed: u64, tag: u64, f: F) -> Vec<T>
-where
-    T: Send,
-    F: Fn(std::ops::Range<usize>, &mut Xoshiro256PlusPlus) -> T + Sync,
-{
-    (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut rng = stream(seed, tag, c as u64);
-            f(c * CHUNK..((c + 1) * CHUNK).min(n), &mut rng)
-        })
-        .collect()
-}
-
-/// A number as C++ streams print it (6 significant digits, %g).
-pub fn g6(x: f64) -> String {
-    if x.is_nan() {
-        return "nan".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf".into() } else { "-inf".into() };
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let s = format!("{:.5e}", x);
-    let (mant, exp) = s.split_once('e').expect("exponent");
-    let exp: i32 = exp.parse().expect("exponent");
-    let trim = |m: &str| -> String {
-        if m.contains('.') {
-            m.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            m.to_string()
+        let mut s = format!("Using BSDF: {name}\n");
+        for r in &reports {
+            s.push_str(&format!("== {} ==\n{}", r.check, r.text()));
         }
+        s + "\n" + &summary_table(&reports)
     };
-    if !(-5..6).contains(&exp) {
-        format!(
-            "{}e{}{:02}",
-            trim(mant),
-            if exp < 0 { '-' } else { '+' },
-            exp.abs()
-        )
-    } else {
-        let decimals = (5 - exp).max(0) as usize;
-        trim(&format!("{:.*}", decimals, x))
+    print!("{text}");
+    Ok(outcome.exit_code())
+}
+
+/// `check all --all-models`: every test on every registered model.
+fn run_catalogue_cli(args: &CheckArgs, opts: &Options, ctx: &crate::tools::Context) -> Result<i32> {
+    catalogue::validate_catalogue(opts)?;
+    let quiet = ctx.quiet || args.json;
+    let report = catalogue::run_catalogue(opts, args.merl.as_deref(), quiet)?;
+    if let Some(path) = &args.report {
+        catalogue::write_report(&report, path)?;
     }
-}
-
-/// `[a, b, c]` with [`g6`] numbers.
-pub fn gv(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|&x| g6(x)).collect();
-    format!("[{}]", parts.join(", "))
-}
-
-pub(crate) fn gd(v: DVec3) -> String {
-    gv(&[v.x, v.y, v.z])
+    let text = if args.json {
+        json_text(&report.json())
+    } else {
+        report.table()
+    };
+    print!("{text}");
+    Ok(report.outcome().exit_code())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn numbers_print_like_cpp_streams() {
-        assert_eq!(g6(0.500794), "0.500794");
-        assert_eq!(g6(0.5), "0.5");
-        assert_eq!(g6(1.0), "1");
-        assert_eq!(g6(123456789.0), "1.23457e+08");
-        assert_eq!(g6(1.5e-7), "1.5e-07");
-        assert_eq!(g6(-0.000123456), "-0.000123456");
-        assert_eq!(gv(&[0.0, 0.0, 1.0]), "[0, 0, 1]");
-    }
 
     #[test]
     fn test_names_are_canonicalised() {
@@ -669,14 +480,5 @@ mod tests {
         assert!(canonical_check("chi2").is_none());
         let e = unknown_test("reciprocty").to_string();
         assert!(e.contains("did you mean `reciprocity`"), "{e}");
-    }
-
-    #[test]
-    fn streams_differ_per_unit_and_repeat() {
-        let a: [f64; 2] = u2(&mut stream(1, 2, 3));
-        let b: [f64; 2] = u2(&mut stream(1, 2, 3));
-        let c: [f64; 2] = u2(&mut stream(1, 2, 4));
-        assert_eq!(a, b);
-        assert_ne!(a, c);
     }
 }

@@ -132,6 +132,57 @@ impl MeanVar {
     }
 }
 
+/// Sums of one batch of values, shifted by the first value (so that a constant batch has an
+/// exactly zero variance and large means do not cancel): cheaper than [`MeanVar::push`] (no
+/// division per value), converted to a [`MeanVar`] per batch.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ShiftedSums {
+    n: f64,
+    shift: f64,
+    s1: f64,
+    s2: f64,
+}
+
+impl ShiftedSums {
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        if self.n == 0.0 {
+            self.shift = x;
+        }
+        let d = x - self.shift;
+        self.n += 1.0;
+        self.s1 += d;
+        self.s2 += d * d;
+    }
+    pub fn mean_var(&self) -> MeanVar {
+        if self.n == 0.0 {
+            return MeanVar::default();
+        }
+        let m = self.s1 / self.n;
+        MeanVar {
+            n: self.n,
+            mean: self.shift + m,
+            m2: (self.s2 - self.s1 * m).max(0.0),
+        }
+    }
+}
+
+/// Three [`ShiftedSums`], one per RGB channel.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ShiftedSums3(pub [ShiftedSums; 3]);
+
+impl ShiftedSums3 {
+    #[inline]
+    pub fn push(&mut self, x: [f64; 3]) {
+        for (m, v) in self.0.iter_mut().zip(x) {
+            m.push(v);
+        }
+    }
+    pub fn mean_var(&self) -> MeanVar3 {
+        MeanVar3(self.0.map(|s| s.mean_var()))
+    }
+}
+
 /// Three [`MeanVar`]s, one per RGB channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MeanVar3(pub [MeanVar; 3]);
@@ -277,6 +328,33 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
         assert!(close(all.variance(), var, 1e-12));
         assert!(close(all.std_error(), (var / n).sqrt(), 1e-12));
+    }
+
+    #[test]
+    fn shifted_sums_agree_with_welford() {
+        let xs: Vec<f64> = (0..5000)
+            .map(|i| 1e6 + ((i * 37) % 101) as f64 * 0.1)
+            .collect();
+        let mut w = MeanVar::default();
+        let mut s = ShiftedSums::default();
+        for &x in &xs {
+            w.push(x);
+            s.push(x);
+        }
+        let m = s.mean_var();
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let m2: f64 = xs.iter().map(|x| (x - mean).powi(2)).sum();
+        assert!(
+            close(m.mean, mean, 1e-15) && close(m.m2, m2, 1e-10),
+            "{m:?}"
+        );
+        // (Welford's running update is less accurate here: its m2 is off by ~1e-8.)
+        assert!(close(w.m2, m2, 1e-6), "{w:?}");
+        let mut c = ShiftedSums::default();
+        (0..10).for_each(|_| c.push(0.3));
+        assert_eq!(c.mean_var().variance(), 0.0);
+        assert_eq!(c.mean_var().mean, 0.3);
     }
 
     #[test]

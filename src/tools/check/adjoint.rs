@@ -1,0 +1,52 @@
+//! The `adjoint` check: f(i, o, Radiance) = f(o, i, Importance), over pairs uniform on the
+//! sphere.
+
+use super::common::{declared_reciprocal, evals, gv, pair, tag};
+use super::symmetry::{diff_run, symmetry_criterion};
+use super::{g6, CheckReport, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, Unit};
+use serde_json::json;
+
+/// adjoint: f(i, o, Radiance) = f(o, i, Importance).
+pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
+    let samples = o.samples.unwrap_or(100_000);
+    let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
+    let accs = diff_run(samples, o.seed, tag::ADJOINT, &|wi, wo| {
+        vec![(
+            evals(b, wi, wo, Unit::Radiance),
+            evals(b, wo, wi, Unit::Importance),
+        )]
+    });
+    let a = &accs[0];
+    let avg = a.average(samples);
+    let lines = vec![
+        format!("Adjoint test with {samples} samples."),
+        format!(
+            "Adjoint difference average = {}, max = {} at {}",
+            gv(&avg),
+            gv(&a.max),
+            pair(a.max_pair)
+        ),
+    ];
+    let c = symmetry_criterion(
+        "adjoint",
+        "f(i, o, radiance) = f(o, i, importance)",
+        reciprocal,
+        &[("adjoint", a)],
+    );
+    CheckReport {
+        check: "adjoint",
+        bsdf: to_bsdf_string(b),
+        lines,
+        summary: format!(
+            "max rel. diff. {}{}",
+            g6(a.max_rel),
+            if reciprocal { "" } else { " (by design)" }
+        ),
+        criteria: vec![c],
+        figures: json!({
+            "samples": samples,
+            "average": avg, "max": a.max, "max_relative": a.max_rel,
+        }),
+    }
+}

@@ -1,0 +1,296 @@
+//! What the checks share: work units and their random streams, the parallel loop that merges
+//! unit results in a fixed order, out directions, the registry flags the checks read, the
+//! two-stage rule for Monte Carlo verdicts, and number formatting.
+//!
+//! A work unit is [`UNIT`] samples. Each has its own xoshiro256++ stream, derived from the run's
+//! seed, the stream's purpose (a [`tag`]) and the unit's key (trial or direction, and unit
+//! index), and asks the model one batch per kind of query (`sample_batch`, `eval_batch`, ...):
+//! a model with a fixed price per call (a Python BSDF) pays it per 65,536 samples. Units run in
+//! parallel; their results are merged in unit order, so every figure is bit-identical for any
+//! thread count.
+
+use crate::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use crate::math::{warp, DVec3};
+use crate::registry::{ModelRegistration, Registry};
+use crate::spectrum::Spectrum;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Samples per work unit.
+pub const UNIT: usize = 1 << 16;
+
+/// The number of units of `n` samples.
+pub(crate) fn unit_count(n: usize) -> usize {
+    n.div_ceil(UNIT)
+}
+
+/// The samples of unit `k` of `n`.
+pub(crate) fn unit_range(n: usize, k: usize) -> Range<usize> {
+    k * UNIT..((k + 1) * UNIT).min(n)
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The random stream of one work unit: (base seed, what it is for, which one).
+pub(crate) fn stream(seed: u64, tag: u64, key: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(splitmix(seed ^ splitmix(tag ^ splitmix(key))))
+}
+
+/// The key of unit `unit` of trial (or direction) `trial`.
+pub(crate) fn key(trial: usize, unit: usize) -> u64 {
+    ((trial as u64) << 32) | unit as u64
+}
+
+/// Stream tags (one per use). A confirmation run of a suspect result uses its tag with
+/// [`tag::CONFIRM`] set: fresh samples, independent of the first run's.
+pub(crate) mod tag {
+    pub const REFLECTANCE_COS: u64 = 0x100;
+    pub const REFLECTANCE_IMP: u64 = 0x200;
+    pub const RECIPROCITY: u64 = 0x300;
+    pub const ADJOINT: u64 = 0x400;
+    pub const PDF: u64 = 0x500;
+    pub const PDF_INT_DIR: u64 = 0x600;
+    pub const PDF_INT: u64 = 0x700;
+    pub const PDF_INT_LOSS: u64 = 0x800;
+    pub const SAMPLE_DIR: u64 = 0x900;
+    pub const SAMPLE: u64 = 0xA00;
+    pub const CONFIRM: u64 = 0x1_0000;
+}
+
+#[inline]
+pub(crate) fn u2(rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
+    [rng.gen::<f64>(), rng.gen::<f64>()]
+}
+
+/// `n` pairs of uniform numbers from `rng`.
+pub(crate) fn uniforms(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<[f64; 2]> {
+    (0..n).map(|_| u2(rng)).collect()
+}
+
+/// Run `job(k)` for every k in 0..count in parallel and pass the results to `merge` in order
+/// of k. Only a few results wait at a time (memory does not grow with `count`). `merge`
+/// returns false to stop: later jobs are then not run.
+pub(crate) fn ordered<T: Send>(
+    count: usize,
+    job: impl Fn(usize) -> T + Sync,
+    mut merge: impl FnMut(usize, T) -> bool,
+) {
+    let block = 4 * rayon::current_num_threads().clamp(1, 64);
+    let mut start = 0;
+    while start < count {
+        let end = (start + block).min(count);
+        let results: Vec<T> = (start..end).into_par_iter().map(&job).collect();
+        for (k, r) in (start..end).zip(results) {
+            if !merge(k, r) {
+                return;
+            }
+        }
+        start = end;
+    }
+}
+
+/// `eval_batch` of all components into a new vector.
+pub(crate) fn evals(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<Spectrum> {
+    let mut out = vec![Spectrum::ZERO; wi.len()];
+    b.eval_batch(wi, wo, Component::ALL, unit, &mut out);
+    out
+}
+
+/// `pdf_batch` of all components into a new vector.
+pub(crate) fn pdfs(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<f64> {
+    let mut out = vec![0.0; wi.len()];
+    b.pdf_batch(wi, wo, Component::ALL, unit, &mut out);
+    out
+}
+
+/// `sample_batch` of all components into a new vector.
+pub(crate) fn draws(
+    b: &dyn Bsdf,
+    wo: &[DVec3],
+    u: &[[f64; 2]],
+    unit: Unit,
+) -> Vec<Option<BsdfSample>> {
+    let mut out = vec![None; wo.len()];
+    b.sample_batch(wo, u, Component::ALL, unit, &mut out);
+    out
+}
+
+/// Out direction from two uniform numbers: the hemisphere, or the sphere with `sphere`.
+pub(crate) fn out_direction(sphere: bool, u: [f64; 2]) -> DVec3 {
+    if sphere {
+        warp::uniform_sphere(u)
+    } else {
+        warp::uniform_hemisphere(u)
+    }
+}
+
+pub(crate) fn hemi_name(sphere: bool) -> &'static str {
+    if sphere {
+        "sphere"
+    } else {
+        "hemisphere"
+    }
+}
+
+/// The `count` random out directions of a check's trials (one stream per trial).
+pub(crate) fn trial_directions(seed: u64, tag: u64, count: usize, sphere: bool) -> Vec<DVec3> {
+    (0..count)
+        .map(|t| out_direction(sphere, u2(&mut stream(seed, tag, t as u64))))
+        .collect()
+}
+
+/// A registration flag of a model and of all its children, all of which must declare it
+/// (a model not in the registry counts as declaring it).
+fn declared(b: &dyn Bsdf, flag: fn(&ModelRegistration) -> bool) -> bool {
+    let own = Registry::global()
+        .ok()
+        .and_then(|r| r.get(b.name()))
+        .is_none_or(flag);
+    own && b.children().iter().all(|c| declared(c.as_ref(), flag))
+}
+
+/// The registration flag of a model and of all its children (`reciprocal`).
+pub fn declared_reciprocal(b: &dyn Bsdf) -> bool {
+    declared(b, |m| m.reciprocal)
+}
+
+/// The registration flag of a model and of all its children (`importance_samples_eval`).
+pub fn declared_samples_eval(b: &dyn Bsdf) -> bool {
+    declared(b, |m| m.importance_samples_eval)
+}
+
+/// Samples below which a Monte Carlo estimate is too uncertain to judge (its standard error
+/// is itself unreliable): such criteria report INCONCLUSIVE.
+pub const MIN_MC_SAMPLES: usize = 1000;
+
+/// The verdict of a statistical comparison under the two-stage rule: a comparison that fails
+/// at its level is measured again on fresh samples, and only a confirmed failure fails.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    /// Passed the first run.
+    Pass,
+    /// Failed the first run, passed on fresh samples.
+    NotConfirmed,
+    /// Failed both runs.
+    Confirmed,
+}
+
+impl Stage {
+    pub fn of(first_fails: bool, second_fails: impl FnOnce() -> bool) -> Stage {
+        match (first_fails, first_fails && second_fails()) {
+            (false, _) => Stage::Pass,
+            (true, false) => Stage::NotConfirmed,
+            (true, true) => Stage::Confirmed,
+        }
+    }
+    pub fn fails(self) -> bool {
+        self == Stage::Confirmed
+    }
+}
+
+/// A number as C++ streams print it (6 significant digits, %g).
+pub fn g6(x: f64) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let s = format!("{:.5e}", x);
+    let (mant, exp) = s.split_once('e').expect("exponent");
+    let exp: i32 = exp.parse().expect("exponent");
+    let trim = |m: &str| -> String {
+        if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            m.to_string()
+        }
+    };
+    if !(-5..6).contains(&exp) {
+        format!(
+            "{}e{}{:02}",
+            trim(mant),
+            if exp < 0 { '-' } else { '+' },
+            exp.abs()
+        )
+    } else {
+        let decimals = (5 - exp).max(0) as usize;
+        trim(&format!("{:.*}", decimals, x))
+    }
+}
+
+/// `[a, b, c]` with [`g6`] numbers.
+pub fn gv(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|&x| g6(x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+pub(crate) fn gd(v: DVec3) -> String {
+    gv(&[v.x, v.y, v.z])
+}
+
+pub(crate) fn pair(p: (DVec3, DVec3)) -> String {
+    format!("[{}, {}]", gd(p.0), gd(p.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_print_like_cpp_streams() {
+        assert_eq!(g6(0.500794), "0.500794");
+        assert_eq!(g6(0.5), "0.5");
+        assert_eq!(g6(1.0), "1");
+        assert_eq!(g6(123456789.0), "1.23457e+08");
+        assert_eq!(g6(1.5e-7), "1.5e-07");
+        assert_eq!(g6(-0.000123456), "-0.000123456");
+        assert_eq!(gv(&[0.0, 0.0, 1.0]), "[0, 0, 1]");
+    }
+
+    #[test]
+    fn streams_differ_per_unit_and_repeat() {
+        let a: [f64; 2] = u2(&mut stream(1, 2, 3));
+        let b: [f64; 2] = u2(&mut stream(1, 2, 3));
+        let c: [f64; 2] = u2(&mut stream(1, 2, 4));
+        let d: [f64; 2] = u2(&mut stream(1, 2 | tag::CONFIRM, 3));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        assert_ne!(a, d);
+    }
+
+    #[test]
+    fn ordered_merges_in_order_and_stops() {
+        let mut seen = vec![];
+        ordered(
+            1000,
+            |k| k * 2,
+            |k, v| {
+                seen.push((k, v));
+                k < 700
+            },
+        );
+        assert_eq!(seen.len(), 701);
+        assert!(seen
+            .iter()
+            .enumerate()
+            .all(|(i, &(k, v))| i == k && v == 2 * k));
+    }
+
+    #[test]
+    fn units_cover_the_samples() {
+        assert_eq!(unit_count(0), 0);
+        assert_eq!(unit_count(UNIT + 1), 2);
+        assert_eq!(unit_range(UNIT + 1, 1), UNIT..UNIT + 1);
+    }
+}

@@ -1,0 +1,219 @@
+//! Bounds on the checks' options and the memory a run needs, checked before any work: an
+//! absurd number is refused at once, with what it would need, instead of ending in an
+//! allocation failure or running for days. Counts are multiplied with overflow checks.
+
+use super::common::UNIT;
+use super::quadrature::{CALL_POINTS, POINTS, REGION_BUDGET};
+use super::sample::{default_pdf_samples, grid_for};
+use super::Options;
+use crate::error::{Error, Result};
+
+/// Samples a run may draw in all (samples times trials or directions): 2^40, about a day.
+pub const MAX_TOTAL_SAMPLES: u64 = 1 << 40;
+/// Trials of pdfInt and sample.
+pub const MAX_TRIALS: usize = 10_000;
+/// Out directions of the reflectance check.
+pub const MAX_DIRECTIONS: usize = 10_000;
+/// pdf evaluations per bin of the chi-square test (a 993 x 993 initial grid).
+pub const MAX_PDF_SAMPLES: usize = 1 << 24;
+/// pdf evaluations of the chi-square test's initial grids in all.
+pub const MAX_TOTAL_PDF_EVALS: u64 = 1 << 40;
+/// Failures the pdf check lists before it stops.
+pub const MAX_ERRORS: usize = 10_000;
+/// The memory a run may need (its estimate, before it starts).
+pub const MEMORY_LIMIT: u64 = 2 << 30;
+/// Chi-square cells (bins times trials) held at once; trials run in passes that fit.
+pub const CELLS_PER_PASS: usize = 1 << 21;
+
+/// Bytes per chi-square cell held in a pass: observed and expected counts, their errors, the
+/// bin's integral estimate and its integral description.
+const CELL_BYTES: u64 = 8 * 4 + 48 + 48;
+/// Bytes per sample of a work unit's buffers (directions, random numbers, samples, values).
+const SAMPLE_BYTES: u64 = 24 * 3 + 16 + 48 + 24 + 8;
+/// Bytes per cubature region and per point of an integrand call.
+const REGION_BYTES: u64 = 96;
+const POINT_BYTES: u64 = 24 + 48 + 8 + 24;
+
+fn usage(msg: String) -> Error {
+    Error::Usage(msg)
+}
+
+fn at_most(name: &str, v: Option<usize>, max: usize) -> Result<()> {
+    match v {
+        Some(v) if v > max => Err(usage(format!("{name} must be at most {max}, got {v}"))),
+        _ => Ok(()),
+    }
+}
+
+/// `a · b` or an error naming the product.
+fn product(what: &str, a: u64, b: u64) -> Result<u64> {
+    a.checked_mul(b)
+        .ok_or_else(|| usage(format!("{what} overflows ({a} x {b})")))
+}
+
+fn total_at_most(what: &str, v: u64, max: u64) -> Result<()> {
+    if v > max {
+        return Err(usage(format!(
+            "{what} is {v}, more than the limit {max}: use fewer samples, trials or directions"
+        )));
+    }
+    Ok(())
+}
+
+/// The bins of the chi-square test, after overflow and size checks.
+fn bins(o: &Options) -> Result<u64> {
+    let (t, p) = (o.theta.unwrap_or(10) as u64, o.phi.unwrap_or(20) as u64);
+    product("theta x phi (the number of bins)", t, p)
+}
+
+/// Check a run's options against the bounds and its memory estimate against
+/// [`MEMORY_LIMIT`]. `check` is a single test's canonical name.
+pub fn validate(check: &str, o: &Options) -> Result<()> {
+    at_most("trials", o.trials, MAX_TRIALS)?;
+    at_most("pdfSamples", o.pdf_samples, MAX_PDF_SAMPLES)?;
+    at_most("maxError", o.max_error, MAX_ERRORS)?;
+    if check == "reflectance" {
+        at_most("theta (out directions)", o.theta, MAX_DIRECTIONS)?;
+    }
+    let samples = o.samples.unwrap_or(100_000) as u64;
+    let repeats = match check {
+        "reflectance" => o.theta.unwrap_or(1) as u64,
+        "pdfInt" | "sample" => o.trials.unwrap_or(10) as u64,
+        _ => 1,
+    };
+    // A suspect trial is run twice: count the worst case.
+    let total = product("samples x trials", samples, 2 * repeats)?;
+    total_at_most("the number of samples in all", total, MAX_TOTAL_SAMPLES)?;
+    if check == "sample" {
+        let nb = bins(o)?;
+        let per_bin = o
+            .pdf_samples
+            .unwrap_or_else(|| default_pdf_samples(nb.min(usize::MAX as u64) as usize));
+        let evals = product("pdf evaluations", nb, per_bin as u64)
+            .and_then(|e| product("pdf evaluations", e, repeats))?;
+        total_at_most(
+            "the number of pdf evaluations of the initial grids",
+            evals,
+            MAX_TOTAL_PDF_EVALS,
+        )?;
+    }
+    let need = memory_needed(check, o)?;
+    if need > MEMORY_LIMIT {
+        return Err(usage(format!(
+            "check {check} with these options needs about {} of memory, more than the limit of {}{}",
+            gib(need),
+            gib(MEMORY_LIMIT),
+            if check == "sample" {
+                " (memory grows with theta x phi and pdfSamples)"
+            } else {
+                ""
+            }
+        )));
+    }
+    Ok(())
+}
+
+fn gib(bytes: u64) -> String {
+    format!("{:.2} GiB", bytes as f64 / (1u64 << 30) as f64)
+}
+
+/// The peak memory a run needs, estimated from its options (bytes).
+pub fn memory_needed(check: &str, o: &Options) -> Result<u64> {
+    let threads = rayon::current_num_threads().max(1) as u64;
+    // Units being computed, and the results of the units of a block waiting to be merged.
+    let units = threads * UNIT as u64 * SAMPLE_BYTES + 4 * threads * UNIT as u64 * 4;
+    let calls = threads * CALL_POINTS as u64 * POINT_BYTES;
+    Ok(match check {
+        "sample" => units + calls + sample_memory(o)?,
+        "pdfInt" => {
+            let integrals = 200 * o.trials.unwrap_or(10) as u64;
+            units + calls + cubature_memory(integrals, 8, 100_000)
+        }
+        "reflectance" => {
+            let integrals = 128 * o.theta.unwrap_or(1) as u64;
+            units + calls + cubature_memory(integrals, 3, 60_000)
+        }
+        "pdf" => units + 4 * threads * o.max_error.unwrap_or(10) as u64 * 200,
+        _ => units,
+    })
+}
+
+/// The chi-square test's cells of one pass of trials and its cubature.
+fn sample_memory(o: &Options) -> Result<u64> {
+    let nb = bins(o)?;
+    let trials = o.trials.unwrap_or(10) as u64;
+    let pass = (CELLS_PER_PASS as u64 / nb.max(1)).clamp(1, trials.max(1));
+    let cells = product("the chi-square cells", nb, pass)?;
+    let per_bin = o
+        .pdf_samples
+        .unwrap_or_else(|| default_pdf_samples(nb.min(usize::MAX as u64) as usize));
+    let grid = grid_for(per_bin) as u64;
+    let budget = (grid * grid * POINTS as u64 * 16).max(100_000 * 200 / nb.max(1));
+    // Cells, the observed and expected counts of the plotted trial, the cubature.
+    Ok(cells * CELL_BYTES + nb * 16 + cubature_memory(cells, grid, budget))
+}
+
+/// Worst-case regions of `integrals` integrals (each from a `grid` x `grid` start, with an
+/// evaluation budget), at most [`REGION_BUDGET`] at a time, plus their results.
+fn cubature_memory(integrals: u64, grid: u64, budget: u64) -> u64 {
+    let worst = grid
+        .saturating_mul(grid)
+        .saturating_add(budget / (2 * POINTS as u64));
+    let regions = integrals
+        .saturating_mul(worst)
+        .min(REGION_BUDGET as u64)
+        .max(worst);
+    regions.saturating_mul(REGION_BYTES) + integrals.saturating_mul(96)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts(f: impl FnOnce(&mut Options)) -> Options {
+        let mut o = Options::default();
+        f(&mut o);
+        o
+    }
+
+    #[test]
+    fn absurd_counts_are_refused_with_a_reason() {
+        let huge = opts(|o| o.samples = Some(usize::MAX));
+        for check in super::super::CHECKS {
+            let e = validate(check, &huge).unwrap_err().to_string();
+            assert!(e.contains("samples"), "{check}: {e}");
+        }
+        let wrap = opts(|o| {
+            o.theta = Some(1 << 32);
+            o.phi = Some(1 << 32);
+        });
+        let e = validate("sample", &wrap).unwrap_err().to_string();
+        assert!(e.contains("overflows"), "{e}");
+        let big = opts(|o| {
+            o.theta = Some(100_000);
+            o.phi = Some(100_000);
+        });
+        let e = validate("sample", &big).unwrap_err().to_string();
+        assert!(e.contains("GiB") || e.contains("limit"), "{e}");
+        let e = validate("sample", &opts(|o| o.pdf_samples = Some(1_000_000_000)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("pdfSamples must be at most"), "{e}");
+        assert!(validate("pdfInt", &opts(|o| o.trials = Some(1 << 40))).is_err());
+    }
+
+    #[test]
+    fn legitimate_runs_are_accepted() {
+        for check in super::super::CHECKS {
+            validate(check, &Options::default()).unwrap();
+        }
+        let fine = opts(|o| {
+            o.theta = Some(1000);
+            o.phi = Some(1000);
+            o.samples = Some(10_000_000);
+            o.trials = Some(1);
+        });
+        validate("sample", &fine).unwrap();
+        assert!(memory_needed("sample", &fine).unwrap() < 1 << 30);
+    }
+}

@@ -1,0 +1,637 @@
+//! The `reflectance` check: the directional albedo a(o) = ∫ f(i, o) i.z di for out directions
+//! at θ = k·(π/2)/theta, φ = 0, estimated three ways: cosine-weighted hemisphere sampling
+//! (BBM's estimate), BSDF sampling, and a deterministic adaptive cubature over 8 x 16 bins of
+//! the hemisphere that BSDF samples guide to narrow peaks. What it judges: `docs/checks.md`.
+
+use super::common::{
+    declared_samples_eval, draws, evals, gd, gv, key, ordered, stream, tag, u2, uniforms,
+    unit_count, unit_range, Stage, MIN_MC_SAMPLES,
+};
+use super::quadrature::{integrate, Integral, Point, Tolerance};
+use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
+use super::{g6, CheckReport, Criterion, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, Component, Unit};
+use crate::math::{spherical, warp, DVec3};
+use crate::spectrum::Spectrum;
+use serde_json::json;
+use std::f64::consts::PI;
+
+const Q_THETA: usize = 8;
+const Q_PHI: usize = 16;
+const Q_BINS: usize = Q_THETA * Q_PHI;
+
+/// Bin of the upper hemisphere for the albedo cubature (θ by comparing z with the bins'
+/// cosines, φ by the sector of (x, y): no inverse trigonometry per sample).
+fn q_bin(d: DVec3) -> Option<usize> {
+    if !(d.z >= 0.0 && d.is_finite()) {
+        return None;
+    }
+    // cos(t·π/16) for t = 1..8: z above the t-th is in a bin below t.
+    const COS: [f64; Q_THETA] = [
+        0.980_785_280_403_230_4,
+        0.923_879_532_511_286_7,
+        0.831_469_612_302_545_2,
+        0.707_106_781_186_547_6,
+        0.555_570_233_019_602_2,
+        0.382_683_432_365_089_8,
+        0.195_090_322_016_128_3,
+        0.0,
+    ];
+    let z = d.z / d.length();
+    let t = COS.iter().position(|&c| z > c).unwrap_or(Q_THETA - 1);
+    Some(t * Q_PHI + phi_sector(d.x, d.y))
+}
+
+/// The 22.5° sector of the azimuth of (x, y), 0..16 counter-clockwise from +x (0 at the pole).
+fn phi_sector(x: f64, y: f64) -> usize {
+    const TAN_22_5: f64 = 0.414_213_562_373_095_03;
+    // Rotate the quadrant [q·90°, (q + 1)·90°) onto [0°, 90°), then split it in four.
+    let (q, a, b) = if x > 0.0 && y >= 0.0 {
+        (0, x, y)
+    } else if x <= 0.0 && y > 0.0 {
+        (1, y, -x)
+    } else if x < 0.0 && y <= 0.0 {
+        (2, -x, -y)
+    } else if y < 0.0 {
+        (3, -y, x)
+    } else {
+        return 0;
+    };
+    let s = if b < a * TAN_22_5 {
+        0
+    } else if b < a {
+        1
+    } else if a > b * TAN_22_5 {
+        2
+    } else {
+        3
+    };
+    q * 4 + s
+}
+
+/// The Monte Carlo estimates of one out direction.
+#[derive(Clone, Debug)]
+struct Estimates {
+    cos: MeanVar3,
+    imp: MeanVar3,
+    /// Per cubature bin: the BSDF-sampled contribution (summed over RGB) and the sample count.
+    bins: Vec<(f64, u32)>,
+}
+
+impl Default for Estimates {
+    fn default() -> Self {
+        Estimates {
+            cos: MeanVar3::default(),
+            imp: MeanVar3::default(),
+            bins: vec![(0.0, 0); Q_BINS],
+        }
+    }
+}
+
+/// The cosine-weighted estimate of one unit: the mean of π·f(i, o) for cosine-sampled i (a
+/// direction on the horizon has pdf 0 and adds 0).
+fn cosine_unit(
+    b: &dyn Bsdf,
+    out: DVec3,
+    rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    n: usize,
+) -> MeanVar3 {
+    let wi: Vec<DVec3> = (0..n).map(|_| warp::cosine_hemisphere(u2(rng))).collect();
+    let f = evals(b, &wi, &vec![out; n], Unit::Radiance);
+    let mut acc = ShiftedSums3::default();
+    for (v, w) in f.iter().zip(&wi) {
+        acc.push(if w.z > 0.0 { (*v * PI).0 } else { [0.0; 3] });
+    }
+    acc.mean_var()
+}
+
+/// The BSDF-sampled estimate of one unit: the mean of f(i, o)·i.z/pdf for i from sample(o)
+/// (no sample or pdf 0 adds 0), and each sample's contribution per cubature bin.
+fn bsdf_unit(b: &dyn Bsdf, out: DVec3, us: &[[f64; 2]]) -> (MeanVar3, Vec<(f64, u32)>) {
+    let n = us.len();
+    let wo = vec![out; n];
+    let drawn = draws(b, &wo, us, Unit::Radiance);
+    let wi: Vec<DVec3> = drawn
+        .iter()
+        .map(|s| s.map_or(DVec3::Z, |s| s.direction))
+        .collect();
+    let f = evals(b, &wi, &wo, Unit::Radiance);
+    let mut acc = ShiftedSums3::default();
+    let mut bins = vec![(0.0, 0u32); Q_BINS];
+    for (s, v) in drawn.iter().zip(&f) {
+        let x = match s {
+            Some(s) if s.pdf > 0.0 => {
+                let x = *v * (s.direction.z / s.pdf);
+                if let Some(k) = q_bin(s.direction) {
+                    bins[k].0 += x.sum();
+                    bins[k].1 += 1;
+                }
+                x
+            }
+            _ => Spectrum::ZERO,
+        };
+        acc.push(x.0);
+    }
+    (acc.mean_var(), bins)
+}
+
+/// Both estimates for every (index, out direction), with the streams of `tags` (cosine,
+/// BSDF): the units of every direction and estimator in parallel.
+fn estimates(
+    b: &dyn Bsdf,
+    dirs: &[(usize, DVec3)],
+    samples: usize,
+    seed: u64,
+    tags: [u64; 2],
+) -> Vec<Estimates> {
+    let per = unit_count(samples);
+    let mut out = vec![Estimates::default(); dirs.len()];
+    let job = |k: usize| {
+        let (d, kind, u) = (k / (2 * per), (k / per) % 2, k % per);
+        let (index, wo) = dirs[d];
+        let mut rng = stream(seed, tags[kind], key(index, u));
+        let n = unit_range(samples, u).len();
+        if kind == 0 {
+            (cosine_unit(b, wo, &mut rng, n), vec![])
+        } else {
+            bsdf_unit(b, wo, &uniforms(&mut rng, n))
+        }
+    };
+    ordered(dirs.len() * 2 * per, job, |k, (acc, bins)| {
+        let e = &mut out[k / (2 * per)];
+        if (k / per) % 2 == 0 {
+            e.cos.merge(&acc);
+        } else {
+            e.imp.merge(&acc);
+            for (x, y) in e.bins.iter_mut().zip(&bins) {
+                x.0 += y.0;
+                x.1 += y.1;
+            }
+        }
+        true
+    });
+    out
+}
+
+/// The θ and φ range of cubature bin `k`.
+fn q_bounds(k: usize) -> ([f64; 2], [f64; 2]) {
+    let (t, p) = ((k / Q_PHI) as f64, (k % Q_PHI) as f64);
+    let (dt, dp) = (0.5 * PI / Q_THETA as f64, 2.0 * PI / Q_PHI as f64);
+    ([t * dt, (t + 1.0) * dt], [p * dp, (p + 1.0) * dp])
+}
+
+/// ∫ f(i, out) i.z di per channel over the listed (direction, bin) pairs, from a
+/// `grid` x `grid` start: one `eval_batch` per batch of points.
+fn bin_albedos(
+    b: &dyn Bsdf,
+    dirs: &[DVec3],
+    list: &[(usize, usize)],
+    grid: usize,
+) -> Vec<super::quadrature::Estimate<3>> {
+    let tol = Tolerance {
+        grid,
+        abs: 1e-8,
+        rel: 1e-7,
+        max_evals: 60_000,
+    };
+    let integrals: Vec<Integral> = list
+        .iter()
+        .map(|&(_, k)| {
+            let (x, y) = q_bounds(k);
+            Integral { x, y, tol }
+        })
+        .collect();
+    let f = |pts: &[Point], out: &mut [[f64; 3]]| {
+        let wi: Vec<DVec3> = pts
+            .iter()
+            .map(|p| spherical::from_angles(p.y, p.x))
+            .collect();
+        let wo: Vec<DVec3> = pts.iter().map(|p| dirs[list[p.integral].0]).collect();
+        let v = evals(b, &wi, &wo, Unit::Radiance);
+        for (((o, p), v), w) in out.iter_mut().zip(pts).zip(v).zip(&wi) {
+            *o = (v * (w.z * p.x.sin())).0;
+        }
+    };
+    integrate(&integrals, &f)
+}
+
+/// Deterministic directional albedos (value, error estimate per channel) for every direction:
+/// adaptive cubature over 8 x 16 bins; a bin where the BSDF-sampled estimate is far above the
+/// cubature is integrated again on finer grids (a peak narrower than the first grid).
+fn albedo_cubature(b: &dyn Bsdf, dirs: &[DVec3], est: &[Estimates]) -> Vec<([f64; 3], [f64; 3])> {
+    let all: Vec<(usize, usize)> = (0..dirs.len() * Q_BINS)
+        .map(|k| (k / Q_BINS, k % Q_BINS))
+        .collect();
+    let mut q = bin_albedos(b, dirs, &all, 3);
+    let mut grid = 3;
+    for _ in 0..2 {
+        grid *= 4;
+        let redo: Vec<(usize, usize)> = all
+            .iter()
+            .copied()
+            .filter(|&(d, k)| {
+                let v: f64 = q[d * Q_BINS + k].value.iter().sum();
+                let (is, count) = est[d].bins[k];
+                let n = est[d].imp.0[0].n.max(1.0);
+                count >= 5 && (is / n > 2.0 * v + 1e-12 || v.is_nan())
+            })
+            .collect();
+        if redo.is_empty() {
+            break;
+        }
+        for (&(d, k), e) in redo.iter().zip(bin_albedos(b, dirs, &redo, grid)) {
+            q[d * Q_BINS + k] = e;
+        }
+    }
+    q.chunks(Q_BINS)
+        .map(|bins| {
+            let mut v = [0.0; 3];
+            let mut e = [0.0; 3];
+            for x in bins {
+                for ch in 0..3 {
+                    v[ch] += x.value[ch];
+                    e[ch] += x.error[ch];
+                }
+            }
+            (v, e)
+        })
+        .collect()
+}
+
+/// The first-stage tests of one direction's estimates (energy by cosine sampling, agreement
+/// of the estimators), per channel.
+struct Tests {
+    z_one: f64,
+    z_two: f64,
+}
+
+impl Tests {
+    fn energy_mc(&self, e: &Estimates, ch: usize) -> bool {
+        let (cm, cs) = (e.cos.mean()[ch], e.cos.std_error()[ch]);
+        cm - 1.0 > self.z_one * cs + 1e-12
+    }
+    fn disagree(&self, e: &Estimates, q: &([f64; 3], [f64; 3]), ch: usize) -> bool {
+        let (cm, cs) = (e.cos.mean()[ch], e.cos.std_error()[ch]);
+        let (im, is) = (e.imp.mean()[ch], e.imp.std_error()[ch]);
+        let (qm, qe) = (q.0[ch], q.1[ch]);
+        let se = (cs * cs + is * is).sqrt();
+        let slack = 1e-9 * cm.abs().max(im.abs());
+        // The BSDF-sampled estimate must agree with the cosine-sampled one, or (where cosine
+        // sampling misses a narrow peak) with the deterministic cubature.
+        let slack_q = 3.0 * qe + 1e-9 * qm.abs().max(im.abs());
+        (cm - im).abs() > self.z_two * se + slack && (qm - im).abs() > self.z_two * is + slack_q
+    }
+    /// (energy suspect, agreement suspect) of a direction.
+    fn suspect(&self, e: &Estimates, q: &([f64; 3], [f64; 3])) -> (bool, bool) {
+        let finite = |ch: usize| e.cos.mean()[ch].is_finite() && e.imp.mean()[ch].is_finite();
+        let chans = (0..3).filter(|&c| finite(c));
+        let (mut energy, mut agree) = (false, false);
+        for ch in chans {
+            energy |= self.energy_mc(e, ch);
+            agree |= self.disagree(e, q, ch);
+        }
+        (energy, agree)
+    }
+}
+
+/// reflectance: albedo ≤ 1 and agreement of the estimators, with the two-stage rule for the
+/// Monte Carlo comparisons.
+pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
+    let samples = o.samples.unwrap_or(100_000);
+    let ntheta = o.theta.unwrap_or(1);
+    let m = 3 * ntheta;
+    let tests = Tests {
+        z_one: normal_quantile(1.0 - sidak(o.significance, m)),
+        z_two: normal_quantile(1.0 - 0.5 * sidak(o.significance, m)),
+    };
+    let dirs: Vec<(usize, DVec3)> = (0..ntheta)
+        .map(|t| {
+            (
+                t,
+                spherical::from_angles(0.0, t as f64 * 0.5 * PI / ntheta as f64),
+            )
+        })
+        .collect();
+    let wo: Vec<DVec3> = dirs.iter().map(|d| d.1).collect();
+    let tags = [tag::REFLECTANCE_COS, tag::REFLECTANCE_IMP];
+    let est = estimates(b, &dirs, samples, o.seed, tags);
+    let mut refl = vec![Spectrum::ZERO; ntheta];
+    b.reflectance_batch(&wo, Component::ALL, Unit::Radiance, &mut refl);
+    let cub = albedo_cubature(b, &wo, &est);
+    // Suspect directions are measured again on fresh samples.
+    let flags: Vec<(bool, bool)> = est
+        .iter()
+        .zip(&cub)
+        .map(|(e, q)| tests.suspect(e, q))
+        .collect();
+    let suspect: Vec<(usize, DVec3)> = dirs
+        .iter()
+        .copied()
+        .filter(|&(t, _)| flags[t].0 || flags[t].1)
+        .collect();
+    let again = estimates(b, &suspect, samples, o.seed, tags.map(|t| t | tag::CONFIRM));
+    let mut tally = Tally::new(o.importance_sampling, samples);
+    for (t, &(_, out)) in dirs.iter().enumerate() {
+        let confirm = suspect.iter().position(|s| s.0 == t).map(|i| &again[i]);
+        let redo = confirm.map(|c| tests.suspect(c, &cub[t]));
+        let stages = (
+            Stage::of(flags[t].0, || redo.is_some_and(|r| r.0)),
+            Stage::of(flags[t].1, || redo.is_some_and(|r| r.1)),
+        );
+        tally.add(out, &est[t], confirm, &cub[t], refl[t], stages);
+    }
+    let samples_eval = declared_samples_eval(b);
+    CheckReport {
+        check: "reflectance",
+        bsdf: to_bsdf_string(b),
+        summary: format!(
+            "albedo {:.4}, estimators {:.1}σ apart",
+            tally.max_albedo, tally.worst_agree.0
+        ),
+        criteria: tally.criteria(&tests, m, samples_eval),
+        lines: std::iter::once(format!(
+            "Reflectance test with {ntheta} directions and {samples} samples."
+        ))
+        .chain(tally.lines.drain(..))
+        .collect(),
+        figures: json!({ "samples": samples, "directions": tally.dirs }),
+    }
+}
+
+/// The figures and verdicts over the directions.
+struct Tally {
+    importance_sampling: bool,
+    samples: usize,
+    lines: Vec<String>,
+    dirs: Vec<serde_json::Value>,
+    finite: bool,
+    energy: Stage,
+    energy_cubature: bool,
+    agree: Stage,
+    /// (excess/se, albedo, se, θ) of the cosine-sampled estimate closest to exceeding 1.
+    worst_energy: (f64, f64, f64, f64),
+    /// (z, cosine, BSDF-sampled, their standard errors, θ) of the largest disagreement.
+    worst_agree: (f64, f64, f64, f64, f64, f64),
+    worst_gap: (f64, f64),
+    max_albedo: f64,
+    max_q: f64,
+}
+
+fn worse_stage(a: Stage, b: Stage) -> Stage {
+    let rank = |s: Stage| match s {
+        Stage::Pass => 0,
+        Stage::NotConfirmed => 1,
+        Stage::Confirmed => 2,
+    };
+    if rank(b) > rank(a) {
+        b
+    } else {
+        a
+    }
+}
+
+impl Tally {
+    fn new(importance_sampling: bool, samples: usize) -> Tally {
+        Tally {
+            importance_sampling,
+            samples,
+            lines: vec![],
+            dirs: vec![],
+            finite: true,
+            energy: Stage::Pass,
+            energy_cubature: true,
+            agree: Stage::Pass,
+            worst_energy: (f64::NEG_INFINITY, 0.0, 0.0, 0.0),
+            worst_agree: (f64::NEG_INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0),
+            worst_gap: (0.0, 0.0),
+            max_albedo: f64::NEG_INFINITY,
+            max_q: f64::NEG_INFINITY,
+        }
+    }
+
+    fn add(
+        &mut self,
+        out: DVec3,
+        e: &Estimates,
+        confirm: Option<&Estimates>,
+        q: &([f64; 3], [f64; 3]),
+        refl: Spectrum,
+        (energy, agree): (Stage, Stage),
+    ) {
+        let theta = spherical::theta(out);
+        let (cm, cs, im, is) = (
+            e.cos.mean(),
+            e.cos.std_error(),
+            e.imp.mean(),
+            e.imp.std_error(),
+        );
+        let (qm, qe) = *q;
+        let shown = if self.importance_sampling { im } else { cm };
+        self.lines.push(format!(
+            " out = {} => Estimate: {} vs. {}",
+            gd(out),
+            gv(&shown),
+            gv(&refl.0)
+        ));
+        self.lines.push(format!(
+            "   cosine-weighted {} ± {}, BSDF-sampled {} ± {} (standard errors), cubature {} ± {}",
+            gv(&cm),
+            gv(&cs),
+            gv(&im),
+            gv(&is),
+            gv(&qm),
+            gv(&qe)
+        ));
+        if let Some(c) = confirm {
+            self.lines.push(format!(
+                "   suspect: re-run on fresh samples cosine-weighted {} ± {}, BSDF-sampled {} ± {} ({})",
+                gv(&c.cos.mean()),
+                gv(&c.cos.std_error()),
+                gv(&c.imp.mean()),
+                gv(&c.imp.std_error()),
+                if energy.fails() || agree.fails() { "confirmed" } else { "not confirmed" }
+            ));
+        }
+        self.energy = worse_stage(self.energy, energy);
+        self.agree = worse_stage(self.agree, agree);
+        for ch in 0..3 {
+            self.channel(ch, theta, e, q, refl);
+        }
+        self.dirs.push(json!({
+            "out": [out.x, out.y, out.z],
+            "cosine": cm, "cosine_se": cs, "cubature": qm, "cubature_error": qe,
+            "importance": im, "importance_se": is,
+            "confirm": confirm.map(|c| json!({
+                "cosine": c.cos.mean(), "cosine_se": c.cos.std_error(),
+                "importance": c.imp.mean(), "importance_se": c.imp.std_error(),
+            })),
+            "reflectance": refl.0,
+        }));
+    }
+
+    fn channel(
+        &mut self,
+        ch: usize,
+        theta: f64,
+        e: &Estimates,
+        q: &([f64; 3], [f64; 3]),
+        refl: Spectrum,
+    ) {
+        let (cm, cs) = (e.cos.mean()[ch], e.cos.std_error()[ch]);
+        let (im, is) = (e.imp.mean()[ch], e.imp.std_error()[ch]);
+        let (qm, qe) = (q.0[ch], q.1[ch]);
+        if !(cm.is_finite() && im.is_finite()) {
+            self.finite = false;
+            return;
+        }
+        if qm - 1.0 > 3.0 * qe + 1e-9 {
+            self.energy_cubature = false;
+        }
+        self.max_albedo = self.max_albedo.max(cm).max(qm);
+        self.max_q = self.max_q.max(qm);
+        let excess = cm - 1.0;
+        let zs = if cs > 0.0 {
+            excess / cs
+        } else if excess > 1e-12 {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        };
+        if zs > self.worst_energy.0 || self.worst_energy.0 == f64::NEG_INFINITY {
+            self.worst_energy = (zs, cm, cs, theta);
+        }
+        let se = (cs * cs + is * is).sqrt();
+        let d = (cm - im).abs();
+        let za = if se > 0.0 {
+            d / se
+        } else if d > 1e-9 * cm.abs().max(im.abs()) {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        if za > self.worst_agree.0 {
+            self.worst_agree = (za, cm, im, cs, is, theta);
+        }
+        let gap = (cm - refl.0[ch]).abs();
+        if gap > self.worst_gap.0 {
+            self.worst_gap = (gap, gap / cm.abs().max(1e-300));
+        }
+    }
+
+    fn criteria(&self, tests: &Tests, m: usize, samples_eval: bool) -> Vec<Criterion> {
+        let mut criteria = vec![];
+        if !self.finite {
+            criteria.push(Criterion::new(
+                "finite",
+                false,
+                "estimates are finite",
+                "NaN or infinite estimate",
+                None,
+            ));
+        }
+        criteria.push(self.energy_criterion(tests.z_one, m));
+        criteria.push(self.agreement_criterion(tests.z_two, m, samples_eval));
+        criteria.push(Criterion::info(
+            "reflectance()",
+            "gap between the estimate and the model's reflectance() approximation (not judged)",
+            format!(
+                "max |gap| {} ({}%)",
+                g6(self.worst_gap.0),
+                g6(100.0 * self.worst_gap.1)
+            ),
+        ));
+        criteria
+    }
+
+    fn confirmation(stage: Stage) -> &'static str {
+        match stage {
+            Stage::Pass => "",
+            Stage::NotConfirmed => "; above the limit once, not confirmed on fresh samples",
+            Stage::Confirmed => "; confirmed on fresh samples",
+        }
+    }
+
+    fn energy_criterion(&self, z_one: f64, m: usize) -> Criterion {
+        let rule = format!(
+            "albedo <= 1: cosine-sampled within {z_one:.2} standard errors (one-sided, Šidák over {m}; a direction above is measured again on fresh samples and fails only if above again), cubature within 3 error estimates"
+        );
+        let (_, albedo, se, theta) = self.worst_energy;
+        let measured = format!(
+            "max albedo {} ± {} (cosine-sampled) at θ = {}°, {} (cubature){}",
+            g6(albedo),
+            g6(se),
+            g6(theta.to_degrees()),
+            g6(self.max_q),
+            Self::confirmation(self.energy)
+        );
+        if !self.energy_cubature {
+            return Criterion::new("energy", false, rule, measured, Some(self.max_albedo));
+        }
+        if self.samples < MIN_MC_SAMPLES {
+            return Criterion::inconclusive(
+                "energy",
+                format!("{rule}; the Monte Carlo part needs at least {MIN_MC_SAMPLES} samples"),
+                measured,
+            );
+        }
+        Criterion::new(
+            "energy",
+            !self.energy.fails(),
+            rule,
+            measured,
+            Some(self.max_albedo),
+        )
+    }
+
+    fn agreement_criterion(&self, z_two: f64, m: usize, samples_eval: bool) -> Criterion {
+        let rule = format!(
+            "|cosine − BSDF-sampled| <= {z_two:.2} combined standard errors (Šidák over {m}), or BSDF-sampled within {z_two:.2} standard errors of the cubature; a direction outside both is measured again on fresh samples and fails only if outside again"
+        );
+        let w = self.worst_agree;
+        let measured = format!(
+            "worst {} vs {} (± {}, ± {}), {} σ at θ = {}°{}",
+            g6(w.1),
+            g6(w.2),
+            g6(w.3),
+            g6(w.4),
+            g6(w.0),
+            g6(w.5.to_degrees()),
+            Self::confirmation(self.agree)
+        );
+        if !samples_eval {
+            return Criterion::info(
+                "agreement",
+                format!(
+                    "{rule} (not judged: placeholder sampling, importance_samples_eval = false)"
+                ),
+                measured,
+            );
+        }
+        if self.samples < MIN_MC_SAMPLES {
+            return Criterion::inconclusive(
+                "agreement",
+                format!("{rule}; needs at least {MIN_MC_SAMPLES} samples"),
+                measured,
+            );
+        }
+        Criterion::new("agreement", !self.agree.fails(), rule, measured, Some(w.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_agree_with_the_angles() {
+        let mut rng = stream(3, 4, 5);
+        for _ in 0..20_000 {
+            let d = warp::uniform_hemisphere(u2(&mut rng));
+            let t = ((spherical::theta(d) / (0.5 * PI) * Q_THETA as f64) as usize).min(Q_THETA - 1);
+            let p = ((spherical::phi(d) / (2.0 * PI) * Q_PHI as f64) as usize).min(Q_PHI - 1);
+            assert_eq!(q_bin(d), Some(t * Q_PHI + p), "{d:?}");
+        }
+        assert_eq!(q_bin(DVec3::new(0.0, 0.0, -1.0)), None);
+        assert_eq!(q_bin(DVec3::Z), Some(0));
+    }
+}
