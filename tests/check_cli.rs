@@ -135,3 +135,203 @@ fn all_writes_markdown_and_json_reports() {
         }
     }
 }
+
+#[path = "cli_support/mod.rs"]
+mod cli_support;
+use cli_support::{run_in, stderr, stdout, tempdir};
+
+/// Run `bbm ARGS` in a fresh directory: (exit code, stdout, stderr, seconds).
+fn bbm_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String, f64) {
+    let t = std::time::Instant::now();
+    let o = run_in(dir, args);
+    let secs = t.elapsed().as_secs_f64();
+    (o.status.code().unwrap_or(-1), stdout(&o), stderr(&o), secs)
+}
+
+#[test]
+fn absurd_counts_are_refused_before_any_work() {
+    let dir = tempdir();
+    let max = u64::MAX.to_string();
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "check",
+                "sample",
+                "GGX()",
+                "--theta",
+                "4294967296",
+                "--phi",
+                "4294967296",
+            ],
+            "overflows",
+        ),
+        (
+            vec!["check", "sample", "GGX()", "--pdf-samples", "1000000000"],
+            "pdfSamples must be at most",
+        ),
+        (
+            vec![
+                "check", "sample", "GGX()", "--theta", "100000", "--phi", "100000",
+            ],
+            "GiB of memory",
+        ),
+        (
+            vec!["check", "pdfInt", "GGX()", "--trials", "1000000"],
+            "trials must be at most",
+        ),
+    ];
+    for check in [
+        "reflectance",
+        "reciprocity",
+        "adjoint",
+        "pdf",
+        "pdfInt",
+        "sample",
+    ] {
+        cases.push((
+            vec!["check", check, "GGX()", "--samples", &max],
+            "samples must be at most",
+        ));
+    }
+    for (args, want) in cases {
+        let (code, _, err, secs) = bbm_in(dir.path(), &args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(secs < 5.0, "{args:?} took {secs} s");
+    }
+}
+
+#[test]
+fn catalogue_options_are_validated_before_any_work() {
+    let dir = tempdir();
+    for (args, want) in [
+        (
+            vec!["check", "all", "--all-models", "--report", "r.txt"],
+            "unknown report format",
+        ),
+        (
+            vec!["check", "all", "GGX()", "--merl", "x.binary"],
+            "--merl applies to",
+        ),
+        (
+            vec![
+                "check",
+                "all",
+                "--all-models",
+                "--merl",
+                "/nonexistent/x.binary",
+            ],
+            "/nonexistent/x.binary",
+        ),
+        (
+            vec![
+                "check",
+                "all",
+                "--all-models",
+                "--report",
+                "no/such/dir/r.md",
+            ],
+            "does not exist",
+        ),
+    ] {
+        let (code, _, err, secs) = bbm_in(dir.path(), &args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(secs < 5.0, "{args:?} took {secs} s");
+    }
+}
+
+#[test]
+fn a_report_onto_a_directory_leaves_nothing_behind() {
+    let dir = tempdir();
+    std::fs::create_dir(dir.path().join("r.md")).unwrap();
+    let (code, _, err, _) = bbm_in(
+        dir.path(),
+        &[
+            "check",
+            "all",
+            "Lambertian()",
+            "--samples",
+            "2000",
+            "--trials",
+            "1",
+            "--report",
+            "r.md",
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is a directory"), "{err}");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("r.md")], "{names:?}");
+}
+
+#[test]
+fn too_few_samples_are_inconclusive_with_exit_code_3() {
+    let dir = tempdir();
+    for args in [
+        vec!["check", "reflectance", "GGX()", "--samples", "1"],
+        vec![
+            "check",
+            "sample",
+            "GGX()",
+            "--samples",
+            "1",
+            "--trials",
+            "2",
+        ],
+        vec![
+            "check",
+            "pdfInt",
+            "Lambertian()",
+            "--samples",
+            "10",
+            "--trials",
+            "2",
+        ],
+    ] {
+        let (code, out, err, _) = bbm_in(dir.path(), &args);
+        assert_eq!(code, 3, "{args:?}\n{out}{err}");
+        assert!(out.contains("INCONCLUSIVE"), "{out}");
+        assert!(!out.contains("FAIL"), "{out}");
+    }
+    // A deterministic criterion still decides: an albedo of 3 fails on the cubature alone.
+    let (code, out, _, _) = bbm_in(
+        dir.path(),
+        &[
+            "check",
+            "reflectance",
+            "Lambertian(albedo = 3)",
+            "--samples",
+            "1",
+        ],
+    );
+    assert_eq!(code, 1, "{out}");
+}
+
+/// 10^6 bins and 10^7 samples: memory stays bounded (histograms are merged as units finish).
+#[test]
+fn a_fine_histogram_with_many_samples_runs() {
+    let dir = tempdir();
+    let (code, out, err, secs) = bbm_in(
+        dir.path(),
+        &[
+            "check",
+            "sample",
+            "GGX()",
+            "--theta",
+            "1000",
+            "--phi",
+            "1000",
+            "--samples",
+            "10000000",
+            "--trials",
+            "1",
+        ],
+    );
+    println!("{out}{err}({secs:.1} s)");
+    assert!(code == 0 || code == 1, "{err}");
+    assert!(out.contains("(1000 x 1000) bins"), "{out}");
+}

@@ -1,71 +1,17 @@
 //! Special functions that the models and checks need.
 
-/// Complementary error function, |relative error| < 1.2e-7 (Numerical Recipes' erfcc with
-/// a Chebyshev fit), refined below to near double precision by a continued fraction or series.
+/// Complementary error function: fdlibm's rational approximations (the `libm` crate, a port
+/// of musl's), whose documented error is below 1 ulp over the whole range. It is in the inner
+/// loops of the Beckmann and He samplers and pdfs.
+#[inline]
 pub fn erfc(x: f64) -> f64 {
-    if x < 0.0 {
-        return 2.0 - erfc(-x);
-    }
-    if x < 2.0 {
-        1.0 - erf_series(x)
-    } else {
-        erfc_cf(x)
-    }
+    libm::erfc(x)
 }
 
-/// Error function.
+/// Error function (fdlibm's, as [`erfc`]).
+#[inline]
 pub fn erf(x: f64) -> f64 {
-    if x.abs() < 2.0 {
-        erf_series(x)
-    } else {
-        1.0 - erfc(x)
-    }
-}
-
-fn erf_series(x: f64) -> f64 {
-    // erf(x) = 2/√π Σ (−1)^n x^(2n+1) / (n! (2n+1))
-    let x2 = x * x;
-    let mut term = x;
-    let mut sum = x;
-    let mut n = 0.0;
-    loop {
-        n += 1.0;
-        term *= -x2 / n;
-        let add = term / (2.0 * n + 1.0);
-        sum += add;
-        if add.abs() < 1e-17 * sum.abs() || n > 200.0 {
-            break;
-        }
-    }
-    sum * std::f64::consts::FRAC_2_SQRT_PI
-}
-
-fn erfc_cf(x: f64) -> f64 {
-    // Lentz's continued fraction for erfc, x ≥ 2.
-    let tiny = 1e-300;
-    let x2 = x * x;
-    // erfc(x) = exp(-x²)/√π · 1/(x + 1/2/(x + 1/(x + 3/2/(x + ...))))
-    let mut f = x;
-    let mut c = x;
-    let mut d = 0.0;
-    for n in 1..300 {
-        let an = n as f64 * 0.5;
-        d = x + an * d;
-        if d.abs() < tiny {
-            d = tiny;
-        }
-        c = x + an / c;
-        if c.abs() < tiny {
-            c = tiny;
-        }
-        d = 1.0 / d;
-        let delta = c * d;
-        f *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    (-x2).exp() / (f * std::f64::consts::PI.sqrt())
+    libm::erf(x)
 }
 
 /// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; ~1e-15 relative).

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use std::ops::Range;
 
 /// Samples per work unit.
-pub const UNIT: usize = 1 << 16;
+pub const UNIT: usize = 1 << 14;
 
 /// The number of units of `n` samples.
 pub(crate) fn unit_count(n: usize) -> usize {

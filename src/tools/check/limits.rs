@@ -51,10 +51,10 @@ fn product(what: &str, a: u64, b: u64) -> Result<u64> {
         .ok_or_else(|| usage(format!("{what} overflows ({a} x {b})")))
 }
 
-fn total_at_most(what: &str, v: u64, max: u64) -> Result<()> {
+fn total_at_most(what: &str, v: u64, max: u64, fewer: &str) -> Result<()> {
     if v > max {
         return Err(usage(format!(
-            "{what} is {v}, more than the limit {max}: use fewer samples, trials or directions"
+            "{what} is {v}, more than the limit {max}: use fewer {fewer}"
         )));
     }
     Ok(())
@@ -69,33 +69,12 @@ fn bins(o: &Options) -> Result<u64> {
 /// Check a run's options against the bounds and its memory estimate against
 /// [`MEMORY_LIMIT`]. `check` is a single test's canonical name.
 pub fn validate(check: &str, o: &Options) -> Result<()> {
+    at_most("samples", o.samples, MAX_TOTAL_SAMPLES as usize)?;
     at_most("trials", o.trials, MAX_TRIALS)?;
     at_most("pdfSamples", o.pdf_samples, MAX_PDF_SAMPLES)?;
     at_most("maxError", o.max_error, MAX_ERRORS)?;
     if check == "reflectance" {
         at_most("theta (out directions)", o.theta, MAX_DIRECTIONS)?;
-    }
-    let samples = o.samples.unwrap_or(100_000) as u64;
-    let repeats = match check {
-        "reflectance" => o.theta.unwrap_or(1) as u64,
-        "pdfInt" | "sample" => o.trials.unwrap_or(10) as u64,
-        _ => 1,
-    };
-    // A suspect trial is run twice: count the worst case.
-    let total = product("samples x trials", samples, 2 * repeats)?;
-    total_at_most("the number of samples in all", total, MAX_TOTAL_SAMPLES)?;
-    if check == "sample" {
-        let nb = bins(o)?;
-        let per_bin = o
-            .pdf_samples
-            .unwrap_or_else(|| default_pdf_samples(nb.min(usize::MAX as u64) as usize));
-        let evals = product("pdf evaluations", nb, per_bin as u64)
-            .and_then(|e| product("pdf evaluations", e, repeats))?;
-        total_at_most(
-            "the number of pdf evaluations of the initial grids",
-            evals,
-            MAX_TOTAL_PDF_EVALS,
-        )?;
     }
     let need = memory_needed(check, o)?;
     if need > MEMORY_LIMIT {
@@ -109,6 +88,34 @@ pub fn validate(check: &str, o: &Options) -> Result<()> {
                 ""
             }
         )));
+    }
+    let samples = o.samples.unwrap_or(100_000) as u64;
+    let repeats = match check {
+        "reflectance" => o.theta.unwrap_or(1) as u64,
+        "pdfInt" | "sample" => o.trials.unwrap_or(10) as u64,
+        _ => 1,
+    };
+    // A suspect trial is run twice: count the worst case.
+    let total = product("samples x trials", samples, 2 * repeats)?;
+    total_at_most(
+        "the number of samples in all",
+        total,
+        MAX_TOTAL_SAMPLES,
+        "samples, trials or directions",
+    )?;
+    if check == "sample" {
+        let nb = bins(o)?;
+        let per_bin = o
+            .pdf_samples
+            .unwrap_or_else(|| default_pdf_samples(nb.min(usize::MAX as u64) as usize));
+        let evals = product("pdf evaluations", nb, per_bin as u64)
+            .and_then(|e| product("pdf evaluations", e, repeats))?;
+        total_at_most(
+            "the number of pdf evaluations of the initial grids",
+            evals,
+            MAX_TOTAL_PDF_EVALS,
+            "bins (theta x phi), pdfSamples or trials",
+        )?;
     }
     Ok(())
 }

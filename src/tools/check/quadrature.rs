@@ -23,10 +23,13 @@ use std::collections::BinaryHeap;
 pub const POINTS: usize = 17;
 /// Integrand points per call. Calls run in parallel; a model that pays a fixed price per call
 /// pays it per this many points.
-pub const CALL_POINTS: usize = 1 << 18;
+pub const CALL_POINTS: usize = 1 << 17;
 /// Regions kept in memory at once in the worst case (every integral using its whole budget):
 /// integrals are refined together in groups that fit (about 60 to 90 bytes a region).
 pub const REGION_BUDGET: usize = 1 << 22;
+
+/// A round splits the regions whose error is at least this fraction of the largest one's.
+pub const SPLIT_RATIO: f64 = 0.5;
 
 /// Integration settings of one integral.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -255,10 +258,16 @@ impl<const C: usize> Active<C> {
     fn pop_round(&mut self, tol: &Tolerance) -> Vec<Region<C>> {
         let (value, mut left) = self.sums();
         let target = Self::tolerance(tol, &value);
-        let mut popped = vec![];
+        let mut popped: Vec<Region<C>> = vec![];
         while left.iter().zip(&target).any(|(e, t)| e > t)
             && self.evals + 2 * POINTS * (popped.len() + 1) <= tol.max_evals
         {
+            // Only regions close to the largest: a tight budget goes where the error is.
+            let floor = popped.first().map_or(0.0, |r| r.priority() * SPLIT_RATIO);
+            match self.heap.peek() {
+                Some(r) if r.priority() >= floor => {}
+                _ => break,
+            }
             let Some(r) = self.heap.pop() else { break };
             for (l, e) in left.iter_mut().zip(&r.error) {
                 *l -= e;

@@ -8,10 +8,11 @@ use super::common::{
     unit_count, unit_range, Stage, MIN_MC_SAMPLES,
 };
 use super::quadrature::{integrate, Integral, Point, Tolerance};
+use super::sample::direction;
 use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use super::{g6, CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, Unit};
-use crate::math::{spherical, warp, DVec3};
+use crate::math::{spherical, DVec3};
 use crate::spectrum::Spectrum;
 use serde_json::json;
 use std::f64::consts::PI;
@@ -88,19 +89,32 @@ impl Default for Estimates {
     }
 }
 
-/// The cosine-weighted estimate of one unit: the mean of π·f(i, o) for cosine-sampled i (a
-/// direction on the horizon has pdf 0 and adds 0).
+/// A cosine-weighted direction by Malley's method: a point uniform in the unit disk (by
+/// rejection from the square, no trigonometry) lifted to the hemisphere.
+#[inline]
+fn cosine_direction(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> DVec3 {
+    loop {
+        let [a, b] = u2(rng);
+        let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
+        let r2 = x * x + y * y;
+        if r2 < 1.0 {
+            return DVec3::new(x, y, (1.0 - r2).sqrt());
+        }
+    }
+}
+
+/// The cosine-weighted estimate of one unit: the mean of π·f(i, o) for cosine-distributed i.
 fn cosine_unit(
     b: &dyn Bsdf,
     out: DVec3,
     rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
     n: usize,
 ) -> MeanVar3 {
-    let wi: Vec<DVec3> = (0..n).map(|_| warp::cosine_hemisphere(u2(rng))).collect();
+    let wi: Vec<DVec3> = (0..n).map(|_| cosine_direction(rng)).collect();
     let f = evals(b, &wi, &vec![out; n], Unit::Radiance);
     let mut acc = ShiftedSums3::default();
-    for (v, w) in f.iter().zip(&wi) {
-        acc.push(if w.z > 0.0 { (*v * PI).0 } else { [0.0; 3] });
+    for v in &f {
+        acc.push((*v * PI).0);
     }
     acc.mean_var()
 }
@@ -135,31 +149,49 @@ fn bsdf_unit(b: &dyn Bsdf, out: DVec3, us: &[[f64; 2]]) -> (MeanVar3, Vec<(f64, 
     (acc.mean_var(), bins)
 }
 
-/// Both estimates for every (index, out direction), with the streams of `tags` (cosine,
-/// BSDF): the units of every direction and estimator in parallel.
+/// Samples of the BSDF-sampled estimate when BBM's printed estimate is the cosine-weighted
+/// one: all up to 100,000, then one in 16. Its standard error is usually far below the
+/// cosine-weighted one (it samples the lobe), so the agreement test loses little, and a
+/// sample of a costly sampler is not paid `samples` times.
+pub fn bsdf_samples(samples: usize, importance_sampling: bool) -> usize {
+    if importance_sampling {
+        samples
+    } else {
+        samples.min((samples / 16).max(100_000))
+    }
+}
+
+/// Both estimates for every (index, out direction), from `counts` samples (cosine, BSDF)
+/// with the streams of `tags`: the units of every direction and estimator in parallel.
 fn estimates(
     b: &dyn Bsdf,
     dirs: &[(usize, DVec3)],
-    samples: usize,
+    counts: [usize; 2],
     seed: u64,
     tags: [u64; 2],
 ) -> Vec<Estimates> {
-    let per = unit_count(samples);
+    // Jobs: (direction, estimator, unit).
+    let jobs: Vec<(usize, usize, usize)> = (0..dirs.len())
+        .flat_map(|d| {
+            (0..2).flat_map(move |kind| (0..unit_count(counts[kind])).map(move |u| (d, kind, u)))
+        })
+        .collect();
     let mut out = vec![Estimates::default(); dirs.len()];
     let job = |k: usize| {
-        let (d, kind, u) = (k / (2 * per), (k / per) % 2, k % per);
+        let (d, kind, u) = jobs[k];
         let (index, wo) = dirs[d];
         let mut rng = stream(seed, tags[kind], key(index, u));
-        let n = unit_range(samples, u).len();
+        let n = unit_range(counts[kind], u).len();
         if kind == 0 {
             (cosine_unit(b, wo, &mut rng, n), vec![])
         } else {
             bsdf_unit(b, wo, &uniforms(&mut rng, n))
         }
     };
-    ordered(dirs.len() * 2 * per, job, |k, (acc, bins)| {
-        let e = &mut out[k / (2 * per)];
-        if (k / per) % 2 == 0 {
+    ordered(jobs.len(), job, |k, (acc, bins)| {
+        let (d, kind, _) = jobs[k];
+        let e = &mut out[d];
+        if kind == 0 {
             e.cos.merge(&acc);
         } else {
             e.imp.merge(&acc);
@@ -202,14 +234,11 @@ fn bin_albedos(
         })
         .collect();
     let f = |pts: &[Point], out: &mut [[f64; 3]]| {
-        let wi: Vec<DVec3> = pts
-            .iter()
-            .map(|p| spherical::from_angles(p.y, p.x))
-            .collect();
+        let (wi, sin): (Vec<DVec3>, Vec<f64>) = pts.iter().map(direction).unzip();
         let wo: Vec<DVec3> = pts.iter().map(|p| dirs[list[p.integral].0]).collect();
         let v = evals(b, &wi, &wo, Unit::Radiance);
-        for (((o, p), v), w) in out.iter_mut().zip(pts).zip(v).zip(&wi) {
-            *o = (v * (w.z * p.x.sin())).0;
+        for (((o, v), w), s) in out.iter_mut().zip(v).zip(&wi).zip(sin) {
+            *o = (v * (w.z * s)).0;
         }
     };
     integrate(&integrals, &f)
@@ -314,7 +343,8 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         .collect();
     let wo: Vec<DVec3> = dirs.iter().map(|d| d.1).collect();
     let tags = [tag::REFLECTANCE_COS, tag::REFLECTANCE_IMP];
-    let est = estimates(b, &dirs, samples, o.seed, tags);
+    let counts = [samples, bsdf_samples(samples, o.importance_sampling)];
+    let est = estimates(b, &dirs, counts, o.seed, tags);
     let mut refl = vec![Spectrum::ZERO; ntheta];
     b.reflectance_batch(&wo, Component::ALL, Unit::Radiance, &mut refl);
     let cub = albedo_cubature(b, &wo, &est);
@@ -329,7 +359,7 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         .copied()
         .filter(|&(t, _)| flags[t].0 || flags[t].1)
         .collect();
-    let again = estimates(b, &suspect, samples, o.seed, tags.map(|t| t | tag::CONFIRM));
+    let again = estimates(b, &suspect, counts, o.seed, tags.map(|t| t | tag::CONFIRM));
     let mut tally = Tally::new(o.importance_sampling, samples);
     for (t, &(_, out)) in dirs.iter().enumerate() {
         let confirm = suspect.iter().position(|s| s.0 == t).map(|i| &again[i]);
@@ -350,11 +380,12 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         ),
         criteria: tally.criteria(&tests, m, samples_eval),
         lines: std::iter::once(format!(
-            "Reflectance test with {ntheta} directions and {samples} samples."
+            "Reflectance test with {ntheta} directions and {samples} samples ({} for the BSDF-sampled estimate).",
+            counts[1]
         ))
         .chain(tally.lines.drain(..))
         .collect(),
-        figures: json!({ "samples": samples, "directions": tally.dirs }),
+        figures: json!({ "samples": samples, "bsdf_samples": counts[1], "directions": tally.dirs }),
     }
 }
 
@@ -621,6 +652,7 @@ impl Tally {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::warp;
 
     #[test]
     fn bins_agree_with_the_angles() {
@@ -633,5 +665,23 @@ mod tests {
         }
         assert_eq!(q_bin(DVec3::new(0.0, 0.0, -1.0)), None);
         assert_eq!(q_bin(DVec3::Z), Some(0));
+    }
+
+    #[test]
+    fn cosine_directions_have_the_cosine_density() {
+        // E[z] = 2/3 and E[z²] = 1/2 under cos θ/π; the azimuth is uniform.
+        let mut rng = stream(1, 2, 3);
+        let n = 400_000;
+        let (mut z1, mut z2, mut x) = (0.0, 0.0, 0.0);
+        for _ in 0..n {
+            let d = cosine_direction(&mut rng);
+            assert!((d.length() - 1.0).abs() < 1e-12 && d.z > 0.0);
+            z1 += d.z;
+            z2 += d.z * d.z;
+            x += d.x;
+        }
+        let n = n as f64;
+        assert!((z1 / n - 2.0 / 3.0).abs() < 3e-3 && (z2 / n - 0.5).abs() < 3e-3);
+        assert!((x / n).abs() < 3e-3);
     }
 }

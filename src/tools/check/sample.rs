@@ -100,6 +100,14 @@ fn eval_floor(bins: usize) -> usize {
     (100_000 * DEFAULT_BINS / bins.max(1)).max(POINTS)
 }
 
+/// The direction of a cubature point (x = θ, y = φ) and the Jacobian sin θ.
+#[inline]
+pub fn direction(p: &Point) -> (DVec3, f64) {
+    let (st, ct) = p.x.sin_cos();
+    let (sp, cp) = p.y.sin_cos();
+    (DVec3::new(cp * st, sp * st, ct), st)
+}
+
 /// ∫ pdf(·, wo) over (θ, φ) rectangles: `wo_of(integral)` gives each integral's out
 /// direction. One `pdf_batch` call per batch of points.
 fn pdf_integrals(
@@ -108,15 +116,18 @@ fn pdf_integrals(
     wo_of: &(dyn Fn(usize) -> DVec3 + Sync),
 ) -> Vec<Estimate> {
     let f = |pts: &[Point], out: &mut [[f64; 1]]| {
-        let wi: Vec<DVec3> = pts
-            .iter()
-            .map(|p| spherical::from_angles(p.y, p.x))
-            .collect();
+        let mut wi = Vec::with_capacity(pts.len());
+        let mut sin = Vec::with_capacity(pts.len());
+        for p in pts {
+            let (d, s) = direction(p);
+            wi.push(d);
+            sin.push(s);
+        }
         let wo: Vec<DVec3> = pts.iter().map(|p| wo_of(p.integral)).collect();
         let mut pdf = vec![0.0; pts.len()];
         b.pdf_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut pdf);
-        for ((o, p), v) in out.iter_mut().zip(pts).zip(pdf) {
-            o[0] = v * p.x.sin();
+        for ((o, v), s) in out.iter_mut().zip(pdf).zip(sin) {
+            o[0] = v * s;
         }
     };
     integrate(integrals, &f)
