@@ -93,12 +93,14 @@ impl Bsdf for Counting {
     }
 }
 
-/// Batch calls each check may make at its defaults (the sample check: ~20 sample batches and
-/// the cubature's rounds over every bin of every trial at once).
+/// Batch calls each check may make at its defaults (the sample check: one sample batch per
+/// 16,384 samples of each trial, and the cubature's rounds over every bin of every trial at
+/// once, 131,072 points a call). A per-sample loop would make millions.
 fn budget(check: &str) -> usize {
     match check {
-        "sample" | "pdfInt" => 300,
-        _ => 100,
+        "sample" => 250,
+        "pdfInt" => 350,
+        _ => 150,
     }
 }
 
@@ -140,7 +142,7 @@ fn a_confirmation_run_costs_a_few_calls_more() {
     assert!(r.failed());
     let calls = m.batches.load(Relaxed);
     println!("sample with every trial confirmed: {calls} batch calls");
-    assert!(calls <= budget("sample") + 40, "{calls}");
+    assert!(calls <= budget("sample") + 80, "{calls}");
 }
 
 #[test]
