@@ -42,3 +42,31 @@ pub(crate) fn projected_normal_pdf<D: Ndf>(ndf: &D, m: DVec3) -> f64 {
     }
     density_or_zero(ndf.d(m) * m.z)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::testing::assert_ndf_corners_clean;
+
+    #[test]
+    fn every_visible_normal_sampler_is_clean_at_the_corners_of_u() {
+        for a in [1e-3, 0.1, 0.5, 1.5] {
+            assert_ndf_corners_clean(&beckmann::Beckmann::isotropic(a));
+            assert_ndf_corners_clean(&ggx::Ggx::isotropic(a));
+            assert_ndf_corners_clean(&studentt::StudentT::isotropic(a, 2.0));
+        }
+        assert_ndf_corners_clean(&beckmann::Beckmann::anisotropic(0.05, 0.8));
+        assert_ndf_corners_clean(&beckmann::Beckmann::unnormalized(0.3));
+        assert_ndf_corners_clean(&ggx::Ggx::anisotropic(0.05, 0.8));
+        assert_ndf_corners_clean(&studentt::StudentT::anisotropic(0.05, 0.8, 5.0));
+        for n in [1.0, 30.0, 3000.0] {
+            assert_ndf_corners_clean(&phong::Phong::new(n));
+        }
+        for (beta, p) in [(0.2, 0.7), (2.0, 1.5)] {
+            assert_ndf_corners_clean(&epd::Epd::new(beta, p));
+        }
+        for (b, c) in [(10.0, 0.5), (1000.0, 0.9)] {
+            assert_ndf_corners_clean(&low::Low::new(b, c));
+        }
+    }
+}

@@ -576,7 +576,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
                 .filter(|r| !r.passed())
                 .map(|r| format!("{} {}", r.outcome().label(), r.check))
                 .collect();
-            eprintln!(
+            crate::console::note(format_args!(
                 "{:<28} {:<12} {}",
                 row.model,
                 row.label,
@@ -585,7 +585,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
                 } else {
                     fails.join(", ")
                 }
-            );
+            ));
         }
         rows.push(row);
     }

@@ -348,7 +348,7 @@ pub fn run_cli(args: &CheckArgs, ctx: &crate::tools::Context) -> Result<i32> {
     } else {
         format!("Using BSDF: {}\n{}", report.bsdf, report.text())
     };
-    print!("{text}");
+    emit(&text)?;
     Ok(report.outcome().exit_code())
 }
 
@@ -419,6 +419,13 @@ fn validate_args(args: &CheckArgs, check: &str) -> Result<()> {
     Ok(())
 }
 
+/// Write a result to standard output (a failed write is an error; see `console.rs`).
+fn emit(text: &str) -> Result<()> {
+    let mut out = crate::console::Stdout::new();
+    out.print(text)?;
+    out.finish()
+}
+
 fn json_text(v: &serde_json::Value) -> String {
     serde_json::to_string_pretty(v).expect("json") + "\n"
 }
@@ -446,7 +453,7 @@ fn run_all_cli(args: &CheckArgs, bsdf: &dyn Bsdf, opts: &Options) -> Result<i32>
         }
         s + "\n" + &summary_table(&reports)
     };
-    print!("{text}");
+    emit(&text)?;
     Ok(outcome.exit_code())
 }
 
@@ -463,7 +470,7 @@ fn run_catalogue_cli(args: &CheckArgs, opts: &Options, ctx: &crate::tools::Conte
     } else {
         report.table()
     };
-    print!("{text}");
+    emit(&text)?;
     Ok(report.outcome().exit_code())
 }
 
