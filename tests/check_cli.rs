@@ -173,7 +173,7 @@ fn absurd_counts_are_refused_before_any_work() {
             vec![
                 "check", "sample", "GGX()", "--theta", "100000", "--phi", "100000",
             ],
-            "GiB of memory",
+            "TB of memory",
         ),
         (
             vec!["check", "pdfInt", "GGX()", "--trials", "1000000"],

@@ -69,11 +69,6 @@ pub(crate) fn u2(rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
     [rng.gen::<f64>(), rng.gen::<f64>()]
 }
 
-/// `n` pairs of uniform numbers from `rng`.
-pub(crate) fn uniforms(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<[f64; 2]> {
-    (0..n).map(|_| u2(rng)).collect()
-}
-
 /// Run `job(k)` for every k in 0..count in parallel and pass the results to `merge` in order
 /// of k. Only a few results wait at a time (memory does not grow with `count`). `merge`
 /// returns false to stop: later jobs are then not run.
@@ -82,7 +77,7 @@ pub(crate) fn ordered<T: Send>(
     job: impl Fn(usize) -> T + Sync,
     mut merge: impl FnMut(usize, T) -> bool,
 ) {
-    let block = 4 * rayon::current_num_threads().clamp(1, 64);
+    let block = 16 * rayon::current_num_threads().clamp(1, 64);
     let mut start = 0;
     while start < count {
         let end = (start + block).min(count);
@@ -96,30 +91,84 @@ pub(crate) fn ordered<T: Send>(
     }
 }
 
-/// `eval_batch` of all components into a new vector.
-pub(crate) fn evals(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<Spectrum> {
-    let mut out = vec![Spectrum::ZERO; wi.len()];
-    b.eval_batch(wi, wo, Component::ALL, unit, &mut out);
-    out
+/// `eval_batch` of all components into `out` (resized).
+pub(crate) fn eval_into(
+    b: &dyn Bsdf,
+    wi: &[DVec3],
+    wo: &[DVec3],
+    unit: Unit,
+    out: &mut Vec<Spectrum>,
+) {
+    out.clear();
+    out.resize(wi.len(), Spectrum::ZERO);
+    b.eval_batch(wi, wo, Component::ALL, unit, out);
 }
 
-/// `pdf_batch` of all components into a new vector.
-pub(crate) fn pdfs(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<f64> {
-    let mut out = vec![0.0; wi.len()];
-    b.pdf_batch(wi, wo, Component::ALL, unit, &mut out);
-    out
+/// `pdf_batch` of all components into `out` (resized).
+pub(crate) fn pdf_into(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit, out: &mut Vec<f64>) {
+    out.clear();
+    out.resize(wi.len(), 0.0);
+    b.pdf_batch(wi, wo, Component::ALL, unit, out);
 }
 
-/// `sample_batch` of all components into a new vector.
-pub(crate) fn draws(
+/// `sample_batch` of all components into `out` (resized).
+pub(crate) fn sample_into(
     b: &dyn Bsdf,
     wo: &[DVec3],
     u: &[[f64; 2]],
     unit: Unit,
-) -> Vec<Option<BsdfSample>> {
-    let mut out = vec![None; wo.len()];
-    b.sample_batch(wo, u, Component::ALL, unit, &mut out);
+    out: &mut Vec<Option<BsdfSample>>,
+) {
+    out.clear();
+    out.resize(wo.len(), None);
+    b.sample_batch(wo, u, Component::ALL, unit, out);
+}
+
+/// `eval_batch` of all components into a new vector.
+pub(crate) fn evals(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<Spectrum> {
+    let mut out = vec![];
+    eval_into(b, wi, wo, unit, &mut out);
     out
+}
+
+/// The vectors a work unit fills (directions, random numbers, the model's answers), kept per
+/// thread and reused by the next unit, so that a run does not fault in megabytes of fresh
+/// memory per unit (that cost about a tenth of a check's time). A unit that starts inside
+/// another on the same thread (a model running its own parallel loop) gets fresh ones.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    pub wi: Vec<DVec3>,
+    pub wo: Vec<DVec3>,
+    pub u: Vec<[f64; 2]>,
+    pub f: Vec<Spectrum>,
+    pub p: Vec<f64>,
+    pub p2: Vec<f64>,
+    pub s: Vec<Option<BsdfSample>>,
+}
+
+impl Scratch {
+    /// `wo` repeated `n` times.
+    pub fn same_wo(&mut self, wo: DVec3, n: usize) {
+        self.wo.clear();
+        self.wo.resize(n, wo);
+    }
+    /// `n` pairs of uniform numbers from `rng`.
+    pub fn uniforms(&mut self, rng: &mut Xoshiro256PlusPlus, n: usize) {
+        self.u.clear();
+        self.u.extend((0..n).map(|_| u2(rng)));
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Option<Box<Scratch>>> = const { std::cell::Cell::new(None) };
+}
+
+/// Run `job` with this thread's [`Scratch`].
+pub(crate) fn with_scratch<R>(job: impl FnOnce(&mut Scratch) -> R) -> R {
+    let mut s = SCRATCH.take().unwrap_or_default();
+    let r = job(&mut s);
+    SCRATCH.set(Some(s));
+    r
 }
 
 /// Out direction from two uniform numbers: the hemisphere, or the sphere with `sphere`.

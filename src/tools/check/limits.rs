@@ -7,6 +7,7 @@ use super::quadrature::{CALL_POINTS, POINTS, REGION_BUDGET};
 use super::sample::{default_pdf_samples, grid_for};
 use super::Options;
 use crate::error::{Error, Result};
+use crate::limits::format_bytes;
 
 /// Samples a run may draw in all (samples times trials or directions): 2^40, about a day.
 pub const MAX_TOTAL_SAMPLES: u64 = 1 << 40;
@@ -20,8 +21,9 @@ pub const MAX_PDF_SAMPLES: usize = 1 << 24;
 pub const MAX_TOTAL_PDF_EVALS: u64 = 1 << 40;
 /// Failures the pdf check lists before it stops.
 pub const MAX_ERRORS: usize = 10_000;
-/// The memory a run may need (its estimate, before it starts).
-pub const MEMORY_LIMIT: u64 = 2 << 30;
+/// The memory a run may need at most (its estimate, before it starts), whatever the system
+/// has; below that, what the system can give (`crate::limits::available_memory`).
+pub const MEMORY_LIMIT: u64 = 16_000_000_000;
 /// Chi-square cells (bins times trials) held at once; trials run in passes that fit.
 pub const CELLS_PER_PASS: usize = 1 << 21;
 
@@ -77,18 +79,19 @@ pub fn validate(check: &str, o: &Options) -> Result<()> {
         at_most("theta (out directions)", o.theta, MAX_DIRECTIONS)?;
     }
     let need = memory_needed(check, o)?;
+    let hint = if check == "sample" {
+        "memory grows with theta x phi and pdfSamples"
+    } else {
+        "use fewer samples or directions"
+    };
     if need > MEMORY_LIMIT {
         return Err(usage(format!(
-            "check {check} with these options needs about {} of memory, more than the limit of {}{}",
-            gib(need),
-            gib(MEMORY_LIMIT),
-            if check == "sample" {
-                " (memory grows with theta x phi and pdfSamples)"
-            } else {
-                ""
-            }
+            "check {check} with these options needs about {} of memory, more than the {} a check may use; {hint}",
+            format_bytes(need),
+            format_bytes(MEMORY_LIMIT)
         )));
     }
+    crate::limits::check_memory(&format!("check {check} with these options"), need, hint)?;
     let samples = o.samples.unwrap_or(100_000) as u64;
     let repeats = match check {
         "reflectance" => o.theta.unwrap_or(1) as u64,
@@ -118,10 +121,6 @@ pub fn validate(check: &str, o: &Options) -> Result<()> {
         )?;
     }
     Ok(())
-}
-
-fn gib(bytes: u64) -> String {
-    format!("{:.2} GiB", bytes as f64 / (1u64 << 30) as f64)
 }
 
 /// The peak memory a run needs, estimated from its options (bytes).
@@ -201,7 +200,7 @@ mod tests {
             o.phi = Some(100_000);
         });
         let e = validate("sample", &big).unwrap_err().to_string();
-        assert!(e.contains("GiB") || e.contains("limit"), "{e}");
+        assert!(e.contains("of memory"), "{e}");
         let e = validate("sample", &opts(|o| o.pdf_samples = Some(1_000_000_000)))
             .unwrap_err()
             .to_string();

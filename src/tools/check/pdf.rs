@@ -4,7 +4,7 @@
 //! Radiance and Importance; the run stops after `maxError` failures, as in BBM.
 
 use super::common::{
-    draws, gd, key, ordered, out_direction, pdfs, stream, tag, u2, unit_count, unit_range,
+    gd, key, ordered, out_direction, pdf_into, sample_into, stream, tag, u2, unit_count, unit_range,
 };
 use super::{g6, CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Unit};
@@ -72,13 +72,19 @@ fn queries(b: &dyn Bsdf, sphere: bool, seed: u64, u: usize, n: usize) -> Queries
         us[0].push(u2(&mut rng));
         us[1].push(u2(&mut rng));
     }
-    let drawn = [0, 1].map(|k| draws(b, &out, &us[k], UNITS[k]));
+    let drawn = [0, 1].map(|k| {
+        let mut d = vec![];
+        sample_into(b, &out, &us[k], UNITS[k], &mut d);
+        d
+    });
     let pdf = [0, 1].map(|k| {
         let wi: Vec<DVec3> = drawn[k]
             .iter()
             .map(|s| s.map_or(DVec3::Z, |s| s.direction))
             .collect();
-        pdfs(b, &wi, &out, UNITS[k])
+        let mut p = vec![];
+        pdf_into(b, &wi, &out, UNITS[k], &mut p);
+        p
     });
     Queries { out, drawn, pdf }
 }

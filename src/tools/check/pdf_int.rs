@@ -4,8 +4,8 @@
 //! fraction of BSDF samples that end below the horizon or are rejected.
 
 use super::common::{
-    draws, gd, hemi_name, key, ordered, pdfs, stream, tag, trial_directions, u2, uniforms,
-    unit_count, unit_range, Stage, MIN_MC_SAMPLES,
+    gd, hemi_name, key, ordered, pdf_into, sample_into, stream, tag, trial_directions, u2,
+    unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
 use super::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
@@ -42,20 +42,24 @@ fn mc_integrals(
         let (trial, wo) = dirs[d];
         let mut rng = stream(seed, tag, key(trial, u));
         let n = unit_range(samples, u).len();
-        let wi: Vec<DVec3> = (0..n).map(|_| warp::uniform_sphere(u2(&mut rng))).collect();
-        let wos = vec![wo; n];
-        let mut part = [ShiftedSums::default(); 2];
-        let mut below = [0.0; 2];
-        for (k, unit) in [Unit::Radiance, Unit::Importance].into_iter().enumerate() {
-            for (p, w) in pdfs(b, &wi, &wos, unit).into_iter().zip(&wi) {
-                let v = p * 4.0 * PI;
-                part[k].push(v);
-                if w.z < 0.0 {
-                    below[k] += v;
+        with_scratch(|s| {
+            s.wi.clear();
+            s.wi.extend((0..n).map(|_| warp::uniform_sphere(u2(&mut rng))));
+            s.same_wo(wo, n);
+            let mut part = [ShiftedSums::default(); 2];
+            let mut below = [0.0; 2];
+            for (k, unit) in [Unit::Radiance, Unit::Importance].into_iter().enumerate() {
+                pdf_into(b, &s.wi, &s.wo, unit, &mut s.p);
+                for (p, w) in s.p.iter().zip(&s.wi) {
+                    let v = p * 4.0 * PI;
+                    part[k].push(v);
+                    if w.z < 0.0 {
+                        below[k] += v;
+                    }
                 }
             }
-        }
-        (part.map(|s| s.mean_var()), below)
+            (part.map(|s| s.mean_var()), below)
+        })
     };
     ordered(dirs.len() * per, job, |k, (acc, below)| {
         let m = &mut out[k / per];
@@ -77,11 +81,14 @@ fn lost_fractions(b: &dyn Bsdf, dirs: &[(usize, DVec3)], n: usize, seed: u64) ->
         let (d, u) = (k / per, k % per);
         let (trial, wo) = dirs[d];
         let m = unit_range(n, u).len();
-        let us = uniforms(&mut stream(seed, tag::PDF_INT_LOSS, key(trial, u)), m);
-        draws(b, &vec![wo; m], &us, Unit::Radiance)
-            .iter()
-            .filter(|s| !matches!(s, Some(s) if s.pdf > 0.0 && s.direction.z >= 0.0))
-            .count()
+        with_scratch(|s| {
+            s.uniforms(&mut stream(seed, tag::PDF_INT_LOSS, key(trial, u)), m);
+            s.same_wo(wo, m);
+            sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+            s.s.iter()
+                .filter(|d| !matches!(d, Some(d) if d.pdf > 0.0 && d.direction.z >= 0.0))
+                .count()
+        })
     };
     ordered(dirs.len() * per, job, |k, l| {
         lost[k / per] += l;

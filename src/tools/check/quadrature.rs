@@ -136,23 +136,30 @@ impl<const C: usize> Ord for Region<C> {
     }
 }
 
-/// The 17 rule points of a region, in the order [`rule`] reads them.
-fn rule_points(c: [f64; 2], h: [f64; 2], out: &mut Vec<[f64; 2]>) {
-    out.push(c);
+/// The 17 rule points of a region of integral `k`, in the order [`rule`] reads them.
+fn rule_points(k: usize, c: [f64; 2], h: [f64; 2], out: &mut Vec<Point>) {
+    let mut push = |x: f64, y: f64| out.push(Point { integral: k, x, y });
+    push(c[0], c[1]);
     for i in 0..2 {
         for l in [L2, -L2, L3, -L3] {
             let mut p = c;
             p[i] += l * h[i];
-            out.push(p);
+            push(p[0], p[1]);
         }
     }
     for l in [L3, L5] {
         for sx in [-1.0, 1.0] {
             for sy in [-1.0, 1.0] {
-                out.push([c[0] + sx * l * h[0], c[1] + sy * l * h[1]]);
+                push(c[0] + sx * l * h[0], c[1] + sy * l * h[1]);
             }
         }
     }
+}
+
+thread_local! {
+    /// The points of an integrand call, reused by the next call on the thread (a call is
+    /// megabytes; fresh memory per call costs page faults).
+    static POINT_BUFFER: std::cell::Cell<Vec<Point>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// The rule of one region from its 17 values (in [`rule_points`] order).
@@ -208,18 +215,14 @@ where
 {
     jobs.par_chunks(CALL_POINTS / POINTS)
         .flat_map_iter(|part| {
-            let mut xy = Vec::with_capacity(part.len() * POINTS);
-            for &(_, c, h) in part {
-                rule_points(c, h, &mut xy);
+            let mut points = POINT_BUFFER.take();
+            points.clear();
+            for &(k, c, h) in part {
+                rule_points(k, c, h, &mut points);
             }
-            let points: Vec<Point> = part
-                .iter()
-                .flat_map(|&(k, ..)| std::iter::repeat_n(k, POINTS))
-                .zip(&xy)
-                .map(|(integral, &[x, y])| Point { integral, x, y })
-                .collect();
             let mut values = vec![[0.0; C]; points.len()];
             f(&points, &mut values);
+            POINT_BUFFER.set(points);
             part.iter()
                 .zip(values.chunks_exact(POINTS))
                 .map(|(&(_, c, h), v)| rule(c, h, v))

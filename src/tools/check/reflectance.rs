@@ -4,11 +4,11 @@
 //! the hemisphere that BSDF samples guide to narrow peaks. What it judges: `docs/checks.md`.
 
 use super::common::{
-    declared_samples_eval, draws, evals, gd, gv, key, ordered, stream, tag, u2, uniforms,
-    unit_count, unit_range, Stage, MIN_MC_SAMPLES,
+    declared_samples_eval, eval_into, gd, gv, key, ordered, sample_into, stream, tag, u2,
+    unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::quadrature::{integrate, Integral, Point, Tolerance};
-use super::sample::direction;
+use super::sample::Directions;
 use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use super::{g6, CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, Unit};
@@ -109,34 +109,35 @@ fn cosine_unit(
     out: DVec3,
     rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
     n: usize,
+    s: &mut Scratch,
 ) -> MeanVar3 {
-    let wi: Vec<DVec3> = (0..n).map(|_| cosine_direction(rng)).collect();
-    let f = evals(b, &wi, &vec![out; n], Unit::Radiance);
+    s.wi.clear();
+    s.wi.extend((0..n).map(|_| cosine_direction(rng)));
+    s.same_wo(out, n);
+    eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
     let mut acc = ShiftedSums3::default();
-    for v in &f {
+    for v in &s.f {
         acc.push((*v * PI).0);
     }
     acc.mean_var()
 }
 
-/// The BSDF-sampled estimate of one unit: the mean of f(i, o)·i.z/pdf for i from sample(o)
-/// (no sample or pdf 0 adds 0), and each sample's contribution per cubature bin.
-fn bsdf_unit(b: &dyn Bsdf, out: DVec3, us: &[[f64; 2]]) -> (MeanVar3, Vec<(f64, u32)>) {
-    let n = us.len();
-    let wo = vec![out; n];
-    let drawn = draws(b, &wo, us, Unit::Radiance);
-    let wi: Vec<DVec3> = drawn
-        .iter()
-        .map(|s| s.map_or(DVec3::Z, |s| s.direction))
-        .collect();
-    let f = evals(b, &wi, &wo, Unit::Radiance);
+/// The BSDF-sampled estimate of one unit (from the uniform numbers in `s.u`): the mean of
+/// f(i, o)·i.z/pdf for i from sample(o) (no sample or pdf 0 adds 0), and each sample's
+/// contribution per cubature bin.
+fn bsdf_unit(b: &dyn Bsdf, out: DVec3, s: &mut Scratch) -> (MeanVar3, Vec<(f64, u32)>) {
+    s.same_wo(out, s.u.len());
+    sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+    s.wi.clear();
+    s.wi.extend(s.s.iter().map(|d| d.map_or(DVec3::Z, |d| d.direction)));
+    eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
     let mut acc = ShiftedSums3::default();
     let mut bins = vec![(0.0, 0u32); Q_BINS];
-    for (s, v) in drawn.iter().zip(&f) {
-        let x = match s {
-            Some(s) if s.pdf > 0.0 => {
-                let x = *v * (s.direction.z / s.pdf);
-                if let Some(k) = q_bin(s.direction) {
+    for (d, v) in s.s.iter().zip(&s.f) {
+        let x = match d {
+            Some(d) if d.pdf > 0.0 => {
+                let x = *v * (d.direction.z / d.pdf);
+                if let Some(k) = q_bin(d.direction) {
                     bins[k].0 += x.sum();
                     bins[k].1 += 1;
                 }
@@ -182,11 +183,14 @@ fn estimates(
         let (index, wo) = dirs[d];
         let mut rng = stream(seed, tags[kind], key(index, u));
         let n = unit_range(counts[kind], u).len();
-        if kind == 0 {
-            (cosine_unit(b, wo, &mut rng, n), vec![])
-        } else {
-            bsdf_unit(b, wo, &uniforms(&mut rng, n))
-        }
+        with_scratch(|s| {
+            if kind == 0 {
+                (cosine_unit(b, wo, &mut rng, n, s), vec![])
+            } else {
+                s.uniforms(&mut rng, n);
+                bsdf_unit(b, wo, s)
+            }
+        })
     };
     ordered(jobs.len(), job, |k, (acc, bins)| {
         let (d, kind, _) = jobs[k];
@@ -234,12 +238,22 @@ fn bin_albedos(
         })
         .collect();
     let f = |pts: &[Point], out: &mut [[f64; 3]]| {
-        let (wi, sin): (Vec<DVec3>, Vec<f64>) = pts.iter().map(direction).unzip();
-        let wo: Vec<DVec3> = pts.iter().map(|p| dirs[list[p.integral].0]).collect();
-        let v = evals(b, &wi, &wo, Unit::Radiance);
-        for (((o, v), w), s) in out.iter_mut().zip(v).zip(&wi).zip(sin) {
-            *o = (v * (w.z * s)).0;
-        }
+        with_scratch(|s| {
+            s.wi.clear();
+            s.p.clear();
+            let mut directions = Directions::default();
+            for p in pts {
+                let (d, sin) = directions.of(p);
+                s.wi.push(d);
+                s.p.push(d.z * sin);
+            }
+            s.wo.clear();
+            s.wo.extend(pts.iter().map(|p| dirs[list[p.integral].0]));
+            eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
+            for ((o, v), w) in out.iter_mut().zip(&s.f).zip(&s.p) {
+                *o = (*v * *w).0;
+            }
+        })
     };
     integrate(&integrals, &f)
 }

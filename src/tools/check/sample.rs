@@ -17,12 +17,13 @@
 //!   (same direction and expected counts); it fails only when the re-run also has p < α₁.
 
 use super::common::{
-    gd, key, ordered, stream, tag, trial_directions, uniforms, unit_count, unit_range, Stage,
+    gd, key, ordered, pdf_into, sample_into, stream, tag, trial_directions, unit_count, unit_range,
+    with_scratch, Stage,
 };
 use super::quadrature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
 use super::stats::{chi2_sf, pearson, sidak};
 use super::{g6, CheckReport, Criterion, Options, Status};
-use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Component, Unit};
+use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Unit};
 use crate::error::Result;
 use crate::math::{spherical, DVec3};
 use serde_json::json;
@@ -100,12 +101,55 @@ fn eval_floor(bins: usize) -> usize {
     (100_000 * DEFAULT_BINS / bins.max(1)).max(POINTS)
 }
 
-/// The direction of a cubature point (x = θ, y = φ) and the Jacobian sin θ.
-#[inline]
-pub fn direction(p: &Point) -> (DVec3, f64) {
-    let (st, ct) = p.x.sin_cos();
-    let (sp, cp) = p.y.sin_cos();
-    (DVec3::new(cp * st, sp * st, ct), st)
+/// The last few (x, sin x, cos x): the 17 points of a cubature rule have 7 distinct θ and 7
+/// distinct φ, so most sines are found here (the trigonometry was a third of pdfInt's time).
+struct SinCos {
+    keys: [u64; 8],
+    values: [(f64, f64); 8],
+    next: usize,
+}
+
+impl Default for SinCos {
+    fn default() -> Self {
+        // Empty slots: a NaN key whose value is NaN (a NaN argument gives NaN either way).
+        SinCos {
+            keys: [f64::NAN.to_bits(); 8],
+            values: [(f64::NAN, f64::NAN); 8],
+            next: 0,
+        }
+    }
+}
+
+impl SinCos {
+    #[inline]
+    fn of(&mut self, x: f64) -> (f64, f64) {
+        let k = x.to_bits();
+        if let Some(i) = self.keys.iter().position(|&c| c == k) {
+            return self.values[i];
+        }
+        let v = x.sin_cos();
+        self.keys[self.next] = k;
+        self.values[self.next] = v;
+        self.next = (self.next + 1) % 8;
+        v
+    }
+}
+
+/// Directions of cubature points (x = θ, y = φ).
+#[derive(Default)]
+pub struct Directions {
+    theta: SinCos,
+    phi: SinCos,
+}
+
+impl Directions {
+    /// The direction of a point and the Jacobian sin θ.
+    #[inline]
+    pub fn of(&mut self, p: &Point) -> (DVec3, f64) {
+        let (st, ct) = self.theta.of(p.x);
+        let (sp, cp) = self.phi.of(p.y);
+        (DVec3::new(cp * st, sp * st, ct), st)
+    }
 }
 
 /// ∫ pdf(·, wo) over (θ, φ) rectangles: `wo_of(integral)` gives each integral's out
@@ -116,19 +160,22 @@ fn pdf_integrals(
     wo_of: &(dyn Fn(usize) -> DVec3 + Sync),
 ) -> Vec<Estimate> {
     let f = |pts: &[Point], out: &mut [[f64; 1]]| {
-        let mut wi = Vec::with_capacity(pts.len());
-        let mut sin = Vec::with_capacity(pts.len());
-        for p in pts {
-            let (d, s) = direction(p);
-            wi.push(d);
-            sin.push(s);
-        }
-        let wo: Vec<DVec3> = pts.iter().map(|p| wo_of(p.integral)).collect();
-        let mut pdf = vec![0.0; pts.len()];
-        b.pdf_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut pdf);
-        for ((o, v), s) in out.iter_mut().zip(pdf).zip(sin) {
-            o[0] = v * s;
-        }
+        with_scratch(|s| {
+            s.wi.clear();
+            s.p2.clear();
+            let mut dirs = Directions::default();
+            for p in pts {
+                let (d, sin) = dirs.of(p);
+                s.wi.push(d);
+                s.p2.push(sin);
+            }
+            s.wo.clear();
+            s.wo.extend(pts.iter().map(|p| wo_of(p.integral)));
+            pdf_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.p);
+            for ((o, v), sin) in out.iter_mut().zip(&s.p).zip(&s.p2) {
+                o[0] = v * sin;
+            }
+        })
     };
     integrate(integrals, &f)
 }
@@ -183,6 +230,37 @@ fn nb_below(bins: Bins) -> usize {
     bins.theta.div_ceil(2) * bins.phi
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cached_directions_are_the_computed_ones() {
+        let mut d = Directions::default();
+        for (x, y) in [
+            (0.0, 0.0),
+            (0.3, 2.0),
+            (0.0, 2.0),
+            (0.3, 0.0),
+            (3.0, 6.2),
+            (0.0, 0.0),
+        ] {
+            let p = Point { integral: 0, x, y };
+            let (v, s) = d.of(&p);
+            assert_eq!(v, spherical::from_angles(y, x));
+            assert_eq!(s, x.sin());
+        }
+        assert!(d
+            .of(&Point {
+                integral: 0,
+                x: f64::NAN,
+                y: 0.0
+            })
+            .0
+            .is_nan());
+    }
+}
+
 /// Sampled directions of one direction's histogram.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Histogram {
@@ -235,17 +313,14 @@ pub fn histograms(
         let (d, u) = (k / per, k % per);
         let (trial, wo) = dirs[d];
         let n = unit_range(samples, u).len();
-        let us = uniforms(&mut stream(seed, tag, key(trial, u)), n);
-        let mut drawn = vec![None; n];
-        b.sample_batch(
-            &vec![wo; n],
-            &us,
-            Component::ALL,
-            Unit::Radiance,
-            &mut drawn,
-        );
-        let codes: Vec<u32> = drawn.iter().map(|s| code(s, bins, include_zero)).collect();
-        codes
+        with_scratch(|s| {
+            s.uniforms(&mut stream(seed, tag, key(trial, u)), n);
+            s.same_wo(wo, n);
+            sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+            s.s.iter()
+                .map(|d| code(d, bins, include_zero))
+                .collect::<Vec<u32>>()
+        })
     };
     ordered(dirs.len() * per, job, |k, codes| {
         let h = &mut out[k / per];
