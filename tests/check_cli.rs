@@ -180,14 +180,7 @@ fn absurd_counts_are_refused_before_any_work() {
             "trials must be at most",
         ),
     ];
-    for check in [
-        "reflectance",
-        "reciprocity",
-        "adjoint",
-        "pdf",
-        "pdfInt",
-        "sample",
-    ] {
+    for check in bbm::tools::check::CHECKS {
         cases.push((
             vec!["check", check, "GGX()", "--samples", &max],
             "samples must be at most",

@@ -8,7 +8,7 @@ use super::common::{
     unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::quadrature::{integrate, Integral, Point, Tolerance};
-use super::sample::Directions;
+use super::sample::cubature_queries;
 use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use super::{g6, CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, Unit};
@@ -32,7 +32,7 @@ fn q_bin(d: DVec3) -> Option<usize> {
         0.980_785_280_403_230_4,
         0.923_879_532_511_286_7,
         0.831_469_612_302_545_2,
-        0.707_106_781_186_547_6,
+        std::f64::consts::FRAC_1_SQRT_2,
         0.555_570_233_019_602_2,
         0.382_683_432_365_089_8,
         0.195_090_322_016_128_3,
@@ -239,19 +239,10 @@ fn bin_albedos(
         .collect();
     let f = |pts: &[Point], out: &mut [[f64; 3]]| {
         with_scratch(|s| {
-            s.wi.clear();
-            s.p.clear();
-            let mut directions = Directions::default();
-            for p in pts {
-                let (d, sin) = directions.of(p);
-                s.wi.push(d);
-                s.p.push(d.z * sin);
-            }
-            s.wo.clear();
-            s.wo.extend(pts.iter().map(|p| dirs[list[p.integral].0]));
+            cubature_queries(pts, &|k| dirs[list[k].0], s);
             eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
-            for ((o, v), w) in out.iter_mut().zip(&s.f).zip(&s.p) {
-                *o = (*v * *w).0;
+            for (((o, v), w), sin) in out.iter_mut().zip(&s.f).zip(&s.wi).zip(&s.p2) {
+                *o = (*v * (w.z * sin)).0;
             }
         })
     };

@@ -18,7 +18,7 @@
 
 use super::common::{
     gd, key, ordered, pdf_into, sample_into, stream, tag, trial_directions, unit_count, unit_range,
-    with_scratch, Stage,
+    with_scratch, Scratch, Stage,
 };
 use super::quadrature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
 use super::stats::{chi2_sf, pearson, sidak};
@@ -152,6 +152,25 @@ impl Directions {
     }
 }
 
+/// The queries of cubature points (x = θ, y = φ): directions into `s.wi`, each point's out
+/// direction `wo_of(integral)` into `s.wo` and the Jacobian sin θ into `s.p2`.
+pub(crate) fn cubature_queries(
+    pts: &[Point],
+    wo_of: &(dyn Fn(usize) -> DVec3 + Sync),
+    s: &mut Scratch,
+) {
+    s.wi.clear();
+    s.p2.clear();
+    let mut dirs = Directions::default();
+    for p in pts {
+        let (d, sin) = dirs.of(p);
+        s.wi.push(d);
+        s.p2.push(sin);
+    }
+    s.wo.clear();
+    s.wo.extend(pts.iter().map(|p| wo_of(p.integral)));
+}
+
 /// ∫ pdf(·, wo) over (θ, φ) rectangles: `wo_of(integral)` gives each integral's out
 /// direction. One `pdf_batch` call per batch of points.
 fn pdf_integrals(
@@ -161,16 +180,7 @@ fn pdf_integrals(
 ) -> Vec<Estimate> {
     let f = |pts: &[Point], out: &mut [[f64; 1]]| {
         with_scratch(|s| {
-            s.wi.clear();
-            s.p2.clear();
-            let mut dirs = Directions::default();
-            for p in pts {
-                let (d, sin) = dirs.of(p);
-                s.wi.push(d);
-                s.p2.push(sin);
-            }
-            s.wo.clear();
-            s.wo.extend(pts.iter().map(|p| wo_of(p.integral)));
+            cubature_queries(pts, wo_of, s);
             pdf_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.p);
             for ((o, v), sin) in out.iter_mut().zip(&s.p).zip(&s.p2) {
                 o[0] = v * sin;
