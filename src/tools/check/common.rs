@@ -77,7 +77,7 @@ pub(crate) fn ordered<T: Send>(
     job: impl Fn(usize) -> T + Sync,
     mut merge: impl FnMut(usize, T) -> bool,
 ) {
-    let block = 16 * rayon::current_num_threads().clamp(1, 64);
+    let block = 32 * rayon::current_num_threads().clamp(1, 64);
     let mut start = 0;
     while start < count {
         let end = (start + block).min(count);

@@ -115,11 +115,9 @@ fn cosine_unit(
     s.wi.extend((0..n).map(|_| cosine_direction(rng)));
     s.same_wo(out, n);
     eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
-    let mut acc = ShiftedSums3::default();
-    for v in &s.f {
-        acc.push((*v * PI).0);
-    }
-    acc.mean_var()
+    ShiftedSums3::of(s.f.iter().map(|v| v.0))
+        .scaled(PI)
+        .mean_var()
 }
 
 /// The BSDF-sampled estimate of one unit (from the uniform numbers in `s.u`): the mean of
@@ -151,14 +149,14 @@ fn bsdf_unit(b: &dyn Bsdf, out: DVec3, s: &mut Scratch) -> (MeanVar3, Vec<(f64, 
 }
 
 /// Samples of the BSDF-sampled estimate when BBM's printed estimate is the cosine-weighted
-/// one: all up to 100,000, then one in 16. Its standard error is usually far below the
+/// one: all up to 100,000, then one in 32. Its standard error is usually far below the
 /// cosine-weighted one (it samples the lobe), so the agreement test loses little, and a
-/// sample of a costly sampler is not paid `samples` times.
+/// sample of a costly sampler (four times an eval here) is not paid `samples` times.
 pub fn bsdf_samples(samples: usize, importance_sampling: bool) -> usize {
     if importance_sampling {
         samples
     } else {
-        samples.min((samples / 16).max(100_000))
+        samples.min((samples / 32).max(100_000))
     }
 }
 

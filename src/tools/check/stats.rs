@@ -178,8 +178,43 @@ impl ShiftedSums3 {
             m.push(v);
         }
     }
+    /// The sums of a batch: the first value is the shift, the rest add without a branch.
+    pub fn of(xs: impl IntoIterator<Item = [f64; 3]>) -> ShiftedSums3 {
+        let mut xs = xs.into_iter();
+        let Some(first) = xs.next() else {
+            return ShiftedSums3::default();
+        };
+        let mut s = ShiftedSums3(first.map(|x| ShiftedSums {
+            n: 1.0,
+            shift: x,
+            s1: 0.0,
+            s2: 0.0,
+        }));
+        let mut n = 1.0;
+        for x in xs {
+            n += 1.0;
+            for (m, v) in s.0.iter_mut().zip(x) {
+                let d = v - m.shift;
+                m.s1 += d;
+                m.s2 += d * d;
+            }
+        }
+        for m in &mut s.0 {
+            m.n = n;
+        }
+        s
+    }
     pub fn mean_var(&self) -> MeanVar3 {
         MeanVar3(self.0.map(|s| s.mean_var()))
+    }
+    /// The sums of the values times `k`.
+    pub fn scaled(&self, k: f64) -> ShiftedSums3 {
+        ShiftedSums3(self.0.map(|s| ShiftedSums {
+            n: s.n,
+            shift: s.shift * k,
+            s1: s.s1 * k,
+            s2: s.s2 * k * k,
+        }))
     }
 }
 
@@ -351,6 +386,10 @@ mod tests {
         );
         // (Welford's running update is less accurate here: its m2 is off by ~1e-8.)
         assert!(close(w.m2, m2, 1e-6), "{w:?}");
+        let batch: Vec<[f64; 3]> = xs.iter().map(|&x| [x, 2.0 * x, 0.0]).collect();
+        let b = ShiftedSums3::of(batch).scaled(0.5).mean_var();
+        assert!(close(b.0[1].mean, mean, 1e-15) && close(b.0[1].m2, m2, 1e-10));
+        assert_eq!(b.0[2].variance(), 0.0);
         let mut c = ShiftedSums::default();
         (0..10).for_each(|_| c.push(0.3));
         assert_eq!(c.mean_var().variance(), 0.0);
