@@ -28,6 +28,9 @@ impl Context {
     }
 }
 pub mod eval;
+pub mod fit;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod report;
+pub mod wasted;
