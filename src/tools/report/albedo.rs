@@ -63,7 +63,7 @@ pub fn albedo(b: &dyn Bsdf, wo: DVec3) -> (f64, f64, bool, usize) {
         (v.0[0] + v.0[1] + v.0[2]) / 3.0 * wi.z.abs() * jacobian
     };
     let e = integrate_2d(f, [0.0, 1.0], [0.0, 2.0 * PI], TOLERANCE);
-    (e.value, e.error, e.converged, e.evals)
+    (e.value[0], e.error[0], e.converged, e.evals)
 }
 
 /// The curve at every angle of [`THETAS_DEG`] (the angles in parallel).
