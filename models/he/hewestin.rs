@@ -3,9 +3,9 @@
 //! X. D. He, K. E. Torrance, F. X. Sillion, D. P. Greenberg, 1991, "A Comprehensive Physical
 //! Model for Light Reflection", SIGGRAPH '91, following the reference code of S. H. Westin
 //! et al. (Cornell). Formula: see [`super`]: eq. 25 with the errata's exp(−x²), eq. 78 with
-//! the exponent base v_xy²τ²π²/λ² (2πτ/λ instead of τ), up to 64 Taylor terms with adaptive
-//! stopping, rough approximation blended in above g = 18. BBM judges this variant the most
-//! consistent. Sampled with the tabulated half-vector sampler.
+//! the exponent base v_xy²τ²π²/λ² (the paper's, with the wave number written out), its series
+//! converged per channel, rough approximation blended in above g = 18. BBM judges this
+//! variant the most consistent. Sampled with the tabulated half-vector sampler.
 //!
 //! Parameters: `roughness` σ0 (µm, 0.18), `autocorrelation` τ (µm, 3), `eta` complex index
 //! per channel (n = 1.3, k = 0).

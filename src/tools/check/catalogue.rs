@@ -407,52 +407,10 @@ pub struct KnownFailure {
     pub reason: &'static str,
 }
 
-const HE_REGULAR: &str = "BBM's `he_eq78::Regular` form of He et al.'s eq. 78 (used by He and \
-    HeHolzschuch) writes the Gaussian exponent as v_xy² τ²/4 with the unitless |i.xy + o.xy|², \
-    dropping the wave number k = 2π/λ that the paper's v = k (k_r − k_i) carries (the `Westin` \
-    form used by HeWestin and NganHe keeps it, and those pass). The exponent is then \
-    4π²/λ² (95 to 200 for the three channels) times smaller than in the Westin form and the \
-    lobe far wider than the normalisation in front of it assumes, so the directional albedo \
-    exceeds 1 (up to ~6 at 67.5°). bbm reproduces BBM's eval (eval.tsv agrees), so the \
-    energy check fails as it does for BBM's model.";
-
-/// The explained failures of `bbm check all --all-models` at its parameter sets.
-pub const KNOWN_FAILURES: &[KnownFailure] = &[
-    KnownFailure {
-        model: "He",
-        label: "default",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "He",
-        label: "sharp",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "default",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "sharp",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "rough",
-        check: "reflectance",
-        reason: "HeHolzschuch sums exactly 10 Taylor terms of eq. 78 and disables the rough \
-            approximation (as Holzschuch & Pacanowski do); for a rough surface the series has not \
-            converged and the backscatter values the tabulated sampler is built from underflow to \
-            0, so BSDF sampling never reaches the (tiny, ~1e-3 albedo) lobe that eval still has: \
-            the cosine-sampled and BSDF-sampled albedos disagree.",
-    },
-];
+/// The explained failures of `bbm check all --all-models` at its parameter sets: none (the He
+/// family follows He et al.'s eq. 78 and HeHolzschuch sums its series to convergence; see
+/// docs/deviations.md). A model whose definition makes a check fail would be listed here.
+pub const KNOWN_FAILURES: &[KnownFailure] = &[];
 
 /// The known failure of a model configuration, if any.
 pub fn known_failure(model: &str, label: &str) -> Option<&'static KnownFailure> {
