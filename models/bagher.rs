@@ -8,11 +8,19 @@
 //! for θ_v > θ0 (else 1), F(c) = F0 + (1 − F0)(1 − c)⁵ − F1 c (models/ndf/sgd.rs,
 //! models/fresnel/bagher.rs). The fitted values can make f negative; they are used as given.
 //!
+//! K, Λ, c, θ0 and k depend on α and p in the paper (K = 1/(α Γ(1 − p, α)) normalises D;
+//! Λ, c, θ0, k are a fit of Smith's masking). A string that gives them (the published fits
+//! give all five) keeps them, as BBM; one that does not gets the paper's K and Smith's G1
+//! itself, so every α, p gives a normalised D and exact masking (BBM takes its defaults
+//! K = 7.5, Λ = c = k = 1, θ0 = π/2 instead, which let Bagher(alpha = 0.4) reflect more light
+//! than it receives). Λ, c, θ0, k go together: giving some but not all is an error. Values
+//! not given are not printed, so a printed model parses back the same.
+//!
 //! Sampling: isotropic GGX visible normals with α = mean(alpha), i = reflect(o, m);
 //! pdf = D_GGX(h) G1_GGX(o) / (4 o.z). reflectance ≈ albedo · 4 F(o.z)/π.
 //!
-//! Parameters in BBM's order: `albedo` (RGB, 0.5, [0, 1]); the derived ("dependent") `K`
-//! (7.5), `Lambda` (1), `c` (1), `theta0` (π/2), `k` (1), all RGB in [0, FLT_MAX]; `alpha`
+//! Parameters in BBM's order: `albedo` (RGB, 0.5, [0, 1]); the dependent `K`, `Lambda`, `c`,
+//! `theta0`, `k` (RGB in [0, FLT_MAX], computed when not given); `alpha`
 //! (RGB, 0.1, [eps, 1]); `p` (RGB, 0.64, [0, FLT_MAX]); `eta` = (F0, F1), a pair of RGB
 //! (default (1, 0), bounds F0 ∈ [0, 1], F1 ∈ [−1, 1]).
 
@@ -27,21 +35,21 @@ const DEP: ParamFlags = ParamFlags::DEPENDENT;
 
 const PARAMS: &[ParamSpec] = &[
     SPECULAR_ALBEDO,
-    ParamSpec::rgb("K", 7.5, 0.0, FLT_MAX, DEP)
+    ParamSpec::computed_rgb("K", 0.0, FLT_MAX, DEP)
         .typical(0.1, 1000.0)
-        .describe("NDF normalisation (fitted)"),
-    ParamSpec::rgb("Lambda", 1.0, 0.0, FLT_MAX, DEP)
+        .describe("NDF normalisation 1/(α Γ(1 − p, α)); computed from alpha and p when not given"),
+    ParamSpec::computed_rgb("Lambda", 0.0, FLT_MAX, DEP)
         .typical(0.0, 10.0)
-        .describe("masking amplitude Λ (fitted)"),
-    ParamSpec::rgb("c", 1.0, 0.0, FLT_MAX, DEP)
+        .describe("masking amplitude Λ of the fitted G1; Smith's G1 of alpha and p when the four masking parameters are not given"),
+    ParamSpec::computed_rgb("c", 0.0, FLT_MAX, DEP)
         .typical(0.0, 10.0)
-        .describe("masking rate c (fitted)"),
-    ParamSpec::rgb("theta0", std::f64::consts::FRAC_PI_2, 0.0, FLT_MAX, DEP)
+        .describe("masking rate c of the fitted G1 (with Lambda, theta0, k)"),
+    ParamSpec::computed_rgb("theta0", 0.0, FLT_MAX, DEP)
         .typical(0.0, 1.6)
-        .describe("masking onset angle θ0 (fitted)"),
-    ParamSpec::rgb("k", 1.0, 0.0, FLT_MAX, DEP)
+        .describe("masking onset angle θ0 of the fitted G1 (with Lambda, c, k)"),
+    ParamSpec::computed_rgb("k", 0.0, FLT_MAX, DEP)
         .typical(0.1, 50.0)
-        .describe("masking exponent k (fitted)"),
+        .describe("masking exponent k of the fitted G1 (with Lambda, c, theta0)"),
     ParamSpec::rgb(
         "alpha",
         0.1,
@@ -127,20 +135,30 @@ impl Bsdf for Bagher {
     }
 }
 
+/// The fitted masking parameters, which go together.
+const MASKING: [&str; 4] = ["Lambda", "c", "theta0", "k"];
+
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
     let (f0, f1) = p.rgb_pair("eta");
+    let masking: Vec<Option<Spectrum>> = MASKING.iter().map(|n| p.rgb_given(n)).collect();
+    let fitted = match masking.iter().filter(|m| m.is_some()).count() {
+        0 => None,
+        4 => Some(std::array::from_fn(|i| masking[i].unwrap())),
+        _ => {
+            let (given, missing): (Vec<&str>, Vec<&str>) =
+                MASKING.iter().partition(|n| p.rgb_given(n).is_some());
+            return Err(ModelError(format!(
+                "{} given without {}: the four masking parameters are one fit of Smith's G1 \
+                 (as in bagher_sgd.fit); give all four, or none for Smith's G1 of alpha and p",
+                given.join(", "),
+                missing.join(", ")
+            )));
+        }
+    };
     Ok(Box::new(Bagher {
         values: p.values().to_vec(),
         albedo: p.rgb("albedo"),
-        ndf: Sgd::new(
-            p.rgb("K"),
-            p.rgb("Lambda"),
-            p.rgb("c"),
-            p.rgb("theta0"),
-            p.rgb("k"),
-            p.rgb("alpha"),
-            p.rgb("p"),
-        ),
+        ndf: Sgd::new(p.rgb("alpha"), p.rgb("p"), p.rgb_given("K"), fitted),
         fresnel: BagherFresnel { f0, f1 },
     }))
 }
@@ -148,7 +166,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
 inventory::submit! {
     ModelRegistration {
         name: "Bagher",
-        description: "shifted gamma distribution (SGD) microfacet reflection with fitted masking",
+        description: "shifted gamma distribution (SGD) microfacet reflection with the paper's normalisation and masking",
         citation: "Bagher, Soler, Holzschuch 2012, Accurate Fitting of Measured Reflectances Using a Shifted Gamma Micro-facet Distribution, CGF 31(4)",
         params: PARAMS,
         build,
@@ -228,5 +246,102 @@ mod tests {
     #[test]
     fn finite_everywhere() {
         checks::assert_model_finite("Bagher", 100);
+    }
+
+    /// max_rgb of the directional albedo ∫ f(i, o) i.z dω_i, by adaptive cubature over the
+    /// half vector (θ_h = π s²/2).
+    fn max_albedo(b: &dyn Bsdf, o: DVec3) -> f64 {
+        use crate::tools::check::quadrature::{integrate_2d, Tolerance};
+        (0..3)
+            .map(|ch| {
+                integrate_2d(
+                    |s: f64, phi: f64| {
+                        let theta = 0.5 * PI * s * s;
+                        let h = spherical::from_angles(phi, theta);
+                        let oh = o.dot(h);
+                        let i = 2.0 * oh * h - o;
+                        if oh <= 0.0 || i.z <= 0.0 {
+                            return 0.0;
+                        }
+                        b.eval(i, o, Component::ALL, Unit::Radiance)[ch]
+                            * i.z
+                            * 4.0
+                            * oh
+                            * theta.sin()
+                            * PI
+                            * s
+                    },
+                    [0.0, 1.0],
+                    [0.0, 2.0 * PI],
+                    Tolerance {
+                        grid: 8,
+                        abs: 1e-9,
+                        rel: 1e-6,
+                        max_evals: 200_000,
+                    },
+                )
+                .value
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn dependents_not_given_make_every_alpha_and_p_normalised() {
+        // BBM's fixed K = 7.5 (normalising α ≈ 0.1, p = 0.64 only) and θ0 = π/2 (no masking)
+        // let Bagher(alpha = 0.4) reflect more than it receives; with the paper's K and
+        // Smith's masking the albedo is at most albedo·4/π·F at every angle (the model's
+        // Cook normalisation divides by π i.z o.z where Walter's divides by 4 i.z o.z, so a
+        // sharp lobe at normal incidence reflects 4/π·albedo; the default (F0, F1) = (1, 0)
+        // gives F = 1): with albedo = π/4, at most 1.
+        let bbm = checks::model(
+            "Bagher(alpha = 0.4, K = 7.5, Lambda = 1, c = 1, theta0 = 1.5707963267948966, k = 1)",
+        );
+        // (BBM's albedo 0.5 default: 1.22 at the normal, 2.8 at 85°.)
+        assert!(max_albedo(bbm.as_ref(), DVec3::Z) > 1.2);
+        assert!(
+            max_albedo(
+                bbm.as_ref(),
+                spherical::from_angles(0.0, 85f64.to_radians())
+            ) > 2.5
+        );
+        for a in [0.001, 0.05, 0.1, 0.4, 0.8, 1.0] {
+            for p in [0.0, 0.64, 1.2, 3.0] {
+                let b = checks::model(&format!(
+                    "Bagher(albedo = {}, alpha = {a}, p = {p})",
+                    PI / 4.0
+                ));
+                for deg in [0.0f64, 30.0, 60.0, 75.0, 85.0, 89.0] {
+                    let o = spherical::from_angles(0.3, deg.to_radians());
+                    let v = max_albedo(b.as_ref(), o);
+                    assert!(v <= 1.0 + 1e-4 && v > 0.0, "α {a} p {p} at {deg}°: {v}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn given_dependents_are_kept_and_partial_masking_is_an_error() {
+        // The published fits give all five: bbm uses them as given (fits.tsv agrees with BBM).
+        let fit = checks::model("Bagher(K = [50, 20, 5], Lambda = [2, 3, 4], c = [0.1, 0.2, 0.3], theta0 = [0.2, 0.3, 0.4], k = [2, 3, 4])");
+        assert!(fit.to_string().contains("K = [50, 20, 5]"));
+        // Computed ones are not printed, so the string parses back to "computed".
+        let b = checks::model("Bagher(alpha = 0.4)");
+        let s = b.to_string();
+        assert!(
+            !s.contains("K =") && !s.contains("Lambda =") && s.contains("alpha = [0.4, 0.4, 0.4]"),
+            "{s}"
+        );
+        assert_eq!(checks::model(&s).to_string(), s);
+        let (i, o) = checks::spec_directions();
+        assert_eq!(
+            checks::model(&s).eval(i, o, Component::ALL, Unit::Radiance),
+            b.eval(i, o, Component::ALL, Unit::Radiance)
+        );
+        // K alone: the given K with Smith's masking.
+        let k = checks::model("Bagher(alpha = 0.4, K = 3)");
+        assert!(k.to_string().contains("K = [3, 3, 3]"));
+        let e = crate::importer::parse_bsdf("Bagher(alpha = 0.4, Lambda = 2, c = 1)").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("Lambda, c given without theta0, k"), "{msg}");
     }
 }

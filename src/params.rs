@@ -50,6 +50,10 @@ pub enum ParamValue {
     ComplexRgb([[f64; 3]; 2]),
     RgbPair([[f64; 3]; 2]),
     Text(Cow<'static, str>),
+    /// A dependent parameter the string does not give: the model computes it from the others
+    /// (Bagher's K from α and p). Not printed, so a printed model parses back to the same
+    /// "not given" state.
+    Computed(ParamKind),
 }
 
 impl ParamValue {
@@ -62,10 +66,16 @@ impl ParamValue {
             ParamValue::ComplexRgb(_) => ParamKind::ComplexRgb,
             ParamValue::RgbPair(_) => ParamKind::RgbPair,
             ParamValue::Text(_) => ParamKind::Text,
+            ParamValue::Computed(k) => *k,
         }
     }
 
-    /// All numbers of the value, flattened (empty for text).
+    /// True for a dependent parameter left to the model ([`ParamValue::Computed`]).
+    pub fn is_computed(&self) -> bool {
+        matches!(self, ParamValue::Computed(_))
+    }
+
+    /// All numbers of the value, flattened (empty for text and for a computed value).
     pub fn numbers(&self) -> Vec<f64> {
         match self {
             ParamValue::Scalar(v) => vec![*v],
@@ -74,20 +84,24 @@ impl ParamValue {
             ParamValue::ComplexRgb(v) | ParamValue::RgbPair(v) => {
                 v.iter().flatten().copied().collect()
             }
-            ParamValue::Text(_) => vec![],
+            ParamValue::Text(_) | ParamValue::Computed(_) => vec![],
+        }
+    }
+
+    /// How many numbers a value of `kind` holds (0 for text).
+    pub fn count(kind: ParamKind) -> usize {
+        match kind {
+            ParamKind::Scalar => 1,
+            ParamKind::Vec2 | ParamKind::Complex => 2,
+            ParamKind::Rgb => 3,
+            ParamKind::ComplexRgb | ParamKind::RgbPair => 6,
+            ParamKind::Text => 0,
         }
     }
 
     /// Rebuild a value of `kind` from flattened numbers (the inverse of [`ParamValue::numbers`]).
     pub fn from_numbers(kind: ParamKind, n: &[f64]) -> Option<ParamValue> {
-        let need = match kind {
-            ParamKind::Scalar => 1,
-            ParamKind::Vec2 | ParamKind::Complex => 2,
-            ParamKind::Rgb => 3,
-            ParamKind::ComplexRgb | ParamKind::RgbPair => 6,
-            ParamKind::Text => return None,
-        };
-        if n.len() != need {
+        if kind == ParamKind::Text || n.len() != Self::count(kind) {
             return None;
         }
         Some(match kind {
@@ -146,6 +160,7 @@ impl fmt::Display for ParamValue {
                 f.write_str("]")
             }
             ParamValue::Text(s) => write!(f, "\"{s}\""),
+            ParamValue::Computed(_) => f.write_str("computed"),
         }
     }
 }
@@ -344,6 +359,23 @@ impl ParamSpec {
             flags,
         )
     }
+    /// An RGB parameter that depends on the others (flag DEPENDENT): not given, the model
+    /// computes it ([`ParamValue::Computed`]).
+    pub const fn computed_rgb(
+        name: &'static str,
+        lower: f64,
+        upper: f64,
+        flags: ParamFlags,
+    ) -> Self {
+        Self::base(
+            name,
+            ParamKind::Rgb,
+            ParamValue::Computed(ParamKind::Rgb),
+            ParamValue::Rgb([lower; 3]),
+            ParamValue::Rgb([upper; 3]),
+            flags.union(ParamFlags::DEPENDENT),
+        )
+    }
     /// A required text parameter (no default, no bounds).
     pub const fn text(name: &'static str) -> Self {
         ParamSpec {
@@ -445,7 +477,14 @@ impl Params {
     pub fn rgb(&self, name: &str) -> Spectrum {
         match self.get(name) {
             ParamValue::Rgb(v) => Spectrum(*v),
-            v => panic!("{name} is {:?}, not RGB", v.kind()),
+            v => panic!("{name} is {v:?}, not RGB"),
+        }
+    }
+    /// An RGB value, or `None` where it is left to the model ([`ParamValue::Computed`]).
+    pub fn rgb_given(&self, name: &str) -> Option<Spectrum> {
+        match self.get(name) {
+            ParamValue::Computed(_) => None,
+            _ => Some(self.rgb(name)),
         }
     }
     /// (first, second) triple of a complex RGB or RGB pair value.
@@ -475,10 +514,16 @@ pub fn write_model_string(
         .map(|r| r.params)
         .unwrap_or(&[]);
     write!(f, "{name}(")?;
+    let mut first = true;
     for (i, v) in values.iter().enumerate() {
-        if i > 0 {
+        // A computed value is not given: leaving it out keeps it computed after parsing.
+        if v.is_computed() && specs.get(i).is_some() {
+            continue;
+        }
+        if !first {
             f.write_str(", ")?;
         }
+        first = false;
         match specs.get(i) {
             Some(s) => write!(f, "{} = {v}", s.name)?,
             None => write!(f, "{v}")?,

@@ -129,13 +129,19 @@ fn draw(rng: &mut Xoshiro256PlusPlus, (lo, hi): (f64, f64)) -> f64 {
 }
 
 /// Random values for a parameter table (every number independently, so anisotropic and
-/// per-channel parameters vary independently).
+/// per-channel parameters vary independently). The dependent parameters that a model computes
+/// when they are not given (Bagher's K, Λ, c, θ0, k) are given together or left out together,
+/// as a fit gives them.
 fn random_values(specs: &[ParamSpec], rng: &mut Xoshiro256PlusPlus) -> Vec<ParamValue> {
+    let leave_computed = rng.gen::<bool>();
     specs
         .iter()
         .map(|p| {
             let d = p.default.as_ref().unwrap();
-            let n: Vec<f64> = (0..d.numbers().len())
+            if d.is_computed() && leave_computed {
+                return d.clone();
+            }
+            let n: Vec<f64> = (0..ParamValue::count(p.kind))
                 .map(|k| draw(rng, range(p, k)))
                 .collect();
             ParamValue::from_numbers(p.kind, &n).unwrap()
@@ -148,8 +154,7 @@ fn corner_values(specs: &[ParamSpec], upper: bool) -> Vec<ParamValue> {
     specs
         .iter()
         .map(|p| {
-            let len = p.default.as_ref().unwrap().numbers().len();
-            let n: Vec<f64> = (0..len)
+            let n: Vec<f64> = (0..ParamValue::count(p.kind))
                 .map(|k| {
                     let (lo, hi) = range(p, k);
                     if upper {

@@ -7,6 +7,7 @@ pub mod ggx;
 pub mod low;
 pub mod phong;
 pub mod sgd;
+pub mod smith;
 pub mod studentt;
 
 use crate::math::DVec3;

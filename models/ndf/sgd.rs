@@ -1,11 +1,22 @@
 //! The shifted gamma distribution, SGD (Bagher, Soler, Holzschuch 2012, "Accurate Fitting of
 //! Measured Reflectances Using a Shifted Gamma Micro-facet Distribution", CGF 31(4)), with the
-//! paper's fitted normalisation K and masking term. Every parameter is RGB and D and G1 are
+//! paper's normalisation K and masking term. Every parameter is RGB and D and G1 are
 //! evaluated per channel, so this block does not implement the scalar [`super::Ndf`] trait.
 //!
-//! With t = α + tan²θ/α: P22 = e^(−t)/t^p (0 where t^p ≤ eps, as BBM),
-//! D(m) = K P22/(π cos⁴θ_m).
-//! G1(v) = 1 + Λ (1 − e^(c (θ_v − θ0)^k)) for θ_v > θ0, else 1.
+//! With t = α + tan²θ/α: P22 = e^(−t)/t^p, D(m) = K P22/(π cos⁴θ_m).
+//!
+//! K, Λ, c, θ0 and k are functions of α and p in the paper, which the published fits list
+//! (fits/bagher_sgd.fit) and BBM takes as independent values (its `Dependent` attributes):
+//!
+//! * K = 1/(α Γ(1 − p, α)) makes ∫ D m.z dω = 1 (every fit's K is this to 5 digits). A K
+//!   given in the string is used as given, with BBM's rule P22 = 0 where t^p ≤ eps; otherwise
+//!   bbm computes it ([`ln_normalisation`]) and evaluates D in log space (no such rule needed).
+//! * Λ, c, θ0, k are the paper's fit of G1(v) = 1 + Λ (1 − e^(c (θ_v − θ0)^k)) for
+//!   θ_v > θ0 (else 1) to Smith's masking of the SGD with that α and p (the fits agree with
+//!   Smith's G1 within 0.5 %). Given (all four, as the fits do), that form is used. Not given,
+//!   bbm uses Smith's G1 itself, G1 = 1/(1 + Λ_Smith(cot θ_v)) ([`super::smith`]), tabulated
+//!   per channel on first use, which is what the fit approximates; the masking is then exact
+//!   (∫ G1(v) ⟨v·m⟩ D dω = v.z) and the model reflects at most the light it receives.
 //!
 //! The fitted values reach c = 1.6e109 (fits/bagher_sgd.fit), where c (θ − θ0)^k is still
 //! moderate for the fitted k, but arbitrary parameters overflow e^(…). The exponent is
@@ -15,50 +26,210 @@
 //! Sampling is that of an isotropic GGX distribution of visible normals whose roughness is the
 //! mean of the three α channels (as BBM); pdf = D_GGX G1_GGX(wo) |wo·m|/wo.z.
 //!
-//! Parameters (RGB): K, Λ, c, θ0, k (derived, "dependent" in BBM), α and p.
+//! Parameters (RGB): K, Λ, c, θ0, k (dependent), α and p.
 
 use super::ggx::Ggx;
+use super::smith;
 use super::Ndf;
+use crate::math::quadrature::integrate;
 use crate::math::{powf_safe, spherical, DVec3, EPS};
 use crate::spectrum::Spectrum;
 use std::f64::consts::PI;
+use std::sync::{Arc, OnceLock};
 
 /// Largest exponent of the masking term's e^(c (θ − θ0)^k).
 pub const MASKING_EXPONENT_CAP: f64 = 80.0;
 
+/// The normalisation of D per channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Normalisation {
+    /// K as given (BBM's form).
+    Given(Spectrum),
+    /// The paper's K(α, p), as ln K.
+    Paper(Spectrum),
+}
+
+/// The masking term G1 per channel.
+#[derive(Debug, Clone)]
+pub enum Masking {
+    /// The paper's fitted form with the given Λ, c, θ0, k.
+    Fitted {
+        lambda: Spectrum,
+        c: Spectrum,
+        theta0: Spectrum,
+        k: Spectrum,
+    },
+    /// Smith's G1 of the SGD, tabulated on first use (shared by clones).
+    Smith(Arc<[OnceLock<SmithTable>; 3]>),
+}
+
+#[derive(Debug, Clone)]
 pub struct Sgd {
-    pub k_norm: Spectrum,
-    pub lambda: Spectrum,
-    pub c: Spectrum,
-    pub theta0: Spectrum,
-    pub k: Spectrum,
+    pub norm: Normalisation,
+    pub masking: Masking,
     pub alpha: Spectrum,
     pub p: Spectrum,
     /// The sampling distribution: isotropic GGX with the mean α.
     pub sampler: Ggx,
 }
 
+/// ln K for the paper's K = 1/(α Γ(1 − p, α)), which makes ∫ D(m) m.z dω = 1, for α > 0 and
+/// any real p (Γ(1 − p, α) is the upper incomplete gamma function, also for 1 − p ≤ 0).
+pub fn ln_normalisation(alpha: f64, p: f64) -> f64 {
+    // Γ(1 − p, α) = ∫_α^∞ e^(−u) u^(−p) du = α^(1−p) ∫_0^∞ e^φ(s) ds with u = α e^s and
+    // φ(s) = (1 − p) s − α e^s, which is concave: integrate e^(φ − φ*) over the interval
+    // around its maximum s* where it exceeds e^(−60).
+    let phi = |s: f64| (1.0 - p) * s - alpha * s.exp();
+    let s_star = if 1.0 - p > alpha {
+        ((1.0 - p) / alpha).ln()
+    } else {
+        0.0
+    };
+    let top = phi(s_star);
+    let inside = |s: f64| phi(s) - top + 60.0;
+    let hi = crossing(&inside, s_star, 1.0);
+    let lo = if s_star > 0.0 && inside(0.0) < 0.0 {
+        crossing(&inside, s_star, -1.0).max(0.0)
+    } else {
+        0.0
+    };
+    let j = integrate::<16>(&|s| (phi(s) - top).exp(), lo, hi, 1e-12);
+    (p - 2.0) * alpha.ln() - top - j.ln()
+}
+
+/// Where the concave `f`, positive at `from`, crosses 0 going in direction `dir` (±1).
+fn crossing(f: &impl Fn(f64) -> f64, from: f64, dir: f64) -> f64 {
+    let at = |d: f64| f(from + dir * d);
+    let mut d = 1.0;
+    if at(d) < 0.0 {
+        while at(0.5 * d) < 0.0 && d > 1e-300 {
+            d *= 0.5;
+        }
+    } else {
+        while at(d) >= 0.0 && d < 1e300 {
+            d *= 2.0;
+        }
+    }
+    // at(d/2) ≥ 0 > at(d): bisect.
+    let (mut a, mut b) = (0.5 * d, d);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if at(m) >= 0.0 {
+            a = m;
+        } else {
+            b = m;
+        }
+        if b - a <= 1e-13 * b {
+            break;
+        }
+    }
+    from + dir * b
+}
+
+/// Smith's G1 of one channel of the SGD, tabulated in z = μ/(μ + σ) (μ = cot θ_v, σ the
+/// rms slope), uniform in z from G1 = 0 at the horizon to 1 at the normal.
+#[derive(Debug, Clone)]
+pub struct SmithTable {
+    sigma: f64,
+    g1: Vec<f64>,
+}
+
+/// Nodes of a Smith table.
+pub const SMITH_NODES: usize = 257;
+
+impl SmithTable {
+    /// The table of the SGD (α, p) with normalisation ln K.
+    pub fn new(alpha: f64, p: f64, ln_k: f64) -> Self {
+        // E[ρ²] = α (E[t] − α), E[t] = Γ(2 − p, α)/Γ(1 − p, α).
+        let mean_t = (ln_k - ln_normalisation(alpha, p - 1.0)).exp();
+        let sigma = (alpha * (mean_t - alpha)).sqrt();
+        let g1 = (0..SMITH_NODES)
+            .map(|j| {
+                let z = j as f64 / (SMITH_NODES - 1) as f64;
+                if j == 0 {
+                    0.0
+                } else if j + 1 == SMITH_NODES {
+                    1.0
+                } else {
+                    1.0 / (1.0 + smith_lambda(alpha, p, ln_k, sigma * z / (1.0 - z)))
+                }
+            })
+            .collect();
+        SmithTable { sigma, g1 }
+    }
+
+    /// G1 at μ = cot θ_v ≥ 0 (linear interpolation in z).
+    pub fn at(&self, mu: f64) -> f64 {
+        if mu.is_nan() || mu <= 0.0 {
+            return 0.0;
+        }
+        if !mu.is_finite() {
+            return 1.0;
+        }
+        let x = mu / (mu + self.sigma) * (SMITH_NODES - 1) as f64;
+        let j = (x as usize).min(SMITH_NODES - 2);
+        let w = x - j as f64;
+        self.g1[j] + w * (self.g1[j + 1] - self.g1[j])
+    }
+}
+
+/// Smith's Λ(μ) of the SGD (α, p): P22(ρ) = K e^(−t)/(π t^p), t = α + ρ²/α, written as
+/// scale · e^(−(t − α) − p ln(t/α)) (at most `scale`, at ρ = 0).
+pub fn smith_lambda(alpha: f64, p: f64, ln_k: f64, mu: f64) -> f64 {
+    // ρ_max: where e^(−(t − α)) or (t/α)^(−p) falls below e^(−50) (the mass beyond is
+    // below 1e-20).
+    let ln_rho2 = (50.0 * alpha)
+        .ln()
+        .min(2.0 * alpha.ln() + (50.0 / p).exp_m1().ln());
+    let Some(u_max) = smith::u_max(0.5 * ln_rho2, mu.ln()) else {
+        return 0.0;
+    };
+    let scale = (ln_k - alpha - p * alpha.ln()).exp() / PI;
+    let p22 = |rho: f64| {
+        let x = rho * rho / alpha; // t − α
+        (-x - p * (x / alpha).ln_1p()).exp()
+    };
+    2.0 * scale * smith::lambda_integral::<6>(mu, u_max, 1e-7, p22)
+}
+
 impl Sgd {
-    #[allow(clippy::too_many_arguments)]
+    /// An SGD with α and p and, where given, K and the fitted masking (Λ, c, θ0, k).
     pub fn new(
-        k_norm: Spectrum,
-        lambda: Spectrum,
-        c: Spectrum,
-        theta0: Spectrum,
-        k: Spectrum,
         alpha: Spectrum,
         p: Spectrum,
+        k_norm: Option<Spectrum>,
+        fitted: Option<[Spectrum; 4]>,
     ) -> Self {
+        let norm = match k_norm {
+            Some(k) => Normalisation::Given(k),
+            None => Normalisation::Paper(Spectrum(std::array::from_fn(|c| {
+                ln_normalisation(alpha[c], p[c])
+            }))),
+        };
+        let masking = match fitted {
+            Some([lambda, c, theta0, k]) => Masking::Fitted {
+                lambda,
+                c,
+                theta0,
+                k,
+            },
+            None => Masking::Smith(Arc::new([const { OnceLock::new() }; 3])),
+        };
         Sgd {
-            k_norm,
-            lambda,
-            c,
-            theta0,
-            k,
+            norm,
+            masking,
             alpha,
             p,
             sampler: Ggx::isotropic(alpha.mean()),
+        }
+    }
+
+    /// The paper's ln K of channel `ch`: Smith's masking is that of the normalised
+    /// distribution, whatever K the string gives.
+    fn paper_ln_k(&self, ch: usize) -> f64 {
+        match self.norm {
+            Normalisation::Given(_) => ln_normalisation(self.alpha[ch], self.p[ch]),
+            Normalisation::Paper(l) => l[ch],
         }
     }
 
@@ -71,12 +242,22 @@ impl Sgd {
         let cos4 = (m.z * m.z) * (m.z * m.z);
         let mut out = Spectrum::ZERO;
         for ch in 0..3 {
-            let a = self.alpha[ch];
+            let (a, p) = (self.alpha[ch], self.p[ch]);
             let t = a + tan2 / a;
-            let den = powf_safe(t, self.p[ch]);
-            let p22 = if den > EPS { (-t).exp() / den } else { 0.0 };
-            if p22 != 0.0 && p22.is_finite() {
-                out[ch] = self.k_norm[ch] * p22 / (PI * cos4);
+            let v = match self.norm {
+                Normalisation::Given(k) => {
+                    let den = powf_safe(t, p);
+                    let p22 = if den > EPS { (-t).exp() / den } else { 0.0 };
+                    k[ch] * p22
+                }
+                // ln K − t − p ln t = ln K − p ln α − t − p ln(t/α): no overflow for large p.
+                Normalisation::Paper(l) => {
+                    let x = tan2 / (a * a);
+                    (l[ch] - p * a.ln() - t - p * x.ln_1p()).exp()
+                }
+            };
+            if v != 0.0 && v.is_finite() {
+                out[ch] = v / (PI * cos4);
             }
         }
         out
@@ -87,25 +268,50 @@ impl Sgd {
         if v.z <= 0.0 || v.dot(m) <= 0.0 {
             return Spectrum::ZERO;
         }
-        let theta = spherical::theta(v);
-        let mut out = Spectrum::ONE;
-        for ch in 0..3 {
-            if theta > self.theta0[ch] {
-                let c = self.c[ch];
-                let x = if c == 0.0 {
-                    0.0
-                } else {
-                    c * powf_safe(theta - self.theta0[ch], self.k[ch])
-                };
-                let e = if x.is_nan() {
-                    1.0
-                } else {
-                    x.min(MASKING_EXPONENT_CAP).exp()
-                };
-                out[ch] = 1.0 + self.lambda[ch] * (1.0 - e);
+        match &self.masking {
+            Masking::Fitted {
+                lambda,
+                c,
+                theta0,
+                k,
+            } => {
+                let theta = spherical::theta(v);
+                let mut out = Spectrum::ONE;
+                for ch in 0..3 {
+                    if theta > theta0[ch] {
+                        let x = if c[ch] == 0.0 {
+                            0.0
+                        } else {
+                            c[ch] * powf_safe(theta - theta0[ch], k[ch])
+                        };
+                        let e = if x.is_nan() {
+                            1.0
+                        } else {
+                            x.min(MASKING_EXPONENT_CAP).exp()
+                        };
+                        out[ch] = 1.0 + lambda[ch] * (1.0 - e);
+                    }
+                }
+                out
+            }
+            Masking::Smith(tables) => {
+                let mu = v.z / spherical::sin_theta(v);
+                Spectrum(std::array::from_fn(|ch| {
+                    self.smith_table(tables, ch).at(mu)
+                }))
             }
         }
-        out
+    }
+
+    fn smith_table<'a>(&self, tables: &'a [OnceLock<SmithTable>; 3], ch: usize) -> &'a SmithTable {
+        tables[ch].get_or_init(|| {
+            let (a, p) = (self.alpha[ch], self.p[ch]);
+            // Channels with the same α and p share one table's values.
+            match (0..ch).find(|&o| self.alpha[o] == a && self.p[o] == p) {
+                Some(o) => self.smith_table(tables, o).clone(),
+                None => SmithTable::new(a, p, self.paper_ln_k(ch)),
+            }
+        })
     }
 
     /// A microfacet normal for the view `wo` (GGX visible normals with the mean α).
@@ -129,13 +335,15 @@ mod tests {
 
     fn sgd(alpha: Spectrum, p: Spectrum, k_norm: Spectrum) -> Sgd {
         Sgd::new(
-            k_norm,
-            Spectrum::splat(2.0),
-            Spectrum::new(0.5, 1.0, 2.0),
-            Spectrum::new(0.3, 0.8, 1.2),
-            Spectrum::new(1.5, 2.0, 0.7),
             alpha,
             p,
+            Some(k_norm),
+            Some([
+                Spectrum::splat(2.0),
+                Spectrum::new(0.5, 1.0, 2.0),
+                Spectrum::new(0.3, 0.8, 1.2),
+                Spectrum::new(1.5, 2.0, 0.7),
+            ]),
         )
     }
 
@@ -198,13 +406,15 @@ mod tests {
     fn huge_fitted_masking_constants_stay_finite() {
         // chrome-steel (fits/bagher_sgd.fit): c = 1.6e109, k = 257.5, θ0 = 1.2, Λ = 68.8.
         let big = Sgd::new(
-            Spectrum::splat(28628.9),
-            Spectrum::new(68.7898, f32::MAX as f64, 0.0),
-            Spectrum::new(1.63655e109, f32::MAX as f64, f32::MAX as f64),
-            Spectrum::new(1.2003, -(f32::MAX as f64), 0.0),
-            Spectrum::new(257.536, f32::MAX as f64, 0.0),
             Spectrum::splat(3.13288e-05),
             Spectrum::splat(0.152758),
+            Some(Spectrum::splat(28628.9)),
+            Some([
+                Spectrum::new(68.7898, f32::MAX as f64, 0.0),
+                Spectrum::new(1.63655e109, f32::MAX as f64, f32::MAX as f64),
+                Spectrum::new(1.2003, -(f32::MAX as f64), 0.0),
+                Spectrum::new(257.536, f32::MAX as f64, 0.0),
+            ]),
         );
         for t in [0.0, 1.0, 1.3, 1.5, 1.5706] {
             let v = crate::math::spherical::from_angles(0.0, t);
@@ -235,6 +445,179 @@ mod tests {
                 400 + k as u64,
             );
             assert!(r.passes(), "{wo:?}: {r:?}");
+        }
+    }
+
+    /// ∫ f(m) dω over the upper hemisphere by adaptive cubature in (s, φ) with θ = π s²/2, so
+    /// that a lobe at the normal is resolved.
+    fn hemisphere(f: impl Fn(DVec3) -> f64) -> f64 {
+        use crate::tools::check::quadrature::{integrate_2d, Tolerance};
+        integrate_2d(
+            |u: f64, phi: f64| {
+                let theta = 0.5 * PI * u * u;
+                f(spherical::from_angles(phi, theta)) * theta.sin() * PI * u
+            },
+            [0.0, 1.0],
+            [0.0, 2.0 * PI],
+            Tolerance {
+                grid: 8,
+                abs: 1e-10,
+                rel: 1e-8,
+                max_evals: 400_000,
+            },
+        )
+        .value
+    }
+
+    /// E1(x) by its power series (x ≤ 1).
+    fn e1(x: f64) -> f64 {
+        let mut s = 0.0;
+        let mut term = 1.0;
+        for k in 1..60 {
+            term *= -x / k as f64;
+            s += term / k as f64;
+        }
+        -0.577_215_664_901_532_9 - x.ln() - s
+    }
+
+    #[test]
+    fn paper_normalisation_matches_closed_forms_of_the_incomplete_gamma() {
+        use crate::math::special::erfc;
+        for a in [1e-6, 1e-3, 0.1, 0.4, 1.0] {
+            let sq = f64::sqrt(a);
+            // Γ(1 − p, α) for p = 0, 0.5, 1, 1.5, 2.
+            let gammas = [
+                (0.0, (-a).exp()),
+                (0.5, PI.sqrt() * erfc(sq)),
+                (1.0, e1(a)),
+                (1.5, 2.0 * (-a).exp() / sq - 2.0 * PI.sqrt() * erfc(sq)),
+                (2.0, (-a).exp() / a - e1(a)),
+            ];
+            for (p, g) in gammas {
+                let k = -(a * g).ln();
+                let ours = ln_normalisation(a, p);
+                assert!((ours - k).abs() < 1e-9, "α {a} p {p}: {ours} vs {k}");
+            }
+        }
+        // Large p: Γ(1 − p, α) ≈ α^(1−p) e^(−α)/(p − 1 + α).
+        let (a, p) = (0.2f64, 1e6f64);
+        let k = -(a.ln() + (1.0 - p) * a.ln() - a - (p - 1.0 + a).ln());
+        assert!((ln_normalisation(a, p) - k).abs() < 1e-5);
+        assert!(ln_normalisation(1.0, f32::MAX as f64).is_finite());
+        assert!(ln_normalisation(EPS, 0.0).is_finite());
+    }
+
+    #[test]
+    fn published_fits_list_the_papers_normalisation() {
+        // fits/bagher_sgd.fit: (α, p, K) of alum-bronze, beige-fabric, chrome-steel, teflon.
+        for (a, p, k) in [
+            (0.014832, 0.459076, 46.3841),
+            (0.39455, 0.474725, 3.8249),
+            (3.13288e-05, 0.152758, 28628.9),
+            (0.678586, 1.2402, 3.91529),
+        ] {
+            let ours = ln_normalisation(a, p).exp();
+            assert!((ours / k - 1.0).abs() < 2e-5, "α {a} p {p}: {ours} vs {k}");
+        }
+    }
+
+    /// The SGD with everything computed from α and p.
+    fn paper(a: f64, p: f64) -> Sgd {
+        Sgd::new(Spectrum::splat(a), Spectrum::splat(p), None, None)
+    }
+
+    #[test]
+    fn paper_normalisation_gives_unit_projected_area_for_any_alpha_and_p() {
+        for a in [1e-3, 0.03, 0.1, 0.4, 1.0] {
+            for p in [0.0, 0.3, 0.64, 1.0, 1.7, 4.0, 30.0] {
+                let s = paper(a, p);
+                let v = hemisphere(|m| s.d(m)[0] * m.z);
+                assert!((v - 1.0).abs() < 1e-5, "α {a} p {p}: {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn smith_masking_satisfies_the_smith_relation() {
+        // ∫ G1(v) ⟨v·m⟩ D(m) dω = v.z: the masking is exact, not fitted.
+        for (a, p) in [(0.05, 0.64), (0.3, 0.2), (0.9, 1.5), (0.01, 3.0)] {
+            let s = paper(a, p);
+            for deg in [0.0f64, 40.0, 70.0, 85.0, 89.0] {
+                let v = spherical::from_angles(0.7, deg.to_radians());
+                let g = s.g1(v, DVec3::Z)[0];
+                let proj = hemisphere(|m| s.d(m)[0] * v.dot(m).max(0.0));
+                assert!(
+                    (g * proj / v.z - 1.0).abs() < 2e-4,
+                    "α {a} p {p} {deg}°: {g} {proj}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn smith_table_interpolates_the_exact_masking() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        use rand::{Rng, SeedableRng};
+        for (a, p) in [(0.05, 0.64), (0.7, 0.0), (1e-4, 0.4), (0.2, 8.0)] {
+            let l = ln_normalisation(a, p);
+            let t = SmithTable::new(a, p, l);
+            for _ in 0..200 {
+                let mu = (rng.gen::<f64>() * 12.0 - 8.0).exp();
+                let exact = 1.0 / (1.0 + smith_lambda(a, p, l, mu));
+                assert!(
+                    (t.at(mu) - exact).abs() < 1e-4,
+                    "α {a} p {p} μ {mu}: {} vs {exact}",
+                    t.at(mu)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_papers_fitted_masking_approximates_smiths() {
+        // fits/bagher_sgd.fit's (Λ, c, k, θ0) against Smith's G1 for the same α and p: the fit
+        // is what the paper's dependent masking parameters are.
+        for (a, p, lam, c, k, t0) in [
+            (0.014832, 0.459076, 2.60672, 1.12717e-07, 47.783, 0.205635),
+            (0.39455, 0.474725, 2.26283, 0.0375346, 7.52635, 0.217453),
+            (0.678586, 1.2402, 2.09871, 0.0378525, 6.8689, 0.166634),
+        ] {
+            let fitted = Sgd::new(
+                Spectrum::splat(a),
+                Spectrum::splat(p),
+                None,
+                Some([lam, c, t0, k].map(Spectrum::splat)),
+            );
+            let smith = paper(a, p);
+            for deg in [30.0f64, 60.0, 80.0, 85.0, 88.0, 89.5] {
+                let v = spherical::from_angles(0.0, deg.to_radians());
+                let (f, s) = (fitted.g1(v, DVec3::Z)[0], smith.g1(v, DVec3::Z)[0]);
+                assert!(
+                    (f - s).abs() < 5e-3,
+                    "α {a} p {p} {deg}°: fit {f} Smith {s}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_parameters_stay_finite() {
+        for (a, p) in [
+            (EPS, 0.0),
+            (EPS, 50.0),
+            (1.0, f32::MAX as f64),
+            (1.0, 0.0),
+            (0.5, 1e-12),
+        ] {
+            let s = paper(a, p);
+            for m in [
+                DVec3::Z,
+                DVec3::new(0.6, 0.0, 0.8),
+                DVec3::new(1.0, 0.0, 1e-9).normalize(),
+            ] {
+                assert!(s.d(m).is_finite(), "α {a} p {p} {m}");
+                assert!(s.g1(m, DVec3::Z).is_finite(), "α {a} p {p} {m}");
+            }
         }
     }
 }

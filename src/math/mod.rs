@@ -1,6 +1,7 @@
 //! Core math: spherical coordinates, shading frames, warps and small numeric helpers.
 
 pub mod frame;
+pub mod quadrature;
 pub mod special;
 pub mod spherical;
 pub mod warp;

@@ -69,6 +69,7 @@ pub fn list_models(reg: &Registry) -> String {
 
 fn default_and_bounds(p: &ParamSpec) -> String {
     let d = match &p.default {
+        Some(d) if d.is_computed() => "computed when not given".into(),
         Some(d) => format!("= {d}"),
         None => "(required)".into(),
     };
@@ -85,9 +86,10 @@ fn example(m: &ModelRegistration) -> String {
     let args: Vec<String> = m
         .params
         .iter()
-        .map(|p| match &p.default {
-            Some(d) => format!("{} = {d}", p.name),
-            None => format!("{} = \"...\"", p.name),
+        .filter_map(|p| match &p.default {
+            Some(d) if d.is_computed() => None,
+            Some(d) => Some(format!("{} = {d}", p.name)),
+            None => Some(format!("{} = \"...\"", p.name)),
         })
         .collect();
     format!("{}({})", m.name, args.join(", "))
@@ -135,6 +137,9 @@ pub fn describe_model(reg: &Registry, name: &str) -> Result<String> {
             s += &format!("      {}\n", p.description);
         }
         match &p.default {
+            Some(d) if d.is_computed() => {
+                s += "      default: computed from the other parameters when not given\n"
+            }
             Some(d) => s += &format!("      default: {d}\n"),
             None => s += "      required (no default)\n",
         }

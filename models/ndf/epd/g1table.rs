@@ -2,15 +2,8 @@
 //! bbm itself, row by row on first use, and cached for the life of the process.
 //!
 //! For the isotropic slope distribution P22(r) = N e^(−r^(2p)), N = p/(π Γ(1/p)) (β = 1;
-//! the roughness enters through s = β tanθ), Smith's Λ for μ = 1/s is
-//! Λ(μ) = (1/μ) ∫∫_{x > μ} (x − μ) P22 dx dy. In polar coordinates the inner integral over
-//! the angle is 2(√(ρ² − μ²) − μ acos(μ/ρ)); with ρ = μ cosh u:
-//!
-//! Λ = 2 N μ² ∫₀^∞ e^(−(μ cosh u)^(2p)) cosh u sinh u (sinh u − atan(sinh u)) du,
-//!
-//! a smooth integrand (the ε^(3/2) behaviour at ρ = μ is absorbed by the substitution),
-//! integrated by adaptive 8-point Gauss–Legendre to ~1e-10 relative, up to where
-//! (μ cosh u)^(2p) = 800. G1 = 1/(1 + Λ).
+//! the roughness enters through s = β tanθ), Smith's Λ for μ = 1/s by quadrature
+//! ([`crate::models::ndf::smith`]), up to where (μ cosh u)^(2p) = 800. G1 = 1/(1 + Λ).
 //!
 //! The grid is the paper's and BBM's (so that bilinear interpolation gives the same values):
 //! row i ∈ [0, 100) holds p = 5/(i + 1); column j ∈ [0, 1000) holds
@@ -18,6 +11,7 @@
 //! column 999 (s = ∞) is G1 = 0.
 
 use crate::math::special::ln_gamma;
+use crate::models::ndf::smith;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -60,48 +54,6 @@ pub fn row(i: usize) -> &'static Row {
     })
 }
 
-/// 8-point Gauss–Legendre nodes and weights on [−1, 1] (positive half).
-const GL8_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-const GL8_W: [f64; 4] = [
-    0.362_683_783_378_362,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
-
-fn gl8(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
-    let mut s = 0.0;
-    for k in 0..4 {
-        s += GL8_W[k] * (f(c - h * GL8_X[k]) + f(c + h * GL8_X[k]));
-    }
-    s * h
-}
-
-fn adaptive(f: &impl Fn(f64) -> f64, a: f64, b: f64, whole: f64, tol: f64, depth: u32) -> f64 {
-    let m = 0.5 * (a + b);
-    let (l, r) = (gl8(f, a, m), gl8(f, m, b));
-    if depth == 0 || (l + r - whole).abs() <= tol {
-        return l + r;
-    }
-    adaptive(f, a, m, l, 0.5 * tol, depth - 1) + adaptive(f, m, b, r, 0.5 * tol, depth - 1)
-}
-
-/// s − atan(s), accurate for small s.
-fn s_minus_atan(s: f64) -> f64 {
-    if s < 0.05 {
-        let s2 = s * s;
-        s * s2 * (1.0 / 3.0 - s2 * (1.0 / 5.0 - s2 * (1.0 / 7.0 - s2 * (1.0 / 9.0))))
-    } else {
-        s - s.atan()
-    }
-}
-
 /// Smith's Λ of the unit-β EPD distribution with kurtosis p at s = β tanθ.
 pub fn lambda(p: f64, s: f64) -> f64 {
     if s.is_nan() || s <= 0.0 {
@@ -111,54 +63,13 @@ pub fn lambda(p: f64, s: f64) -> f64 {
         return f64::INFINITY;
     }
     let mu = 1.0 / s;
-    let ln_mu = mu.ln();
     // ρ_max with ρ^(2p) = 800.
-    let ln_rmax = 800f64.ln() / (2.0 * p);
-    if ln_rmax <= ln_mu {
+    let Some(umax) = smith::u_max(800f64.ln() / (2.0 * p), mu.ln()) else {
         return 0.0;
-    }
-    // u_max = acosh(ρ_max/μ), in log form for huge ratios.
-    let lr = ln_rmax - ln_mu;
-    let umax = if lr > 20.0 {
-        lr + 2f64.ln()
-    } else {
-        lr.exp().acosh()
     };
     let scale = 2.0 * (p.ln() - PI.ln() - ln_gamma(1.0 / p)).exp();
     let two_p = 2.0 * p;
-    // μ² cosh u sinh u (sinh u − atan sinh u) e^(−(μ cosh u)^(2p)), with μ folded into the
-    // hyperbolic factors: (μ cosh u)^(2p) ≤ 800 on the domain, so nothing overflows.
-    let f = |u: f64| {
-        if u <= 0.0 {
-            return 0.0;
-        }
-        let e = u.exp();
-        let ch = 0.5 * (e + 1.0 / e);
-        let sh = if u < 1e-3 {
-            u.sinh()
-        } else {
-            0.5 * (e - 1.0 / e)
-        };
-        let (mch, msh) = (mu * ch, mu * sh);
-        mch * msh * s_minus_atan(sh) * (-mch.powf(two_p)).exp()
-    };
-    // Coarse pass for the scale of the result, then adaptive refinement per panel.
-    const PANELS: usize = 24;
-    let h = umax / PANELS as f64;
-    let mut coarse = [0.0; PANELS];
-    for (k, c) in coarse.iter_mut().enumerate() {
-        *c = gl8(&f, k as f64 * h, (k + 1) as f64 * h);
-    }
-    let total: f64 = coarse.iter().sum();
-    if total <= 0.0 {
-        return 0.0;
-    }
-    let tol = 1e-9 * total / PANELS as f64;
-    let mut sum = 0.0;
-    for (k, c) in coarse.iter().enumerate() {
-        sum += adaptive(&f, k as f64 * h, (k + 1) as f64 * h, *c, tol, 12);
-    }
-    scale * sum
+    scale * smith::lambda_integral::<24>(mu, umax, 1e-9, |rho| (-rho.powf(two_p)).exp())
 }
 
 /// Bilinear interpolation in the table at (p, s = β tanθ), with the index maps and the
