@@ -31,3 +31,4 @@ pub mod eval;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod wasted;

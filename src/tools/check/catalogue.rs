@@ -8,6 +8,7 @@ use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::{ModelRegistration, Registry};
+use crate::tools::wasted::{self, Waste};
 use serde_json::json;
 use std::path::Path;
 
@@ -209,6 +210,8 @@ pub struct Row {
     pub label: String,
     pub bsdf: String,
     pub reports: Vec<CheckReport>,
+    /// Wasted samples at the report's views (crate::tools::wasted).
+    pub wasted: Vec<Waste>,
 }
 
 impl Row {
@@ -230,6 +233,7 @@ impl Catalogue {
                 label: "given".into(),
                 bsdf: bsdf.into(),
                 reports,
+                wasted: vec![],
             }],
             skipped: vec![],
         }
@@ -248,6 +252,7 @@ impl Catalogue {
             "results": self.rows.iter().map(|r| json!({
                 "model": r.model, "label": r.label, "bsdf": r.bsdf, "passed": r.passed(),
                 "checks": r.reports.iter().map(|c| c.json()).collect::<Vec<_>>(),
+                "wasted_samples": wasted::json(&r.wasted),
             })).collect::<Vec<_>>(),
             "skipped": self.skipped.iter().map(|s| json!({
                 "model": s.model, "label": s.label, "reason": s.reason,
@@ -385,6 +390,11 @@ impl Catalogue {
                 ));
             }
         }
+        s.push_str(&wasted::markdown(
+            self.rows
+                .iter()
+                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
+        ));
         if !self.skipped.is_empty() {
             s.push_str("\n## Skipped\n\n");
             for k in &self.skipped {
@@ -441,6 +451,16 @@ wrong in these places (bbm's models follow the papers instead; see deviations.md
 - RibardiereAnisotropic samples its anisotropic Student-t NDF with the wrong radial scale, and
   GGXHeitz's anisotropic G1 uses αx·αy instead of the projected roughness: both fail
   chi-square in BBM at anisotropic settings.
+
+Its values fail the energy check in these places (bbm follows the papers; see deviations.md):
+
+- He and HeHolzschuch drop the wave number from the exponent of He et al.'s eq. 78, so the
+  lobe is 4π²/λ² wider than its normalisation assumes: He() reflects up to ~6 times the
+  incident light. HeHolzschuch's 10 series terms leave rough surfaces near 0 and their
+  sampling table empty, and the adaptive series of the others stops on the smallest
+  channel's term (blue cut by up to 35 %).
+- Bagher takes its dependent K, Λ, c, θ0, k as fixed defaults (K = 7.5, no masking), so
+  Bagher(alpha = 0.4) reflects more light than it receives.
 ";
 
 fn strength_text(o: &Options) -> String {
@@ -502,6 +522,11 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
             label: c.label.clone(),
             bsdf: to_bsdf_string(c.bsdf.as_ref()),
             reports,
+            wasted: wasted::wasted_at_views(
+                c.bsdf.as_ref(),
+                opts.samples.unwrap_or(100_000),
+                opts.seed,
+            ),
         };
         if !quiet {
             let fails: Vec<String> = row
