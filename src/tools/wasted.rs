@@ -59,7 +59,7 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
             b.sample_batch(&vec![wo; n], &u, Component::ALL, Unit::Radiance, &mut out);
             out.iter().fold((0u64, 0u64), |(none, below), s| match s {
                 None => (none + 1, below),
-                Some(s) if !(s.direction.z > 0.0) => (none, below + 1),
+                Some(s) if s.direction.z.is_nan() || s.direction.z <= 0.0 => (none, below + 1),
                 Some(_) => (none, below),
             })
         })
