@@ -248,41 +248,9 @@ mod tests {
         checks::assert_model_finite("Bagher", 100);
     }
 
-    /// max_rgb of the directional albedo ∫ f(i, o) i.z dω_i, by adaptive cubature over the
-    /// half vector (θ_h = π s²/2).
+    /// An upper bound of the directional albedo (all channels).
     fn max_albedo(b: &dyn Bsdf, o: DVec3) -> f64 {
-        use crate::tools::check::quadrature::{integrate_2d, Tolerance};
-        (0..3)
-            .map(|ch| {
-                integrate_2d(
-                    |s: f64, phi: f64| {
-                        let theta = 0.5 * PI * s * s;
-                        let h = spherical::from_angles(phi, theta);
-                        let oh = o.dot(h);
-                        let i = 2.0 * oh * h - o;
-                        if oh <= 0.0 || i.z <= 0.0 {
-                            return 0.0;
-                        }
-                        b.eval(i, o, Component::ALL, Unit::Radiance)[ch]
-                            * i.z
-                            * 4.0
-                            * oh
-                            * theta.sin()
-                            * PI
-                            * s
-                    },
-                    [0.0, 1.0],
-                    [0.0, 2.0 * PI],
-                    Tolerance {
-                        grid: 8,
-                        abs: 1e-9,
-                        rel: 1e-6,
-                        max_evals: 200_000,
-                    },
-                )
-                .value
-            })
-            .fold(0.0, f64::max)
+        checks::max_albedo(|i, o| b.eval(i, o, Component::ALL, Unit::Radiance), o).0
     }
 
     #[test]

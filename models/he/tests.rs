@@ -1,7 +1,7 @@
 //! Tests of the He family (shared physics in `super`).
 use super::*;
 use crate::models::fresnel::complex::Complex;
-use crate::models::testing::{assert_sample_matches_pdf, integrate};
+use crate::models::testing::{assert_sample_matches_pdf, integrate, max_albedo};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::FRAC_PI_2;
@@ -421,35 +421,6 @@ fn pdf_integrates_to_one_and_matches_samples() {
         let u = [rng.gen(), rng.gen()];
         assert_sample_matches_pdf(&w, o, u, Component::ALL);
     }
-}
-
-/// ∫ max_rgb f(i, o) i.z dω_i (an upper bound of every channel's directional albedo) by
-/// adaptive cubature over the half vector h (θ_h = π s²/2, so the peak at h = ẑ is resolved),
-/// with i = 2(o·h)h − o and dω_i = 4(o·h) dω_h. Returns (value, error estimate).
-pub(super) fn max_albedo(f: impl Fn(DVec3, DVec3) -> Spectrum, o: DVec3) -> (f64, f64) {
-    use crate::tools::check::quadrature::{integrate_2d, Tolerance};
-    let e = integrate_2d(
-        |s: f64, phi: f64| {
-            let theta = 0.5 * PI * s * s;
-            let h = spherical::from_angles(phi, theta);
-            let oh = o.dot(h);
-            let i = 2.0 * oh * h - o;
-            if oh <= 0.0 || i.z <= 0.0 {
-                return 0.0;
-            }
-            let f = f(i, o);
-            f[0].max(f[1]).max(f[2]) * i.z * 4.0 * oh * theta.sin() * PI * s
-        },
-        [0.0, 1.0],
-        [0.0, 2.0 * PI],
-        Tolerance {
-            grid: 8,
-            abs: 1e-9,
-            rel: 1e-5,
-            max_evals: 400_000,
-        },
-    );
-    (e.value, e.error)
 }
 
 #[test]
