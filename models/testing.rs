@@ -646,7 +646,8 @@ fn numbers_for(s: &ParamSpec, pick: &mut dyn FnMut(f64, f64, f64, f64) -> f64) -
 }
 
 /// Parameter sets of a table: defaults, every bound corner, the typical-range corners, and
-/// random values (mostly in the typical range, sometimes at a bound).
+/// random values (mostly in the typical range, sometimes at a bound; every other set leaves the
+/// computed dependents out).
 pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params> {
     let mut sets = vec![Params::defaults(specs)];
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
@@ -664,7 +665,11 @@ pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params>
             specs.iter().map(|s| numbers_for(s, &mut pick)).collect(),
         ));
     }
-    for _ in 0..random {
+    for k in 0..random {
+        // Every other set leaves the parameters a model computes when not given (Bagher's
+        // dependents) to the model.
+        let computed =
+            |s: &ParamSpec| k % 2 == 1 && s.default.as_ref().is_some_and(|d| d.is_computed());
         let mut pick = |l: f64, h: f64, tl: f64, th: f64| {
             let r: f64 = rng.gen();
             if r < 0.05 {
@@ -677,7 +682,13 @@ pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params>
         };
         sets.push(Params::new(
             specs,
-            specs.iter().map(|s| numbers_for(s, &mut pick)).collect(),
+            specs
+                .iter()
+                .map(|s| match computed(s) {
+                    true => s.default.clone().unwrap(),
+                    false => numbers_for(s, &mut pick),
+                })
+                .collect(),
         ));
     }
     sets
