@@ -55,6 +55,10 @@ use crate::models::fresnel::Fresnel;
 use crate::models::tabulated::TabulatedSampler;
 use crate::prelude::*;
 
+/// Values of f below this are not worth summing eq. 78's series for: each channel of f is
+/// within max(eps·f, F_ABSOLUTE) of its exact value.
+pub const F_ABSOLUTE: f64 = 1e-30;
+
 /// Wavelength of the R, G and B channels in µm (BBM's floatRGB configuration).
 pub const WAVELENGTH: [f64; 3] = [0.645, 0.526, 0.444];
 
@@ -248,8 +252,9 @@ impl<F: Fresnel> HeBase<F> {
 
     /// The series / rough-approximation part of D per channel, without the factor
     /// π²τ²/(4λ²): returns (T, T/v_z²) where v_z = i.z + o.z (the second stays finite when v_z
-    /// is tiny, where G = (v·v/v_z)² is huge).
-    fn d_series(&self, i: DVec3, o: DVec3) -> ([f64; 3], [f64; 3]) {
+    /// is tiny, where G = (v·v/v_z)² is huge). Each channel's T/v_z² is within
+    /// max(eps relative, `abs`) of the full series.
+    fn d_series(&self, i: DVec3, o: DVec3, abs: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let sigma = self.sigma(i, o);
         let vz = i.z + o.z;
         let ln_vz2 = 2.0 * vz.ln();
@@ -279,9 +284,8 @@ impl<F: Fresnel> HeBase<F> {
         let mut sum = [0.0; 3];
         let mut sum_q = [0.0; 3];
         if !(gmin - 1.0 > thr) {
-            let floor = ln_vz2.min(0.0) - 800.0;
             for c in 0..3 {
-                let s = series::sum(ln_g[c], eb[c], floor);
+                let s = series::sum(ln_g[c], eb[c], ln_vz2, abs[c]);
                 sum[c] = s.value();
                 sum_q[c] = s.scaled(ln_vz2);
             }
@@ -297,7 +301,7 @@ impl<F: Fresnel> HeBase<F> {
 
     /// The distribution term D (eqs. 78–79) per channel.
     pub fn d(&self, i: DVec3, o: DVec3) -> Spectrum {
-        let (t, _) = self.d_series(i, o);
+        let (t, _) = self.d_series(i, o, [0.0; 3]);
         let tau2 = self.autocorrelation * self.autocorrelation;
         Spectrum(std::array::from_fn(|c| {
             PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]) * t[c]
@@ -320,16 +324,18 @@ impl<F: Fresnel> HeBase<F> {
     /// sampling tables are built with BBM's rule (they evaluate f(h, h), always in that cone),
     /// so bbm draws the same directions as BBM; the table is only a proposal density.
     fn brdf_with(&self, i: DVec3, o: DVec3, bbm_retro_rule: bool) -> Spectrum {
-        self.brdf_from(i, o, bbm_retro_rule, |i, o| self.d_series(i, o))
+        self.brdf_from(i, o, bbm_retro_rule, |i, o, abs| self.d_series(i, o, abs))
     }
 
-    /// The BRDF from F, S, G and a D series `series(i, o)` = (T, T/v_z²).
+    /// The BRDF from F, S, G and a D series `series(i, o, abs)` = (T, T/v_z²), whose T/v_z²
+    /// needs an absolute accuracy of `abs` per channel (what makes f accurate to
+    /// [`F_ABSOLUTE`]) besides the relative one.
     fn brdf_from(
         &self,
         i: DVec3,
         o: DVec3,
         bbm_retro_rule: bool,
-        series: impl Fn(DVec3, DVec3) -> ([f64; 3], [f64; 3]),
+        series: impl Fn(DVec3, DVec3, [f64; 3]) -> ([f64; 3], [f64; 3]),
     ) -> Spectrum {
         if !(i.z > 0.0 && o.z > 0.0 && self.roughness > EPS) {
             // σ0 ≤ eps: σ = 0, g = 0 and the series vanishes (D = 0).
@@ -339,18 +345,28 @@ impl<F: Fresnel> HeBase<F> {
         if tau2 == 0.0 {
             return Spectrum::ZERO; // D's factor π²τ²/(4λ²) is 0
         }
-        let (t, tq) = series(i, o);
         let k = i.dot(o);
         let unit_g = bbm_retro_rule && (1.0 - k * k).powi(2) <= EPS;
         let v = i + o;
         let v4 = v.length_squared().powi(2);
         let f = fresnel_at(&self.fresnel, safe_sqrt((1.0 + k) / 2.0));
         let s = self.s1_over_cos(i) * self.s1_over_cos(o) / PI;
-        let out = Spectrum(std::array::from_fn(|c| {
-            let nrm = PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]);
-            let gd = if unit_g { nrm * t[c] } else { v4 * nrm * tq[c] };
-            f[c] * s * gd
-        }));
+        let nrm: [f64; 3] =
+            std::array::from_fn(|c| PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]));
+        // f = scale · T/v_z² per channel.
+        let scale: [f64; 3] = std::array::from_fn(|c| {
+            let g = if unit_g { v.z * v.z } else { v4 };
+            f[c] * s * nrm[c] * g
+        });
+        let abs = scale.map(|x| {
+            if x > 0.0 {
+                F_ABSOLUTE / x
+            } else {
+                f64::INFINITY
+            }
+        });
+        let (_, tq) = series(i, o, abs);
+        let out = Spectrum(std::array::from_fn(|c| scale[c] * tq[c]));
         if out.is_finite() {
             out
         } else {

@@ -74,6 +74,13 @@ fn ln_ratio(m: f64, ln_g: f64, e: f64) -> f64 {
     ln_g + m.ln() - 2.0 * (m + 1.0).ln() + e / (m * (m + 1.0))
 }
 
+/// r_m in linear space (one exp, no logarithm: the summing loops' cost), for g = e^{ln g}.
+#[inline]
+fn ratio(m: f64, g: f64, e: f64) -> f64 {
+    let m1 = m + 1.0;
+    g * m / (m1 * m1) * (e / (m * m1)).exp()
+}
+
 /// ln t_m.
 #[inline]
 fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
@@ -86,10 +93,16 @@ fn peak(ln_g: f64, e: f64) -> f64 {
     if past(1.0) {
         return 1.0;
     }
-    // A guess: for large m, ln r_m ≈ ln g − ln m + E/m², so Newton on x = ln m for
-    // x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise towards the root).
-    let mut x = ln_g.max(0.0);
-    for _ in 0..8 {
+    // A guess: for large m, ln r_m ≈ ln g − ln m + E/m², so a few Newton steps on x = ln m
+    // for x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise towards the
+    // root).
+    // Start at the larger of the two regimes' roots: x = ln g (E small) and, for E e^{−2x}
+    // dominant, x = ½ ln(E/(x − ln g)) once (a point left of or near the root).
+    let half_ln_e = 0.5 * e.max(1.0).ln();
+    let mut x = ln_g
+        .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
+        .max(0.0);
+    for _ in 0..3 {
         let w = e * (-2.0 * x).exp();
         let f = x - w - ln_g;
         if f >= 0.0 {
@@ -129,27 +142,30 @@ fn peak(ln_g: f64, e: f64) -> f64 {
     hi
 }
 
-/// Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, to relative accuracy [`TOLERANCE`] (or
-/// truncated at [`MAX_TERMS`] terms around the peak). A sum whose peak term is below
-/// e^{ln_floor} is returned as 0 without summing.
-pub fn sum(ln_g: f64, e: f64, ln_floor: f64) -> Sum {
+/// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
+/// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
+/// truncated at [`MAX_TERMS`] terms around the peak). `abs` = 0 asks for the relative accuracy
+/// alone; Q below ~1e-348 is returned as 0.
+pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     let g = ln_g.exp();
     if !(ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()) {
         return Sum::ZERO;
     }
     let m_star = peak(ln_g, e);
     let ln_peak = ln_term(m_star, ln_g, g, e);
-    if !(ln_peak > ln_floor) {
+    if !(ln_peak - ln_scale > -800.0) {
         return Sum::ZERO;
     }
+    // The absolute tolerance in units of the peak term, halved per side.
+    let half_abs = 0.5 * abs * (ln_scale - ln_peak).exp();
     let half = 0.5 * TOLERANCE;
     let mut total = 1.0;
     let mut terms = 1;
     // Above the peak: ratios below 1 and falling.
     let (mut m, mut t) = (m_star, 1.0);
     while terms < MAX_TERMS {
-        let r = ln_ratio(m, ln_g, e).exp();
-        if t * r <= half * total * (1.0 - r) {
+        let r = ratio(m, g, e);
+        if t * r <= (half * total).max(half_abs) * (1.0 - r) {
             break;
         }
         t *= r;
@@ -160,9 +176,9 @@ pub fn sum(ln_g: f64, e: f64, ln_floor: f64) -> Sum {
     // Below the peak: ratios 1/r_{m−1} below 1 and falling further down.
     let (mut m, mut t) = (m_star, 1.0);
     while m > 1.0 && terms < MAX_TERMS {
-        let q = (-ln_ratio(m - 1.0, ln_g, e)).exp();
+        let q = 1.0 / ratio(m - 1.0, g, e);
         let left = (m - 1.0) * t * q; // at most m − 1 terms, each below t·q
-        if left.min(t * q / (1.0 - q)) <= half * total {
+        if left.min(t * q / (1.0 - q)) <= (half * total).max(half_abs) {
             break;
         }
         t *= q;
@@ -196,7 +212,7 @@ mod tests {
             1e-6f64, 1e-3, 0.1, 0.7, 1.0, 3.0, 9.9, 18.0, 40.0, 150.0, 1000.0, 2e4,
         ] {
             for e in [0.0, 1e-3, 0.5, 3.0, 30.0, 300.0, 3e3, 3e4] {
-                let s = sum(g.ln(), e, -800.0);
+                let s = sum(g.ln(), e, 0.0, 0.0);
                 let b = brute(g, e);
                 if b < 1e-290 {
                     assert!(s.value() < 1e-280, "g {g} E {e}: {} vs {b}", s.value());
@@ -214,9 +230,29 @@ mod tests {
     }
 
     #[test]
+    fn an_absolute_tolerance_bounds_the_error_and_saves_terms() {
+        for (g, e) in [(20.0f64, 400.0), (5.0, 3000.0), (40.0, 10.0)] {
+            let b = brute(g, e);
+            let full = sum(g.ln(), e, 0.0, 0.0);
+            for abs in [1e-3 * b, 1e-12, b] {
+                let s = sum(g.ln(), e, 0.0, abs);
+                assert!(
+                    (s.value() - b).abs() <= (TOLERANCE * b).max(abs),
+                    "g {g} E {e} abs {abs}"
+                );
+                assert!(s.terms <= full.terms);
+            }
+            assert!(
+                sum(g.ln(), e, 0.0, 1e-3 * b).terms < full.terms,
+                "g {g} E {e}"
+            );
+        }
+    }
+
+    #[test]
     fn the_tolerance_is_not_far_exceeded_either() {
         // The stopping rule is not wasteful: a tolerance 100 times tighter needs more terms.
-        let s = sum(20f64.ln(), 10.0, -800.0);
+        let s = sum(20f64.ln(), 10.0, 0.0, 0.0);
         assert!(s.terms < 60, "{} terms", s.terms);
         assert!(s.terms > 20, "{} terms", s.terms);
     }
@@ -230,7 +266,7 @@ mod tests {
             (30.0, 2.0),
             (1e4, 1e5),
         ] {
-            let m = sum(f64::ln(g), e, -800.0).peak;
+            let m = sum(f64::ln(g), e, 0.0, 0.0).peak;
             let at = |k: f64| ln_term(k, f64::ln(g), g, e);
             assert!(at(m) >= at(m + 1.0), "g {g} E {e} m* {m}");
             if m > 1.0 {
@@ -256,7 +292,7 @@ mod tests {
         }
         let full = brute(gb, 0.0);
         assert!(blue < 0.95 * full, "BBM's blue {blue} vs {full}");
-        assert!((sum(gb.ln(), 0.0, -800.0).value() / full - 1.0).abs() <= TOLERANCE);
+        assert!((sum(gb.ln(), 0.0, 0.0, 0.0).value() / full - 1.0).abs() <= TOLERANCE);
     }
 
     #[test]
@@ -268,11 +304,11 @@ mod tests {
             (1.0, f64::NAN),
             (0.0, 1e300),
         ] {
-            assert_eq!(sum(ln_g, e, -800.0).value(), 0.0, "{ln_g} {e}");
+            assert_eq!(sum(ln_g, e, 0.0, 0.0).value(), 0.0, "{ln_g} {e}");
         }
         // g underflows (grazing), T/v_z² stays finite: g = γ v_z² with v_z = 1e-200.
         let ln_vz2 = 2.0 * (1e-200f64).ln();
-        let s = sum(3f64.ln() + ln_vz2, 2.0, ln_vz2 - 800.0);
+        let s = sum(3f64.ln() + ln_vz2, 2.0, ln_vz2, 0.0);
         assert_eq!(s.value(), 0.0);
         let q = s.scaled(ln_vz2);
         assert!((q / (3.0 * (-2.0f64).exp()) - 1.0).abs() < 1e-12, "{q}");

@@ -107,7 +107,7 @@ fn he_is_hewestin_with_eq25_as_printed() {
             let ratio = shadowing(&a, i, o) / shadowing(&w, i, o);
             for c in 0..3 {
                 assert!(
-                    (fa[c] - fw[c] * ratio).abs() <= 1e-12 * fa[c].abs() + 1e-300,
+                    (fa[c] - fw[c] * ratio).abs() <= 1e-12 * fa[c].abs() + 2.0 * F_ABSOLUTE,
                     "σ0 {s0} τ {tau} {i} {o}: {fa:?} vs {fw:?} × {ratio}"
                 );
             }
@@ -174,7 +174,7 @@ fn heholzschuch_sums_the_series_where_the_others_take_the_rough_limit() {
     for g in [20.0, 1e3, 1e5] {
         for a in [0.0, 0.3, 1.0, 3.0, 8.0, 20.0] {
             let e = a * g;
-            let s = series::sum(f64::ln(g), e, -800.0).value();
+            let s = series::sum(f64::ln(g), e, 0.0, 0.0).value();
             let r = rough(g, e);
             let predicted = (a * a - 4.0 * a + 2.0) / (2.0 * g);
             if a <= 3.0 {
@@ -290,7 +290,7 @@ fn every_channel_of_d_converges_to_the_series_tolerance() {
     ] {
         let i = i.normalize();
         let o = o.normalize();
-        let (t, _) = h.d_series(i, o);
+        let (t, _) = h.d_series(i, o, [0.0; 3]);
         let sigma = h.sigma(i, o);
         let vxy2 = (i.truncate() + o.truncate()).length_squared();
         for c in 0..3 {
