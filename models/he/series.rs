@@ -13,8 +13,10 @@
 //! underflows for large E) and walks outwards; each side stops once the geometric bound on
 //! what it leaves out (t·r/(1 − r) above the peak, with r the current ratio, which bounds
 //! every later ratio, and the same with 1/r below it, or the count of the terms left times the
-//! current term) is at most [`TOLERANCE`]/2 of the partial sum. So every channel's sum has a
-//! relative error of at most [`TOLERANCE`], whatever g and E are, unlike BBM's rule (stop
+//! current term) is at most [`TOLERANCE`]/2 of the partial sum, or half the absolute
+//! tolerance the caller gives (the He models ask for f within 1e-30, so that the many terms of
+//! a negligible value are not summed). So every channel's sum has a relative error of at most
+//! [`TOLERANCE`] (or is within the absolute one), whatever g and E are, unlike BBM's rule (stop
 //! after the first term below eps that is smaller than its predecessor, judged on the smallest
 //! channel), which leaves the channels with larger g short (by 7 % in blue in the default
 //! He's specular direction) and stops before the peak when the terms are below eps there.
