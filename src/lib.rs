@@ -4,6 +4,9 @@
 //! importers, image I/O, the tools and the CLI); the models and their building blocks live in
 //! `models/`, each model registering itself with `inventory::submit!`.
 
+// Printing goes through `console` (clippy.toml says why).
+#![deny(clippy::disallowed_macros)]
+
 pub mod bsdf;
 pub mod importer;
 pub mod math;
@@ -20,7 +23,11 @@ pub use importer::parse_bsdf;
 pub use registry::Registry;
 pub use spectrum::Spectrum;
 pub mod cli;
+pub mod console;
 pub mod error;
+pub mod files;
 pub mod fits;
 pub mod image;
+pub mod limits;
+pub mod text;
 pub mod tools;
