@@ -32,4 +32,5 @@ pub mod fit;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod report;
 pub mod wasted;
