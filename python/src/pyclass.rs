@@ -371,6 +371,8 @@ impl PyBsdf {
                     let (k, t) = given.remove(i);
                     args.push(format!("{k} = {t}"));
                 }
+                // A computed (not given) dependent stays not given.
+                None if v.is_computed() => {}
                 None => args.push(format!("{} = {v}", s.name)),
             }
         }

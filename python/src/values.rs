@@ -16,6 +16,8 @@ pub fn value_to_py<'py>(py: Python<'py>, v: &ParamValue) -> PyResult<Bound<'py, 
             PyTuple::new(py, [PyTuple::new(py, p[0])?, PyTuple::new(py, p[1])?])?.into_any()
         }
         ParamValue::Text(s) => PyString::new(py, s).into_any(),
+        // A dependent parameter the model computes (not given): None, as it is not printed.
+        ParamValue::Computed(_) => py.None().into_bound(py),
     })
 }
 

@@ -297,3 +297,18 @@ def test_check_results_and_options():
         bbm.check(bbm.parse("GGX()"), "pdf", sampels=10)
     with pytest.raises(TypeError, match="eval, sample and pdf"):
         bbm.check(object(), "pdf")
+
+
+def test_computed_dependents_are_none_and_stay_computed():
+    # Bagher's K, Lambda, c, theta0, k are computed from alpha and p when not given: their
+    # value is None, they are not printed, and with_params keeps them computed.
+    b = bbm.parse("Bagher(alpha = 0.4)")
+    k = b.params["K"]
+    assert k.value is None and k.default is None and "dependent" in k.flags
+    assert "K =" not in str(b) and "alpha = [0.4, 0.4, 0.4]" in str(b)
+    c = b.with_params(alpha=0.2)
+    assert "K =" not in str(c) and c.params["K"].value is None
+    d = np.array([[0.3, 0.2, 0.9], [0.0, 0.6, 0.8]])
+    np.testing.assert_array_equal(bbm.parse(str(b)).eval(d, d[::-1]), b.eval(d, d[::-1]))
+    given = bbm.parse("Bagher(alpha = 0.4, K = 3)")
+    assert given.params["K"].value == (3.0, 3.0, 3.0)

@@ -8,6 +8,7 @@ use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::{ModelRegistration, Registry};
+use crate::tools::wasted::{self, Waste};
 use serde_json::json;
 use std::path::Path;
 
@@ -217,6 +218,8 @@ pub struct Row {
     pub label: String,
     pub bsdf: String,
     pub reports: Vec<CheckReport>,
+    /// Wasted samples at the report's views (crate::tools::wasted).
+    pub wasted: Vec<Waste>,
 }
 
 impl Row {
@@ -241,6 +244,7 @@ impl Catalogue {
                 label: "given".into(),
                 bsdf: bsdf.into(),
                 reports,
+                wasted: vec![],
             }],
             skipped: vec![],
         }
@@ -265,6 +269,7 @@ impl Catalogue {
                 "model": r.model, "label": r.label, "bsdf": r.bsdf, "passed": r.passed(),
                 "outcome": r.outcome(),
                 "checks": r.reports.iter().map(|c| c.json()).collect::<Vec<_>>(),
+                "wasted_samples": wasted::json(&r.wasted),
             })).collect::<Vec<_>>(),
             "skipped": self.skipped.iter().map(|s| json!({
                 "model": s.model, "label": s.label, "reason": s.reason,
@@ -409,6 +414,11 @@ impl Catalogue {
                 ));
             }
         }
+        s.push_str(&wasted::markdown(
+            self.rows
+                .iter()
+                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
+        ));
         if !self.skipped.is_empty() {
             s.push_str("\n## Skipped\n\n");
             for k in &self.skipped {
@@ -431,52 +441,10 @@ pub struct KnownFailure {
     pub reason: &'static str,
 }
 
-const HE_REGULAR: &str = "BBM's `he_eq78::Regular` form of He et al.'s eq. 78 (used by He and \
-    HeHolzschuch) writes the Gaussian exponent as v_xy² τ²/4 with the unitless |i.xy + o.xy|², \
-    dropping the wave number k = 2π/λ that the paper's v = k (k_r − k_i) carries (the `Westin` \
-    form used by HeWestin and NganHe keeps it, and those pass). The exponent is then \
-    4π²/λ² (95 to 200 for the three channels) times smaller than in the Westin form and the \
-    lobe far wider than the normalisation in front of it assumes, so the directional albedo \
-    exceeds 1 (up to ~6 at 67.5°). bbm reproduces BBM's eval (eval.tsv agrees), so the \
-    energy check fails as it does for BBM's model.";
-
-/// The explained failures of `bbm check all --all-models` at its parameter sets.
-pub const KNOWN_FAILURES: &[KnownFailure] = &[
-    KnownFailure {
-        model: "He",
-        label: "default",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "He",
-        label: "sharp",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "default",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "sharp",
-        check: "reflectance",
-        reason: HE_REGULAR,
-    },
-    KnownFailure {
-        model: "HeHolzschuch",
-        label: "rough",
-        check: "reflectance",
-        reason: "HeHolzschuch sums exactly 10 Taylor terms of eq. 78 and disables the rough \
-            approximation (as Holzschuch & Pacanowski do); for a rough surface the series has not \
-            converged and the backscatter values the tabulated sampler is built from underflow to \
-            0, so BSDF sampling never reaches the (tiny, ~1e-3 albedo) lobe that eval still has: \
-            the cosine-sampled and BSDF-sampled albedos disagree.",
-    },
-];
+/// The explained failures of `bbm check all --all-models` at its parameter sets: none (the He
+/// family follows He et al.'s eq. 78 and HeHolzschuch sums its series to convergence; see
+/// docs/deviations.md). A model whose definition makes a check fail would be listed here.
+pub const KNOWN_FAILURES: &[KnownFailure] = &[];
 
 /// The known failure of a model configuration, if any.
 pub fn known_failure(model: &str, label: &str) -> Option<&'static KnownFailure> {
@@ -507,6 +475,16 @@ wrong in these places (bbm's models follow the papers instead; see deviations.md
 - RibardiereAnisotropic samples its anisotropic Student-t NDF with the wrong radial scale, and
   GGXHeitz's anisotropic G1 uses αx·αy instead of the projected roughness: both fail
   chi-square in BBM at anisotropic settings.
+
+Its values fail the energy check in these places (bbm follows the papers; see deviations.md):
+
+- He and HeHolzschuch drop the wave number from the exponent of He et al.'s eq. 78, so the
+  lobe is 4π²/λ² wider than its normalisation assumes: He() reflects up to ~6 times the
+  incident light. HeHolzschuch's 10 series terms leave rough surfaces near 0 and their
+  sampling table empty, and the adaptive series of the others stops on the smallest
+  channel's term (blue cut by up to 35 %).
+- Bagher takes its dependent K, Λ, c, θ0, k as fixed defaults (K = 7.5, no masking), so
+  Bagher(alpha = 0.4) reflects more light than it receives.
 ";
 
 fn strength_text(o: &Options) -> String {
@@ -568,6 +546,11 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
             label: c.label.clone(),
             bsdf: to_bsdf_string(c.bsdf.as_ref()),
             reports,
+            wasted: wasted::wasted_at_views(
+                c.bsdf.as_ref(),
+                opts.samples.unwrap_or(100_000),
+                opts.seed,
+            ),
         };
         if !quiet {
             let fails: Vec<String> = row
