@@ -450,7 +450,7 @@ mod tests {
 
     /// ∫ f(m) dω over the upper hemisphere by adaptive cubature in (s, φ) with θ = π s²/2, so
     /// that a lobe at the normal is resolved.
-    fn hemisphere(f: impl Fn(DVec3) -> f64) -> f64 {
+    fn hemisphere(f: impl Fn(DVec3) -> f64 + Sync) -> f64 {
         use crate::tools::check::quadrature::{integrate_2d, Tolerance};
         integrate_2d(
             |u: f64, phi: f64| {
@@ -466,7 +466,7 @@ mod tests {
                 max_evals: 400_000,
             },
         )
-        .value
+        .value[0]
     }
 
     /// E1(x) by its power series (x ≤ 1).
