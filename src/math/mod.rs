@@ -2,6 +2,7 @@
 
 pub mod frame;
 pub mod quadrature;
+pub mod small_angle;
 pub mod special;
 pub mod spherical;
 pub mod warp;

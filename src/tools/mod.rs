@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod list;
+pub mod scratch;
 
 use crate::importer::{BsdfImporter, Imported};
 

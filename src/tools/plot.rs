@@ -23,8 +23,10 @@
 use crate::bsdf::{Bsdf, Component, Unit};
 use crate::error::Result;
 use crate::image::{Image, ImageFormat};
+use crate::math::small_angle::{AngleBase, SMALL_ANGLE};
 use crate::math::{spherical, DVec3, EPS};
 use crate::tools::progress::Progress;
+use crate::tools::scratch::{with_scratch, Scratch};
 use crate::tools::Context;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -166,87 +168,140 @@ fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pro
 }
 
 /// The jittered queries of one unit of rows, asked in batches of [`UNIT_QUERIES`] and summed
-/// per pixel in sample order (the same sums as one query at a time).
+/// per pixel in sample order (the same sums as one query at a time). The queries live in the
+/// thread's scratch vectors: pixel in `idx`, direction in `wi`, sin θ in `p2`.
 struct Batch<'a> {
     bsdf: &'a dyn Bsdf,
     o: &'a PlotOptions,
-    /// (pixel within the unit, direction, θ).
-    queries: Vec<(usize, DVec3, f64)>,
-    sums: Vec<[f64; 3]>,
+    s: &'a mut Scratch,
+    /// The unit's pixels, summed into (zero at the start).
+    sums: &'a mut [[f64; 3]],
 }
 
 impl Batch<'_> {
-    fn push(&mut self, pixel: usize, dir: DVec3, theta: f64) {
-        self.queries.push((pixel, dir, theta));
-        if self.queries.len() == UNIT_QUERIES {
+    fn push(&mut self, pixel: usize, dir: DVec3, sin_theta: f64) {
+        self.s.idx.push(pixel);
+        self.s.wi.push(dir);
+        self.s.p2.push(sin_theta);
+        if self.s.idx.len() == UNIT_QUERIES {
             self.flush();
         }
     }
     fn flush(&mut self) {
-        if self.queries.is_empty() {
+        let n = self.s.idx.len();
+        if n == 0 {
             return;
         }
-        let view = vec![self.o.view; self.queries.len()];
-        let dirs: Vec<DVec3> = self.queries.iter().map(|q| q.1).collect();
+        let s = &mut *self.s;
+        s.same_wo(self.o.view, n);
         match self.o.kind {
             PlotKind::Eval => {
-                let mut f = vec![crate::Spectrum::ZERO; dirs.len()];
+                s.f.clear();
+                s.f.resize(n, crate::Spectrum::ZERO);
                 self.bsdf
-                    .eval_batch(&dirs, &view, Component::ALL, Unit::Radiance, &mut f);
-                for (&(k, dir, _), v) in self.queries.iter().zip(f) {
-                    for (s, c) in self.sums[k].iter_mut().zip((v * dir.z).0) {
-                        *s += c;
+                    .eval_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.f);
+                for ((&k, dir), v) in s.idx.iter().zip(&s.wi).zip(&s.f) {
+                    for (sum, c) in self.sums[k].iter_mut().zip((*v * dir.z).0) {
+                        *sum += c;
                     }
                 }
             }
             _ => {
                 let solid = 2.0 * PI * PI / (self.o.width as f64 * self.o.height as f64);
-                let mut p = vec![0.0; dirs.len()];
+                s.p.clear();
+                s.p.resize(n, 0.0);
                 self.bsdf
-                    .pdf_batch(&dirs, &view, Component::ALL, Unit::Radiance, &mut p);
-                for (&(k, _, theta), p) in self.queries.iter().zip(p) {
-                    let v = p * solid * theta.sin().abs();
-                    for s in &mut self.sums[k] {
-                        *s += v;
+                    .pdf_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.p);
+                for ((&k, &sin_theta), p) in s.idx.iter().zip(&s.p2).zip(&s.p) {
+                    let v = p * solid * sin_theta.abs();
+                    for sum in &mut self.sums[k] {
+                        *sum += v;
                     }
                 }
             }
         }
-        self.queries.clear();
+        s.idx.clear();
+        s.wi.clear();
+        s.p2.clear();
+    }
+}
+
+/// The jittered directions of the pixels of a plot: φ = 2π(x + ξ₁)/width and
+/// θ = π(y + ξ₂)/height, from the sine and cosine of each pixel's corner and the small angles
+/// 2πξ₁/width, πξ₂/height ([`crate::math::small_angle`]: no sin_cos per query) when the
+/// pixels are at most [`SMALL_ANGLE`] wide, else by sin_cos.
+struct PixelAngles {
+    phi: Vec<AngleBase>,
+    dphi: f64,
+    dtheta: f64,
+    small: bool,
+}
+
+impl PixelAngles {
+    fn new(w: usize, h: usize) -> PixelAngles {
+        let dphi = 2.0 * PI / w as f64;
+        let dtheta = PI / h as f64;
+        let small = dphi <= SMALL_ANGLE && dtheta <= SMALL_ANGLE;
+        let phi = if small {
+            (0..w).map(|x| AngleBase::new(dphi * x as f64)).collect()
+        } else {
+            vec![]
+        };
+        PixelAngles {
+            phi,
+            dphi,
+            dtheta,
+            small,
+        }
+    }
+
+    /// (direction, sin θ) of pixel (x, y) at the jitter (ξ₁, ξ₂), with `row` = the base of y.
+    #[inline]
+    fn direction(&self, x: usize, y: usize, row: &AngleBase, xi: [f64; 2]) -> (DVec3, f64) {
+        let ((sp, cp), (st, ct)) = if self.small {
+            (
+                self.phi[x].sin_cos_plus(self.dphi * xi[0]),
+                row.sin_cos_plus(self.dtheta * xi[1]),
+            )
+        } else {
+            (
+                (self.dphi * (x as f64 + xi[0])).sin_cos(),
+                (self.dtheta * (y as f64 + xi[1])).sin_cos(),
+            )
+        };
+        (DVec3::new(cp * st, sp * st, ct), st)
     }
 }
 
 /// Plot the rows from `y0` on into `block` (whole rows), each row with its own stream.
 fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]) {
-    let (w, h) = (o.width as f64, o.height as f64);
-    let mut batch = Batch {
-        bsdf,
-        o,
-        queries: Vec::with_capacity(
-            UNIT_QUERIES.min(block.len().saturating_mul(o.samples as usize)),
-        ),
-        sums: vec![[0.0; 3]; block.len()],
-    };
-    for (row, pixels) in block.chunks(o.width).enumerate() {
-        let y = y0 + row;
-        let mut rng = rng_stream(o.seed, STREAM_PLOT_ROWS, y as u64);
-        for x in 0..pixels.len() {
-            for _ in 0..o.samples {
-                let xi_phi: f64 = rng.gen();
-                let xi_theta: f64 = rng.gen();
-                let phi = 2.0 * PI * (x as f64 + xi_phi) / w;
-                let theta = PI * (y as f64 + xi_theta) / h;
-                let dir = spherical::from_angles(phi, theta);
-                if o.mask_zero && dir.z <= 0.0 {
-                    continue;
+    let angles = PixelAngles::new(o.width, o.height);
+    with_scratch(|s| {
+        let mut batch = Batch {
+            bsdf,
+            o,
+            s,
+            sums: block,
+        };
+        for row in 0..batch.sums.len() / o.width {
+            let y = y0 + row;
+            let base = AngleBase::new(angles.dtheta * y as f64);
+            let mut rng = rng_stream(o.seed, STREAM_PLOT_ROWS, y as u64);
+            for x in 0..o.width {
+                for _ in 0..o.samples {
+                    let xi = [rng.gen::<f64>(), rng.gen::<f64>()];
+                    let (dir, sin_theta) = angles.direction(x, y, &base, xi);
+                    if o.mask_zero && dir.z <= 0.0 {
+                        continue;
+                    }
+                    batch.push(row * o.width + x, dir, sin_theta);
                 }
-                batch.push(row * o.width + x, dir, theta);
             }
         }
-    }
-    batch.flush();
-    for (px, s) in block.iter_mut().zip(&batch.sums) {
-        *px = s.map(|s| s / o.samples as f64);
+        batch.flush();
+    });
+    for px in block.iter_mut() {
+        *px = px.map(|s| s / o.samples as f64);
     }
 }
 
