@@ -158,7 +158,11 @@ pub fn check_output(path: &Path) -> Result<()> {
 
 /// Write a file atomically: `fill` writes into a temporary file in the destination's
 /// directory, which is then renamed over `path`. On any failure, or a signal, the temporary
-/// file is removed and `path` is left as it was.
+/// file is removed and `path` is left as it was. The file is not fsynced: the rename makes the
+/// write atomic for the process (a failed or interrupted run leaves the old file or none);
+/// what survives a crash of the operating system is its page cache's business, as for every
+/// renderer's outputs. An fsync waited ~60 ms for the 12 MB of a 1024 x 1024 PFM, about
+/// half the wall time of a CookTorrance render (and ~6 ms per run for a tiny file).
 pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
@@ -171,7 +175,6 @@ pub fn write_atomic(
             .open(&tmp.path)?;
         fill(&mut f)?;
         f.flush()?;
-        f.sync_all()?;
         drop(f);
         std::fs::rename(&tmp.path, path)
     })();

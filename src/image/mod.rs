@@ -252,6 +252,14 @@ pub fn memory_needed(width: usize, height: usize, format: ImageFormat) -> u64 {
 
 /// Write `img` to `path` in `format`, atomically (temporary file, then rename).
 pub fn write_image(path: &Path, format: ImageFormat, img: &Image) -> Result<()> {
+    if format == ImageFormat::Pfm {
+        // Streamed through a small buffer: a 1024 x 1024 image is 12 MB of output.
+        return write_atomic(path, |f| {
+            let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+            pfm::write(img, &mut w)?;
+            w.flush()
+        });
+    }
     let bytes = format.encode(img)?;
     write_atomic(path, |f| f.write_all(&bytes))
 }

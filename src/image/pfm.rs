@@ -7,17 +7,26 @@ use crate::error::{Error, Result};
 
 /// The bytes of an RGB PFM file (little endian, scale −1, as BBM writes them).
 pub fn encode(img: &Image) -> Vec<u8> {
+    let mut out = Vec::with_capacity(img.width() * img.height() * 12 + 32);
+    write(img, &mut out).expect("writing to a vector does not fail");
+    out
+}
+
+/// Write an RGB PFM file to `out` a row at a time (no copy of the whole file in memory).
+pub fn write(img: &Image, out: &mut impl std::io::Write) -> std::io::Result<()> {
     let (w, h) = (img.width(), img.height());
-    let mut out = format!("PF\n{w} {h}\n-1.000000\n").into_bytes();
-    out.reserve(w * h * 12);
+    write!(out, "PF\n{w} {h}\n-1.000000\n")?;
+    let mut row = Vec::with_capacity(w * 12);
     for y in (0..h).rev() {
+        row.clear();
         for x in 0..w {
             for c in img.get(x, y) {
-                out.extend_from_slice(&(c as f32).to_le_bytes());
+                row.extend_from_slice(&(c as f32).to_le_bytes());
             }
         }
+        out.write_all(&row)?;
     }
-    out
+    Ok(())
 }
 
 /// Read a PFM file (RGB or grey, either byte order) into an image with row 0 at the top.

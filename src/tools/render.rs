@@ -20,6 +20,7 @@ use crate::image::{Image, ImageFormat};
 use crate::math::frame::Frame;
 use crate::math::DVec3;
 use crate::tools::progress::Progress;
+use crate::tools::scratch::with_scratch;
 use crate::tools::Context;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -103,24 +104,30 @@ pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress)
     img
 }
 
-/// Shade the rows from `y0` on into `block` (whole rows).
+/// Shade the rows from `y0` on into `block` (whole rows), with the thread's scratch vectors.
 fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f64; 3]]) {
     let (w, h) = (opts.width, opts.height);
-    let mut index = vec![];
-    let (mut wi, mut wo) = (vec![], vec![]);
-    for (k, _) in block.iter().enumerate() {
-        if let Some(n) = sphere_normal(k % w, y0 + k / w, w, h) {
-            let (i, o) = shading_directions(n, opts.light);
-            index.push(k);
-            wi.push(i);
-            wo.push(o);
+    with_scratch(|s| {
+        s.idx.clear();
+        s.wi.clear();
+        s.wo.clear();
+        for row in 0..block.len() / w {
+            for x in 0..w {
+                if let Some(n) = sphere_normal(x, y0 + row, w, h) {
+                    let (i, o) = shading_directions(n, opts.light);
+                    s.idx.push(row * w + x);
+                    s.wi.push(i);
+                    s.wo.push(o);
+                }
+            }
         }
-    }
-    let mut f = vec![crate::Spectrum::ZERO; wi.len()];
-    bsdf.eval_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut f);
-    for ((k, v), i) in index.into_iter().zip(f).zip(&wi) {
-        block[k] = (v * i.z.abs()).0;
-    }
+        s.f.clear();
+        s.f.resize(s.wi.len(), crate::Spectrum::ZERO);
+        bsdf.eval_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.f);
+        for ((&k, v), i) in s.idx.iter().zip(&s.f).zip(&s.wi) {
+            block[k] = (*v * i.z.abs()).0;
+        }
+    });
 }
 
 /// Run `render-sphere`: load the BSDF, render, write the image.
