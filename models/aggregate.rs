@@ -449,6 +449,22 @@ impl<'a> Tree<'a> {
     }
 }
 
+thread_local! {
+    static PART: std::cell::Cell<Vec<Spectrum>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Run `job` with this thread's buffer for a child's answers, `n` long (reused by the next
+/// batch: a fresh vector per batch faults in megabytes; a nested Aggregate's inner call finds
+/// the buffer taken and gets a fresh one).
+fn with_part<R>(n: usize, job: impl FnOnce(&mut [Spectrum]) -> R) -> R {
+    let mut part = PART.take();
+    part.clear();
+    part.resize(n, Spectrum::ZERO);
+    let r = job(&mut part);
+    PART.set(part);
+    r
+}
+
 impl Bsdf for Aggregate {
     fn name(&self) -> &'static str {
         "Aggregate"
@@ -488,19 +504,21 @@ impl Bsdf for Aggregate {
     }
     fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
         out.fill(Spectrum::ZERO);
-        let mut part = vec![Spectrum::ZERO; out.len()];
-        for m in &self.models {
-            m.eval_batch(wi, wo, c, u, &mut part);
-            out.iter_mut().zip(&part).for_each(|(o, p)| *o += *p);
-        }
+        with_part(out.len(), |part| {
+            for m in &self.models {
+                m.eval_batch(wi, wo, c, u, part);
+                out.iter_mut().zip(&*part).for_each(|(o, p)| *o += *p);
+            }
+        });
     }
     fn reflectance_batch(&self, wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
         out.fill(Spectrum::ZERO);
-        let mut part = vec![Spectrum::ZERO; out.len()];
-        for m in &self.models {
-            m.reflectance_batch(wo, c, u, &mut part);
-            out.iter_mut().zip(&part).for_each(|(o, p)| *o += *p);
-        }
+        with_part(out.len(), |part| {
+            for m in &self.models {
+                m.reflectance_batch(wo, c, u, part);
+                out.iter_mut().zip(&*part).for_each(|(o, p)| *o += *p);
+            }
+        });
     }
     fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
         if self.nested {
