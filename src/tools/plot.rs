@@ -157,7 +157,9 @@ pub const UNIT_QUERIES: usize = 1 << 16;
 fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
     let w = o.width;
     let per_row = (w as u64).saturating_mul(o.samples);
-    let rows = (UNIT_QUERIES as u64 / per_row.max(1)).max(1) as usize;
+    let rows = ((UNIT_QUERIES as u64 / per_row.max(1)) as usize)
+        .min(o.height / crate::tools::render::MIN_UNITS)
+        .max(1);
     img.pixels_mut()
         .par_chunks_mut(w * rows)
         .enumerate()
