@@ -319,27 +319,23 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
                 let mut rng = rng_stream(o.seed, STREAM_PLOT_SAMPLES, chunk);
                 let start = chunk * SAMPLE_CHUNK;
                 let n = ((start + SAMPLE_CHUNK).min(total) - start) as usize;
-                let u: Vec<[f64; 2]> = (0..n)
-                    .map(|_| [rng.gen::<f64>(), rng.gen::<f64>()])
-                    .collect();
-                let mut drawn = vec![None; n];
-                bsdf.sample_batch(
-                    &vec![o.view; n],
-                    &u,
-                    Component::ALL,
-                    Unit::Radiance,
-                    &mut drawn,
-                );
-                for s in drawn.into_iter().flatten() {
-                    let masked = o.mask_zero
-                        && (s.pdf.partial_cmp(&EPS) != Some(std::cmp::Ordering::Greater)
-                            || s.direction.z <= 0.0);
-                    if masked || !s.direction.is_finite() {
-                        continue;
+                with_scratch(|sc| {
+                    sc.uniforms(&mut rng, n);
+                    sc.same_wo(o.view, n);
+                    sc.s.clear();
+                    sc.s.resize(n, None);
+                    bsdf.sample_batch(&sc.wo, &sc.u, Component::ALL, Unit::Radiance, &mut sc.s);
+                    for s in sc.s.iter().flatten() {
+                        let masked = o.mask_zero
+                            && (s.pdf.partial_cmp(&EPS) != Some(std::cmp::Ordering::Greater)
+                                || s.direction.z <= 0.0);
+                        if masked || !s.direction.is_finite() {
+                            continue;
+                        }
+                        let (x, y) = pixel_of(s.direction, w, h);
+                        hist[y * w + x] += 1;
                     }
-                    let (x, y) = pixel_of(s.direction, w, h);
-                    hist[y * w + x] += 1;
-                }
+                });
                 progress.inc(1);
                 hist
             },
