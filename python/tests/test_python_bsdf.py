@@ -10,11 +10,9 @@ from numpy_ggx import NumpyGGX
 
 GGX = "GGX(albedo = 1, roughness = 0.3, eta = 1.5)"
 
-# Small checks: they catch the planted defects, and they stay quick where the check engine
-# calls the model per query. bbm.check with default options is timed by
-# python/bench/bench_check.py.
-FAST = {"samples": 1000, "trials": 1, "theta": 4, "phi": 8, "pdf_samples": 16}
-SMALL = {"samples": 1000, "trials": 1}
+# Every check runs with its default options: the check engine calls the model in batches, so
+# a numpy model pays Python's price a few hundred times per check (the call counts are
+# asserted below; python/bench/bench_check.py times each check).
 
 
 def test_numpy_ggx_is_bbms_ggx(rng):
@@ -42,12 +40,14 @@ def test_wrapped_model_answers_like_the_object(rng):
 
 
 def test_numpy_ggx_passes_every_check():
-    suite = bbm.check(NumpyGGX(), "all", **FAST)
+    m = NumpyGGX()
+    suite = bbm.check(m, "all")
     assert [c.check for c in suite.checks] == list(bbm.CHECKS)
     assert suite.passed, str(suite)
+    assert sum(m.calls.values()) < 2000, m.calls
     # With its own reflectance (the derived one is used above).
     m = NumpyGGX(roughness=0.1, reflectance=True)
-    assert bbm.check(m, "reflectance", **SMALL).passed and m.calls["reflectance"] > 0
+    assert bbm.check(m, "reflectance").passed and m.calls["reflectance"] > 0
 
 
 @pytest.mark.parametrize("defect, check", [
@@ -57,11 +57,10 @@ def test_numpy_ggx_passes_every_check():
 ])
 def test_planted_defects_fail_their_check(defect, check):
     m = NumpyGGX(roughness=0.1 if defect == "pdf_scale" else 0.3, defect=defect)
-    opts = FAST if check == "sample" else SMALL
-    r = bbm.check(m, check, **opts)
+    r = bbm.check(m, check)
     assert not r.passed, r.text
     assert r.failures
-    good = bbm.check(NumpyGGX(roughness=m.alpha), check, **opts)
+    good = bbm.check(NumpyGGX(roughness=m.alpha), check)
     assert good.passed, good.text
 
 
@@ -128,7 +127,7 @@ def test_a_minimal_model_is_lambertian(rng):
     wi, wo = random_directions(100, rng), random_directions(100, rng)
     np.testing.assert_allclose(m.eval(wi, wo), lam.eval(wi, wo), rtol=1e-14)
     np.testing.assert_allclose(m.reflectance(wo), lam.reflectance(wo), rtol=1e-12)
-    assert bbm.check(Minimal(), "all", **FAST).passed
+    assert bbm.check(Minimal(), "all").passed
 
 
 class Failing(NumpyGGX):
@@ -161,13 +160,14 @@ def test_a_callback_exception_surfaces_from_the_call():
 
 
 class WrongShape(NumpyGGX):
-    def pdf(self, wi, wo, component="all", unit="radiance"):
+    # Its own sample calls pdf, so the wrong shape is planted in eval (which nothing else calls).
+    def eval(self, wi, wo, component="all", unit="radiance"):
         return np.zeros((len(wi), 2))
 
 
 def test_a_wrong_result_shape_is_a_value_error():
-    with pytest.raises(ValueError, match=r"pdf returned an array of shape \(\d+, 2\)"):
-        bbm.check(WrongShape(), "pdf", samples=100)
+    with pytest.raises(ValueError, match=r"eval returned an array of shape \(\d+, 2\)"):
+        bbm.check(WrongShape(), "reciprocity", samples=100)
 
 
 def test_not_a_bsdf():
