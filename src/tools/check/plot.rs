@@ -5,7 +5,7 @@
 //! to a temporary file that is then renamed.
 
 use crate::error::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -113,25 +113,6 @@ pub fn render(
     (w, h, img)
 }
 
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    // Keep the extension last (the EXR writer picks its format from it).
-    path.with_file_name(format!(".{}.tmp-{name}", std::process::id()))
-}
-
-fn srgb8(v: f32) -> u8 {
-    let v = v.clamp(0.0, 1.0) as f64;
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5) as u8
-}
-
 /// Write the three panels to `path` (.png, .pfm or .exr).
 pub fn write_histograms(
     path: &Path,
@@ -140,54 +121,22 @@ pub fn write_histograms(
     observed: &[f64],
     expected: &[f64],
 ) -> Result<()> {
-    let format = format_of(path)?;
+    let format = match format_of(path)? {
+        Format::Png => crate::image::ImageFormat::Png,
+        Format::Pfm => crate::image::ImageFormat::Pfm,
+        Format::Exr => crate::image::ImageFormat::Exr,
+    };
     let (w, h, img) = render(nt, np, observed, expected);
-    let tmp = temp_path(path);
-    let io = |e: std::io::Error| Error::io(path, e);
-    let res = (|| -> Result<()> {
-        match format {
-            Format::Png => {
-                let file = std::fs::File::create(&tmp).map_err(io)?;
-                let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
-                enc.set_color(png::ColorType::Rgb);
-                enc.set_depth(png::BitDepth::Eight);
-                let mut wr = enc
-                    .write_header()
-                    .map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
-                let bytes: Vec<u8> = img.iter().map(|&v| srgb8(v)).collect();
-                wr.write_image_data(&bytes)
-                    .map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
-                wr.finish()
-                    .map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
-            }
-            Format::Pfm => {
-                let mut out = format!("PF\n{w} {h}\n-1.0\n").into_bytes();
-                // PFM rows run bottom to top.
-                for y in (0..h).rev() {
-                    for v in &img[y * w * 3..(y + 1) * w * 3] {
-                        out.extend_from_slice(&v.to_le_bytes());
-                    }
-                }
-                std::fs::write(&tmp, out).map_err(io)?;
-            }
-            Format::Exr => {
-                let tmp_exr = tmp.with_extension("exr");
-                exr::prelude::write_rgb_file(&tmp_exr, w, h, |x, y| {
-                    let i = (y * w + x) * 3;
-                    (img[i], img[i + 1], img[i + 2])
-                })
-                .map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
-                if tmp_exr != tmp {
-                    std::fs::rename(&tmp_exr, &tmp).map_err(io)?;
-                }
-            }
-        }
-        std::fs::rename(&tmp, path).map_err(io)
-    })();
-    if res.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    res
+    let pixels = img
+        .chunks_exact(3)
+        .map(|c| [c[0] as f64, c[1] as f64, c[2] as f64])
+        .collect();
+    // The image writer's atomic write: a failure or a signal leaves no temporary file.
+    crate::image::write_image(
+        path,
+        format,
+        &crate::image::Image::from_pixels(w, h, pixels)?,
+    )
 }
 
 #[cfg(test)]
