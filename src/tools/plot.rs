@@ -279,6 +279,10 @@ impl PixelAngles {
 fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]) {
     let angles = PixelAngles::new(o.width, o.height);
     with_scratch(|s| {
+        // The scratch holds whatever its last user left.
+        s.idx.clear();
+        s.wi.clear();
+        s.p2.clear();
         let mut batch = Batch {
             bsdf,
             o,
@@ -407,6 +411,30 @@ pub fn run(cfg: &PlotConfig, ctx: &Context) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A plot does not depend on what the thread's scratch vectors held before (here a
+    /// render's leftovers): the same bits as on a fresh thread.
+    #[test]
+    fn plots_ignore_leftover_scratch() {
+        let b = crate::parse_bsdf("GGX(roughness = 0.3)").unwrap();
+        let mut o = PlotOptions::new(PlotKind::Eval);
+        (o.width, o.height, o.samples) = (64, 32, 3);
+        let fresh = std::thread::scope(|t| {
+            t.spawn(|| plot(b.as_ref(), &o, &Progress::hidden()))
+                .join()
+                .unwrap()
+        });
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let after = pool.install(|| {
+            let r = crate::tools::render::RenderOptions::default();
+            crate::tools::render::render_sphere(b.as_ref(), &r, &Progress::hidden());
+            plot(b.as_ref(), &o, &Progress::hidden())
+        });
+        assert!(fresh.pixels() == after.pixels());
+    }
 
     #[test]
     fn pixel_of_is_the_inverse_of_the_jitter() {
