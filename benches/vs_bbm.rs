@@ -144,11 +144,11 @@ fn scaling_families() -> Vec<(&'static str, Vec<Job>)> {
     vec![
         (
             "render-sphere He() (pixels)",
-            [512, 1024, 2048].map(|s| render("He()", s)).into(),
+            [256, 512, 1024].map(|s| render("He()", s)).into(),
         ),
         (
             "render-sphere CookTorrance (pixels)",
-            [1024, 2048, 4096]
+            [512, 1024, 2048]
                 .map(|s| render("CookTorrance(roughness=0.2)", s))
                 .into(),
         ),
