@@ -9,6 +9,7 @@ pub mod common_params;
 pub mod cooktorrance;
 pub mod cooktorranceheitz;
 pub mod cooktorrancewalter;
+pub mod disneyprincipled;
 pub mod epd;
 pub mod fresnel;
 pub mod ggx;

@@ -311,6 +311,23 @@ impl ParamSpec {
             flags,
         )
     }
+    /// An RGB parameter whose default differs per channel.
+    pub const fn rgb3(
+        name: &'static str,
+        default: [f64; 3],
+        lower: f64,
+        upper: f64,
+        flags: ParamFlags,
+    ) -> Self {
+        Self::base(
+            name,
+            ParamKind::Rgb,
+            ParamValue::Rgb(default),
+            ParamValue::Rgb([lower; 3]),
+            ParamValue::Rgb([upper; 3]),
+            flags,
+        )
+    }
     pub const fn complex(
         name: &'static str,
         default: [f64; 2],

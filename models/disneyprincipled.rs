@@ -1,0 +1,463 @@
+//! DisneyPrincipled: the BRDF of Burley 2012, "Physically-Based Shading at Disney" (SIGGRAPH
+//! course notes, Practical Physically Based Shading in Film and Game Production), as its
+//! reference shader (`disney.brdf` of BRDF Explorer) defines it. With h = normalize(i + o),
+//! l = i·h (= o·h), F(x) = (1 − x)⁵, C_tint = base / lum(base) (1 if lum = 0),
+//! lum = 0.3 R + 0.6 G + 0.1 B:
+//!
+//! - diffuse: base/π · mix(f_d, f_ss, subsurface) · (1 − metallic), with
+//!   f_d = (1 + (F_d90 − 1) F(i.z)) (1 + (F_d90 − 1) F(o.z)), F_d90 = ½ + 2 l² r, and Burley's
+//!   subsurface approximation f_ss = 1.25 (f_s (1/(i.z + o.z) − ½) + ½),
+//!   f_s = (1 + (l² r − 1) F(i.z)) (1 + (l² r − 1) F(o.z));
+//! - sheen: F(l) · sheen · mix(1, C_tint, sheenTint) · (1 − metallic);
+//! - specular: D_GGX(h) F_s G1(i) G1(o) / (4 i.z o.z), anisotropic GGX with
+//!   αx = max(0.001, r²/a), αy = max(0.001, r² a), a = √(1 − 0.9 anisotropic), separable Smith
+//!   G1, F_s = mix(C_s0, 1, F(l)), C_s0 = mix(0.08 specular · mix(1, C_tint, specularTint),
+//!   base, metallic);
+//! - clearcoat: ¼ clearcoat · D_GTR1(h; α_c) F_c G1(i; ¼) G1(o; ¼) / (4 i.z o.z), with
+//!   D_GTR1 = (α² − 1)/(π ln α² (1 + (α² − 1) h.z²)), α_c = mix(0.1, 0.001, clearcoatGloss),
+//!   F_c = mix(0.04, 1, F(l)), G1 the GGX Smith term at α = ¼.
+//!
+//! Components: diffuse and sheen are Diffuse, specular and clearcoat are Specular. Sampling is
+//! a one-sample mixture (cosine-weighted for the diffuse lobe, GGX visible normals for the
+//! specular lobe, GTR1 normals for the clearcoat), chosen with probabilities proportional to
+//! rough albedos of the lobes; the pdf is the mixture's. The BRDF is reciprocal, so both
+//! units agree. reflectance ≈ (1 − metallic) base + mix(C_s0, 1, F(o.z)) + ¼ clearcoat F_c(o.z).
+//!
+//! Parameters (the shader's names, defaults and ranges): `baseColor` (RGB, [0.82, 0.67, 0.16],
+//! [0, 1]), `metallic`, `subsurface` (0), `specular` (0.5), `roughness` r (0.5), `specularTint`
+//! (0), `anisotropic` (0), `sheen` (0), `sheenTint` (0.5), `clearcoat` (0), `clearcoatGloss`
+//! (1), all in [0, 1].
+//!
+//! Differences from Mitsuba 3's `principled` (which follows Burley 2015, with transmission):
+//! its diffuse lobe adds a retro-reflection term and its sheen and specular Fresnel differ for
+//! dielectrics; for `metallic = 1` the two define the same specular lobe (pinned by
+//! python/tests/test_mitsuba_principled.py).
+
+use crate::models::lambertian::{pdf_cosine, sample_cosine};
+use crate::models::microfacet::{reflected_pdf, sample_reflected};
+use crate::models::ndf::ggx::Ggx;
+use crate::models::ndf::Ndf;
+use crate::prelude::*;
+
+const fn unit(name: &'static str, default: f64, flags: ParamFlags) -> ParamSpec {
+    ParamSpec::scalar(name, default, 0.0, 1.0, flags)
+}
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec::rgb3(
+        "baseColor",
+        [0.82, 0.67, 0.16],
+        0.0,
+        1.0,
+        ParamFlags::DIFFUSE_PARAM,
+    )
+    .describe("base colour"),
+    unit("metallic", 0.0, ParamFlags::SPECULAR_PARAM).describe("metallic blend"),
+    unit("subsurface", 0.0, ParamFlags::DIFFUSE_PARAM).describe("subsurface blend"),
+    unit("specular", 0.5, ParamFlags::SPECULAR_PARAM).describe("specular amount (0.5: R0 = 0.04)"),
+    unit(
+        "roughness",
+        0.5,
+        ParamFlags::SPECULAR_PARAM.union(ParamFlags::ROUGHNESS),
+    )
+    .describe("perceptual roughness r (α = r²)"),
+    unit("specularTint", 0.0, ParamFlags::SPECULAR_PARAM).describe("specular tint towards base"),
+    unit("anisotropic", 0.0, ParamFlags::SPECULAR_PARAM).describe("anisotropy"),
+    unit("sheen", 0.0, ParamFlags::DIFFUSE_PARAM).describe("sheen amount"),
+    unit("sheenTint", 0.5, ParamFlags::DIFFUSE_PARAM).describe("sheen tint towards base"),
+    unit("clearcoat", 0.0, ParamFlags::SPECULAR_PARAM).describe("clearcoat amount"),
+    unit("clearcoatGloss", 1.0, ParamFlags::SPECULAR_PARAM).describe("clearcoat gloss"),
+];
+
+/// Schlick's weight (1 − x)⁵ for x clamped to [0, 1].
+#[inline]
+fn schlick_weight(x: f64) -> f64 {
+    let m = (1.0 - x).clamp(0.0, 1.0);
+    let m2 = m * m;
+    m2 * m2 * m
+}
+
+#[inline]
+fn mix(a: Spectrum, b: Spectrum, t: f64) -> Spectrum {
+    a * (1.0 - t) + b * t
+}
+
+fn luminance(c: Spectrum) -> f64 {
+    0.3 * c.0[0] + 0.6 * c.0[1] + 0.1 * c.0[2]
+}
+
+/// Burley's GTR1 ("Berry") distribution of the clearcoat, 0.001 ≤ α < 1.
+#[derive(Debug, Clone, Copy)]
+struct Gtr1 {
+    alpha: f64,
+}
+
+impl Gtr1 {
+    fn d(&self, m: DVec3) -> f64 {
+        if m.z <= 0.0 {
+            return 0.0;
+        }
+        let a2 = self.alpha * self.alpha;
+        (a2 - 1.0) / (PI * a2.ln() * (1.0 + (a2 - 1.0) * m.z * m.z))
+    }
+    /// A normal with density D(m) m.z: cos²θ = (1 − α^(2(1 − u0)))/(1 − α²), φ = 2π u1.
+    fn sample(&self, u: [f64; 2]) -> DVec3 {
+        let a2 = self.alpha * self.alpha;
+        let cos2 = ((1.0 - a2.powf(1.0 - u[0])) / (1.0 - a2)).clamp(0.0, 1.0);
+        let (sin, cos) = ((1.0 - cos2).sqrt(), cos2.sqrt());
+        let phi = 2.0 * PI * u[1];
+        DVec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+    }
+}
+
+/// The lobes in sampling order (2 is the clearcoat).
+const DIFFUSE: usize = 0;
+const SPEC: usize = 1;
+
+#[derive(Debug, Clone)]
+pub struct DisneyPrincipled {
+    values: Vec<ParamValue>,
+    base: Spectrum,
+    metallic: f64,
+    subsurface: f64,
+    roughness: f64,
+    sheen: Spectrum,
+    clearcoat: f64,
+    spec0: Spectrum,
+    ggx: Ggx,
+    coat: Gtr1,
+    coat_masking: Ggx,
+    /// Unnormalised lobe selection weights (diffuse, specular, clearcoat).
+    weights: [f64; 3],
+}
+
+impl DisneyPrincipled {
+    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
+        Ok(Box::new(Self::new(p)))
+    }
+
+    pub fn new(p: &Params) -> Self {
+        let s = |n: &str| p.scalar(n).clamp(0.0, 1.0);
+        let base = p.rgb("baseColor").map(|v| v.max(0.0));
+        let lum = luminance(base);
+        let tint = if lum > 0.0 { base / lum } else { Spectrum::ONE };
+        let (metallic, r) = (s("metallic"), s("roughness"));
+        let spec0 = mix(
+            mix(Spectrum::ONE, tint, s("specularTint")) * (0.08 * s("specular")),
+            base,
+            metallic,
+        );
+        let sheen = mix(Spectrum::ONE, tint, s("sheenTint")) * (s("sheen") * (1.0 - metallic));
+        let aspect = (1.0 - 0.9 * s("anisotropic")).sqrt();
+        let ggx = Ggx::anisotropic((r * r / aspect).max(0.001), (r * r * aspect).max(0.001));
+        let clearcoat = s("clearcoat");
+        let gloss = s("clearcoatGloss");
+        // Rough albedos: a lobe that can reflect gets a share, so every lobe is reachable.
+        let weights = [
+            (1.0 - metallic) * (lum + luminance(sheen)).max(0.02),
+            luminance(mix(spec0, Spectrum::ONE, 0.1)).max(0.02),
+            0.25 * clearcoat * 0.1,
+        ];
+        DisneyPrincipled {
+            values: p.values().to_vec(),
+            base,
+            metallic,
+            subsurface: s("subsurface"),
+            roughness: r,
+            sheen,
+            clearcoat,
+            spec0,
+            ggx,
+            coat: Gtr1 {
+                alpha: 0.1 * (1.0 - gloss) + 0.001 * gloss,
+            },
+            coat_masking: Ggx::isotropic(0.25),
+            weights,
+        }
+    }
+
+    /// The selection probabilities of the lobes that component `c` includes.
+    fn probabilities(&self, c: Component) -> [f64; 3] {
+        let on = [c.has_diffuse(), c.has_specular(), c.has_specular()];
+        let w: [f64; 3] = std::array::from_fn(|k| if on[k] { self.weights[k] } else { 0.0 });
+        let total: f64 = w.iter().sum();
+        if total > 0.0 {
+            w.map(|v| v / total)
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    fn eval_diffuse(&self, wi: DVec3, wo: DVec3, l: f64) -> Spectrum {
+        let (fl, fv) = (schlick_weight(wi.z), schlick_weight(wo.z));
+        let rl2 = l * l * self.roughness;
+        let fd90 = 0.5 + 2.0 * rl2;
+        let fd = (1.0 + (fd90 - 1.0) * fl) * (1.0 + (fd90 - 1.0) * fv);
+        let fss = (1.0 + (rl2 - 1.0) * fl) * (1.0 + (rl2 - 1.0) * fv);
+        let ss = 1.25 * (fss * (1.0 / (wi.z + wo.z) - 0.5) + 0.5);
+        let diffuse = fd + (ss - fd) * self.subsurface;
+        self.base * (diffuse * (1.0 - self.metallic) / PI) + self.sheen * schlick_weight(l)
+    }
+
+    fn eval_specular(&self, wi: DVec3, wo: DVec3, h: DVec3, l: f64) -> Spectrum {
+        let fh = schlick_weight(l);
+        let spec = self.ggx.d(h) * self.ggx.g1(wi, h) * self.ggx.g1(wo, h);
+        let fs = mix(self.spec0, Spectrum::ONE, fh);
+        let mut f = fs * div_by_product(0.25 * spec, wi.z, wo.z);
+        if self.clearcoat > 0.0 {
+            let g = self.coat_masking.g1(wi, h) * self.coat_masking.g1(wo, h);
+            let fc = 0.04 + 0.96 * fh;
+            f += Spectrum::splat(div_by_product(
+                0.0625 * self.clearcoat * self.coat.d(h) * fc * g,
+                wi.z,
+                wo.z,
+            ));
+        }
+        f
+    }
+
+    fn lobe_pdf(&self, lobe: usize, wi: DVec3, wo: DVec3) -> f64 {
+        match lobe {
+            DIFFUSE => pdf_cosine(wi, wo),
+            SPEC => reflected_pdf(wi, wo, |wo, h| self.ggx.pdf(wo, h)),
+            _ => reflected_pdf(wi, wo, |_, h| self.coat.d(h) * h.z),
+        }
+    }
+
+    fn sample_lobe(&self, lobe: usize, wo: DVec3, u: [f64; 2]) -> Option<DVec3> {
+        let s = match lobe {
+            DIFFUSE => sample_cosine(wo, u),
+            SPEC => sample_reflected(wo, u, |wo, u| self.ggx.sample(wo, u), |_| 0.0),
+            _ => sample_reflected(wo, u, |_, u| self.coat.sample(u), |_| 0.0),
+        };
+        s.map(|s| s.direction)
+    }
+}
+
+impl Bsdf for DisneyPrincipled {
+    fn name(&self) -> &'static str {
+        "DisneyPrincipled"
+    }
+    fn param_values(&self) -> Vec<ParamValue> {
+        self.values.clone()
+    }
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+        if wi.z <= 0.0 || wo.z <= 0.0 {
+            return Spectrum::ZERO;
+        }
+        let h = halfway(wi, wo);
+        // i·h and o·h agree up to round-off: their mean keeps eval reciprocal.
+        let l = (0.5 * (wi.dot(h) + wo.dot(h))).clamp(0.0, 1.0);
+        let mut f = Spectrum::ZERO;
+        if c.has_diffuse() {
+            f += self.eval_diffuse(wi, wo, l);
+        }
+        if c.has_specular() {
+            f += self.eval_specular(wi, wo, h, l);
+        }
+        f.map(saturate)
+    }
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+        if !valid_u(u) || wo.z <= 0.0 {
+            return None;
+        }
+        let p = self.probabilities(c);
+        // Pick a lobe with u0 and stretch the rest of u0 back over [0, 1).
+        let mut start = 0.0;
+        let mut lobe = None;
+        for (k, &pk) in p.iter().enumerate() {
+            if pk > 0.0 && (u[0] < start + pk || start + pk >= 1.0) {
+                lobe = Some((k, ((u[0] - start) / pk).clamp(0.0, 1.0)));
+                break;
+            }
+            start += pk;
+        }
+        let (k, u0) = lobe?;
+        let wi = self.sample_lobe(k, wo, [u0, u[1]])?;
+        Some(BsdfSample {
+            direction: wi,
+            pdf: self.pdf(wi, wo, c, unit),
+            component: if k == DIFFUSE {
+                Component::DIFFUSE
+            } else {
+                Component::SPECULAR
+            },
+        })
+    }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+        let p = self.probabilities(c);
+        (0..3)
+            .filter(|&k| p[k] > 0.0)
+            .map(|k| p[k] * self.lobe_pdf(k, wi, wo))
+            .sum()
+    }
+    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+        if wo.z <= 0.0 {
+            return Spectrum::ZERO;
+        }
+        let fo = schlick_weight(wo.z);
+        let mut r = Spectrum::ZERO;
+        if c.has_diffuse() {
+            r += self.base * (1.0 - self.metallic) + self.sheen * fo;
+        }
+        if c.has_specular() {
+            r += mix(self.spec0, Spectrum::ONE, fo);
+            r += Spectrum::splat(0.25 * self.clearcoat * (0.04 + 0.96 * fo));
+        }
+        r
+    }
+}
+
+inventory::submit! {
+    ModelRegistration {
+        name: "DisneyPrincipled",
+        description: "Disney's principled BRDF (diffuse with subsurface, sheen, anisotropic GGX specular, clearcoat)",
+        citation: "Burley 2012, Physically-Based Shading at Disney, SIGGRAPH course notes",
+        params: PARAMS,
+        build: DisneyPrincipled::build,
+        anisotropic: true,
+        ..ModelRegistration::DEFAULT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::testing::*;
+
+    fn disney(s: &str) -> Box<dyn Bsdf> {
+        model(&format!("DisneyPrincipled({s})"))
+    }
+
+    /// Every lobe switched on, anisotropic, tinted.
+    const FULL: &str = "baseColor = [0.7, 0.3, 0.1], metallic = 0.3, subsurface = 0.6, \
+        specular = 0.7, roughness = 0.4, specularTint = 0.5, anisotropic = 0.8, sheen = 1, \
+        sheenTint = 0.5, clearcoat = 1, clearcoatGloss = 0.6";
+
+    #[test]
+    fn eval_follows_burleys_shader_term_by_term() {
+        // Burley's disney.brdf, written out for one direction pair with every lobe on.
+        let b = disney(FULL);
+        let (i, o) = (
+            DVec3::new(0.3, -0.2, 0.9).normalize(),
+            DVec3::new(-0.5, 0.1, 0.7).normalize(),
+        );
+        let h = (i + o).normalize();
+        let (nl, nv, nh, lh) = (i.z, o.z, h.z, i.dot(h));
+        let w = |x: f64| (1.0 - x).powi(5);
+        let base = [0.7, 0.3, 0.1];
+        let lum = 0.3 * 0.7 + 0.6 * 0.3 + 0.1 * 0.1;
+        let (metallic, subsurface, specular, r) = (0.3, 0.6, 0.7, 0.4);
+        let (spec_tint, aniso, sheen, sheen_tint, cc, gloss) = (0.5, 0.8, 1.0, 0.5, 1.0, 0.6);
+        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+        let (fl, fv, fh) = (w(nl), w(nv), w(lh));
+        let fd90 = 0.5 + 2.0 * lh * lh * r;
+        let fd = lerp(1.0, fd90, fl) * lerp(1.0, fd90, fv);
+        let fss90 = lh * lh * r;
+        let fss = lerp(1.0, fss90, fl) * lerp(1.0, fss90, fv);
+        let ss = 1.25 * (fss * (1.0 / (nl + nv) - 0.5) + 0.5);
+        let aspect = (1.0 - aniso * 0.9f64).sqrt();
+        let (ax, ay) = ((r * r / aspect).max(0.001), (r * r * aspect).max(0.001));
+        let ds = 1.0 / (PI * ax * ay * ((h.x / ax).powi(2) + (h.y / ay).powi(2) + nh * nh).powi(2));
+        let g_aniso =
+            |v: DVec3| 1.0 / (v.z + ((v.x * ax).powi(2) + (v.y * ay).powi(2) + v.z * v.z).sqrt());
+        let gs = g_aniso(i) * g_aniso(o);
+        let g_iso = |n: f64, a: f64| 1.0 / (n + (a * a + n * n - a * a * n * n).sqrt());
+        let gr = g_iso(nl, 0.25) * g_iso(nv, 0.25);
+        let a = lerp(0.1, 0.001, gloss);
+        let dr = (a * a - 1.0) / (PI * (a * a).ln() * (1.0 + (a * a - 1.0) * nh * nh));
+        let fr = lerp(0.04, 1.0, fh);
+        for (ch, &base) in base.iter().enumerate() {
+            let tint = base / lum;
+            let cspec0 = lerp(
+                specular * 0.08 * lerp(1.0, tint, spec_tint),
+                base,
+                metallic,
+            );
+            let fs = lerp(cspec0, 1.0, fh);
+            let fsheen = fh * sheen * lerp(1.0, tint, sheen_tint);
+            let diffuse = (lerp(fd, ss, subsurface) * base / PI + fsheen) * (1.0 - metallic);
+            let spec = gs * fs * ds + 0.25 * cc * gr * fr * dr;
+            let f = b.eval(i, o, Component::ALL, Unit::Radiance).0[ch];
+            assert!(
+                rel_close(f, diffuse + spec, 1e-12),
+                "{ch}: {f} vs {}",
+                diffuse + spec
+            );
+            let d = b.eval(i, o, Component::DIFFUSE, Unit::Radiance).0[ch];
+            assert!(rel_close(d, diffuse, 1e-12), "{ch}: {d} vs {diffuse}");
+        }
+    }
+
+    #[test]
+    fn every_lobe_samples_its_pdf() {
+        for s in [
+            FULL,
+            "metallic = 1, roughness = 0.3",
+            "roughness = 0.2, clearcoat = 1, clearcoatGloss = 0.5",
+            "baseColor = 0, sheen = 1",
+        ] {
+            let b = disney(s);
+            assert_sample_pdf_consistent(b.as_ref(), 2000, 7);
+            for (k, wo) in views().into_iter().enumerate() {
+                let r = bsdf_chi2(b.as_ref(), wo, 200_000, 900 + k as u64);
+                assert!(r.passes(), "{s} at {wo:?}: {r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_full_model_passes_every_check() {
+        use crate::tools::check::{run_check, Options};
+        let b = disney(FULL);
+        for check in [
+            "sample",
+            "pdfInt",
+            "pdf",
+            "reciprocity",
+            "reflectance",
+            "adjoint",
+        ] {
+            let r = run_check(check, b.as_ref(), &Options::default()).unwrap();
+            assert!(r.passed(), "{check}: {}", r.text());
+        }
+    }
+
+    #[test]
+    fn energy_stays_below_one_except_burleys_rough_white_diffuse() {
+        let albedo = |b: &dyn Bsdf, z: f64| {
+            let f = |i, o| b.eval(i, o, Component::ALL, Unit::Radiance);
+            max_albedo(f, out_direction(z, 0.4))
+        };
+        for s in [FULL, "metallic = 1, baseColor = 1, roughness = 0.2"] {
+            let b = disney(s);
+            for z in [1.0, 0.7, 0.3] {
+                let (a, err) = albedo(b.as_ref(), z);
+                assert!(a <= 1.0 + err, "{s} at {z}: {a}");
+            }
+        }
+        // Burley's diffuse is not energy conserving by design: its grazing retro-reflection
+        // (F_d90 = 1/2 + 2 l² r) takes a white, rough surface above 1 (1.18 at 73°), as in
+        // the paper's shader. Pinned, so that a change of the lobe is seen.
+        let white = disney("baseColor = 1, roughness = 1");
+        let (a, _) = albedo(white.as_ref(), 0.3);
+        assert!(a > 1.1 && a < 1.25, "{a}");
+        // A white metal loses only what single scattering loses.
+        let metal = disney("metallic = 1, baseColor = 1, roughness = 0.2");
+        let (a, _) = albedo(metal.as_ref(), 1.0);
+        assert!(a > 0.95 && a <= 1.0, "{a}");
+    }
+
+    #[test]
+    fn metallic_one_is_a_pure_specular_lobe() {
+        let b = disney("metallic = 1, sheen = 1, subsurface = 1");
+        let (i, o) = spec_directions();
+        assert!(b.eval(i, o, Component::DIFFUSE, Unit::Radiance).is_zero());
+        // Nothing to sample in the diffuse component: no diffuse draws, no density.
+        assert_eq!(b.pdf(i, o, Component::DIFFUSE, Unit::Radiance), 0.0);
+        assert!(b
+            .sample(o, [0.3, 0.6], Component::DIFFUSE, Unit::Radiance)
+            .is_none());
+        assert!(b.eval(i, o, Component::SPECULAR, Unit::Radiance).r() > 0.0);
+    }
+}
