@@ -369,11 +369,7 @@ mod tests {
         let fr = lerp(0.04, 1.0, fh);
         for (ch, &base) in base.iter().enumerate() {
             let tint = base / lum;
-            let cspec0 = lerp(
-                specular * 0.08 * lerp(1.0, tint, spec_tint),
-                base,
-                metallic,
-            );
+            let cspec0 = lerp(specular * 0.08 * lerp(1.0, tint, spec_tint), base, metallic);
             let fs = lerp(cspec0, 1.0, fh);
             let fsheen = fh * sheen * lerp(1.0, tint, sheen_tint);
             let diffuse = (lerp(fd, ss, subsurface) * base / PI + fsheen) * (1.0 - metallic);
