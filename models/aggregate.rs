@@ -459,6 +459,15 @@ impl Bsdf for Aggregate {
     fn children(&self) -> &[Box<dyn Bsdf>] {
         &self.models
     }
+    /// The medium below of the first child that has one (a sum of transmitting models with
+    /// different media describes no one surface).
+    fn interior_ior(&self) -> f64 {
+        self.models
+            .iter()
+            .map(|m| m.interior_ior())
+            .find(|&eta| eta != 1.0)
+            .unwrap_or(1.0)
+    }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
         self.models.iter().map(|m| m.eval(wi, wo, c, unit)).sum()
     }

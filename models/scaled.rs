@@ -21,6 +21,9 @@ impl<M: Bsdf> Bsdf for Scaled<M> {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
+    fn interior_ior(&self) -> f64 {
+        self.inner.interior_ior()
+    }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
         self.inner.eval(wi, wo, c, unit) * self.albedo
     }

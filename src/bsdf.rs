@@ -201,6 +201,14 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         }
     }
 
+    /// The index of refraction of the medium below the surface (z < 0), the medium above
+    /// having index 1: the η of a model that transmits light, 1 for a reflection model.
+    /// Transmission obeys generalised reciprocity f(i, o)/η(o)² = f(o, i)/η(i)², with η(w)
+    /// the index on the side of w (Veach 1997, §5.2).
+    fn interior_ior(&self) -> f64 {
+        1.0
+    }
+
     /// Child models, for composites such as `Aggregate`.
     fn children(&self) -> &[Box<dyn Bsdf>] {
         &[]

@@ -30,6 +30,10 @@ pub struct ModelRegistration {
     pub importance_samples_eval: bool,
     /// Anisotropic parameters exist (random tests vary them independently).
     pub anisotropic: bool,
+    /// The model transmits light (a BTDF, [`crate::bsdf::Bsdf::interior_ior`] its medium):
+    /// the checks then test generalised reciprocity, run over the whole sphere and report
+    /// reflected and transmitted energy apart.
+    pub transmission: bool,
 }
 
 impl ModelRegistration {
@@ -44,6 +48,7 @@ impl ModelRegistration {
         reciprocal: true,
         importance_samples_eval: true,
         anisotropic: false,
+        transmission: false,
     };
 
     /// Build this model with its default parameters (fails for a required parameter).

@@ -2,6 +2,7 @@
 
 pub mod complex;
 pub mod cook;
+pub mod dielectric;
 pub mod schlick;
 
 use crate::spectrum::Spectrum;

@@ -1,0 +1,120 @@
+//! Fresnel reflectance of a smooth dielectric interface, from either side, with the cosine of
+//! the refracted direction (Born & Wolf, "Principles of Optics", §1.5; the exact unpolarised
+//! formula, as Walter et al. 2007 eq. 22 and Mitsuba 3's `fresnel`).
+//!
+//! The interface has normal n (+z side outside, index 1; the other side index η). For the
+//! signed cosine c = w·n of a direction w on the incident side, the relative index is
+//! η' = η (c > 0, from outside) or 1/η (c < 0, from inside); with sin²θt = (1 − c²)/η'²,
+//! cos θt = √(1 − sin²θt) (total internal reflection when sin²θt ≥ 1: F = 1),
+//! rs = (|c| − η' cos θt)/(|c| + η' cos θt), rp = (η'|c| − cos θt)/(η'|c| + cos θt),
+//! F = ½(rs² + rp²). The refracted cosine is returned with the sign of the far side (−sign c).
+
+use super::Fresnel;
+use crate::spectrum::Spectrum;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dielectric {
+    /// Index of refraction of the medium on the −n side relative to the +n side.
+    pub eta: f64,
+}
+
+/// The reflectance and the refracted direction's cosine at a dielectric interface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refraction {
+    /// Fresnel reflectance F ∈ [0, 1] (1 under total internal reflection).
+    pub reflectance: f64,
+    /// Signed cosine of the refracted direction (opposite sign to the incident cosine; 0
+    /// under total internal reflection).
+    pub cos_t: f64,
+    /// Index of the far side over the incident side (η' above).
+    pub eta_t: f64,
+}
+
+impl Dielectric {
+    /// [`Refraction`] for the signed cosine `cos_i` between the incident direction and n.
+    pub fn refraction(&self, cos_i: f64) -> Refraction {
+        let eta_t = if cos_i >= 0.0 { self.eta } else { 1.0 / self.eta };
+        let c = cos_i.abs().min(1.0);
+        let sin2_t = (1.0 - c * c) / (eta_t * eta_t);
+        if sin2_t >= 1.0 {
+            return Refraction {
+                reflectance: 1.0,
+                cos_t: 0.0,
+                eta_t,
+            };
+        }
+        let ct = (1.0 - sin2_t).sqrt();
+        let rs = (c - eta_t * ct) / (c + eta_t * ct);
+        let rp = (eta_t * c - ct) / (eta_t * c + ct);
+        // c = ct = 0 only for η' = 1 at grazing incidence, where nothing is reflected.
+        let f = 0.5 * (rs * rs + rp * rp);
+        Refraction {
+            reflectance: if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 },
+            cos_t: if cos_i >= 0.0 { -ct } else { ct },
+            eta_t,
+        }
+    }
+
+    /// The reflectance alone, for the signed cosine `cos_i`.
+    #[inline]
+    pub fn scalar(&self, cos_i: f64) -> f64 {
+        self.refraction(cos_i).reflectance
+    }
+}
+
+impl Fresnel for Dielectric {
+    fn eval(&self, cos: f64) -> Spectrum {
+        Spectrum::splat(self.scalar(cos))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::fresnel::cook::Cook;
+
+    #[test]
+    fn agrees_with_cook_from_outside() {
+        for eta in [1.1, 1.5, 2.4] {
+            for c in [1e-3, 0.2, 0.5, 0.8, 1.0] {
+                let a = Dielectric { eta }.scalar(c);
+                let b = Cook { eta }.scalar(c);
+                assert!((a - b).abs() < 1e-12, "η {eta}, c {c}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn inside_is_the_inverse_index_with_total_internal_reflection() {
+        let d = Dielectric { eta: 1.5 };
+        // The critical angle: sin θc = 1/1.5.
+        let cc = (1.0f64 - 1.0 / 2.25).sqrt();
+        assert_eq!(d.scalar(-(cc - 1e-6)), 1.0);
+        assert!(d.scalar(-(cc + 1e-3)) < 1.0);
+        // Below the critical angle, from inside = Cook with 1/η.
+        for c in [0.8, 0.95, 1.0] {
+            let a = d.scalar(-c);
+            let b = Cook { eta: 1.0 / 1.5 }.scalar(c);
+            assert!((a - b).abs() < 1e-12, "{c}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn transmittance_is_the_same_from_both_sides_and_snell_holds() {
+        // F(θi, η) = F(θt, 1/η) for the refracted pair (Stokes relations).
+        let d = Dielectric { eta: 1.7 };
+        for c in [0.05, 0.3, 0.7, 1.0] {
+            let r = d.refraction(c);
+            assert!(r.cos_t < 0.0);
+            let back = d.refraction(r.cos_t);
+            assert!((back.reflectance - r.reflectance).abs() < 1e-12, "{c}");
+            assert!((back.cos_t - c).abs() < 1e-12, "{c}: {}", back.cos_t);
+            // sin θi = η sin θt
+            let (si, st) = ((1.0 - c * c).sqrt(), (1.0 - r.cos_t * r.cos_t).sqrt());
+            assert!((si - 1.7 * st).abs() < 1e-12);
+        }
+        // Index matched: nothing reflects.
+        assert_eq!(Dielectric { eta: 1.0 }.scalar(0.3), 0.0);
+        assert_eq!(Dielectric { eta: 1.0 }.scalar(0.0), 0.0);
+    }
+}
