@@ -576,6 +576,7 @@ inventory::submit! {
         citation: "BBM's aggregatebsdf",
         build: Aggregate::build,
         takes_children: true,
+        example: "Aggregate(Lambertian(), GGX(roughness = 0.2))",
         ..ModelRegistration::DEFAULT
     }
 }

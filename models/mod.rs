@@ -2,6 +2,7 @@
 //! `inventory::submit!`; nothing here lists models for the registry, only the module tree.
 
 pub mod aggregate;
+pub mod albedotable;
 pub mod ashikhminshirley;
 pub mod ashikhminshirleyfull;
 pub mod bagher;

@@ -703,6 +703,9 @@ fn ranges(s: &ParamSpec) -> Vec<(f64, f64, f64, f64)> {
 }
 
 fn numbers_for(s: &ParamSpec, pick: &mut dyn FnMut(f64, f64, f64, f64) -> f64) -> ParamValue {
+    if let (ParamKind::Bool, Some(d)) = (s.kind, &s.default) {
+        return d.clone();
+    }
     let n: Vec<f64> = ranges(s)
         .into_iter()
         .map(|(l, h, tl, th)| pick(l, h, tl, th))

@@ -24,6 +24,8 @@ pub enum ParamKind {
     RgbPair,
     /// Text (a file name).
     Text,
+    /// A switch, `true` or `false` (not a number: never fitted or varied).
+    Bool,
 }
 
 impl ParamKind {
@@ -36,6 +38,7 @@ impl ParamKind {
             ParamKind::ComplexRgb => "complex RGB",
             ParamKind::RgbPair => "RGB pair",
             ParamKind::Text => "string",
+            ParamKind::Bool => "boolean",
         }
     }
 }
@@ -50,6 +53,7 @@ pub enum ParamValue {
     ComplexRgb([[f64; 3]; 2]),
     RgbPair([[f64; 3]; 2]),
     Text(Cow<'static, str>),
+    Bool(bool),
 }
 
 impl ParamValue {
@@ -62,10 +66,11 @@ impl ParamValue {
             ParamValue::ComplexRgb(_) => ParamKind::ComplexRgb,
             ParamValue::RgbPair(_) => ParamKind::RgbPair,
             ParamValue::Text(_) => ParamKind::Text,
+            ParamValue::Bool(_) => ParamKind::Bool,
         }
     }
 
-    /// All numbers of the value, flattened (empty for text).
+    /// All numbers of the value, flattened (empty for text and switches).
     pub fn numbers(&self) -> Vec<f64> {
         match self {
             ParamValue::Scalar(v) => vec![*v],
@@ -74,7 +79,7 @@ impl ParamValue {
             ParamValue::ComplexRgb(v) | ParamValue::RgbPair(v) => {
                 v.iter().flatten().copied().collect()
             }
-            ParamValue::Text(_) => vec![],
+            ParamValue::Text(_) | ParamValue::Bool(_) => vec![],
         }
     }
 
@@ -85,7 +90,7 @@ impl ParamValue {
             ParamKind::Vec2 | ParamKind::Complex => 2,
             ParamKind::Rgb => 3,
             ParamKind::ComplexRgb | ParamKind::RgbPair => 6,
-            ParamKind::Text => return None,
+            ParamKind::Text | ParamKind::Bool => return None,
         };
         if n.len() != need {
             return None;
@@ -99,7 +104,7 @@ impl ParamValue {
                 ParamValue::ComplexRgb([[n[0], n[1], n[2]], [n[3], n[4], n[5]]])
             }
             ParamKind::RgbPair => ParamValue::RgbPair([[n[0], n[1], n[2]], [n[3], n[4], n[5]]]),
-            ParamKind::Text => unreachable!(),
+            ParamKind::Text | ParamKind::Bool => unreachable!(),
         })
     }
 }
@@ -146,6 +151,7 @@ impl fmt::Display for ParamValue {
                 f.write_str("]")
             }
             ParamValue::Text(s) => write!(f, "\"{s}\""),
+            ParamValue::Bool(b) => write!(f, "{b}"),
         }
     }
 }
@@ -357,6 +363,19 @@ impl ParamSpec {
             description: "",
         }
     }
+    /// A switch with a default (no bounds).
+    pub const fn boolean(name: &'static str, default: bool, flags: ParamFlags) -> Self {
+        ParamSpec {
+            name,
+            kind: ParamKind::Bool,
+            default: Some(ParamValue::Bool(default)),
+            lower: None,
+            upper: None,
+            flags,
+            typical: None,
+            description: "",
+        }
+    }
     /// Set the plausible range used by random tests (per number).
     pub const fn typical(mut self, lo: f64, hi: f64) -> Self {
         self.typical = Some((lo, hi));
@@ -455,6 +474,12 @@ impl Params {
             v => panic!("{name} is {:?}, not a pair of RGB", v.kind()),
         }
     }
+    pub fn boolean(&self, name: &str) -> bool {
+        match self.get(name) {
+            ParamValue::Bool(v) => *v,
+            v => panic!("{name} is {:?}, not a switch", v.kind()),
+        }
+    }
     pub fn text(&self, name: &str) -> &str {
         match self.get(name) {
             ParamValue::Text(v) => v,
@@ -519,6 +544,7 @@ mod tests {
             "[[1.3, 1.3, 1.3], [0, 0, 0]]"
         );
         assert_eq!(ParamValue::Complex([1.3, 0.0]).to_string(), "[1.3, 0]");
+        assert_eq!(ParamValue::Bool(true).to_string(), "true");
         assert_eq!(
             ParamValue::Text("a.binary".into()).to_string(),
             "\"a.binary\""

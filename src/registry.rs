@@ -22,8 +22,12 @@ pub struct ModelRegistration {
     pub citation: &'static str,
     pub params: &'static [ParamSpec],
     pub build: BuildFn,
-    /// The model takes child models as arguments (Aggregate).
+    /// The model takes child models as arguments (Aggregate): its positional arguments are
+    /// models, its named ones the parameters of its table.
     pub takes_children: bool,
+    /// A composite's example instance (a BSDF string), for `bbm list` and the registry-wide
+    /// tests and checks; empty for a plain model (its defaults are its example).
+    pub example: &'static str,
     /// False for a model that is non-reciprocal by design (the reciprocity check says so).
     pub reciprocal: bool,
     /// False for a model whose sampling is not meant to follow its eval (placeholder sampling).
@@ -45,11 +49,21 @@ impl ModelRegistration {
         params: &[],
         build: |_, _| Err(ModelError("no constructor".into())),
         takes_children: false,
+        example: "",
         reciprocal: true,
         importance_samples_eval: true,
         anisotropic: false,
         transmission: false,
     };
+
+    /// Build this model's example: a composite's [`ModelRegistration::example`], else the
+    /// model with its default parameters (fails for a required parameter).
+    pub fn build_example(&self) -> Result<Box<dyn Bsdf>, ModelError> {
+        if self.example.is_empty() {
+            return self.build_default();
+        }
+        crate::importer::parse_bsdf(self.example).map_err(|e| ModelError(e.to_string()))
+    }
 
     /// Build this model with its default parameters (fails for a required parameter).
     pub fn build_default(&self) -> Result<Box<dyn Bsdf>, ModelError> {

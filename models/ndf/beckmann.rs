@@ -305,6 +305,16 @@ impl Ndf for Beckmann {
         }
         density_or_zero(self.d_normalized(m) * self.g1_exact(wo) * wo.dot(m).max(0.0) / wo.z)
     }
+
+    /// Only the normalised distribution (Cook & Torrance's unnormalised form is not a
+    /// distribution of normals).
+    fn roughness(&self) -> Option<[f64; 2]> {
+        (self.d_scale == 1.0 / PI).then_some([self.alpha_x, self.alpha_y])
+    }
+
+    fn with_roughness(&self, alpha: f64) -> Option<Self> {
+        (self.d_scale == 1.0 / PI).then(|| Beckmann::isotropic(alpha))
+    }
 }
 
 #[cfg(test)]

@@ -87,6 +87,14 @@ impl Ndf for Ggx {
             0.0
         }
     }
+
+    fn roughness(&self) -> Option<[f64; 2]> {
+        Some([self.alpha_x, self.alpha_y])
+    }
+
+    fn with_roughness(&self, alpha: f64) -> Option<Self> {
+        Some(Ggx::isotropic(alpha))
+    }
 }
 
 #[cfg(test)]

@@ -21,6 +21,16 @@ pub trait Ndf: Send + Sync + std::fmt::Debug + Clone {
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3;
     /// The density of [`Ndf::sample`] at m (solid angle over m).
     fn pdf(&self, wo: DVec3, m: DVec3) -> f64;
+    /// The roughness (αx, αy) of a distribution whose shape the roughness alone sets (GGX,
+    /// normalised Beckmann), so that [`Ndf::with_roughness`] spans its family; `None` for
+    /// the others. The energy-compensation tables (models/albedotable.rs) rely on it.
+    fn roughness(&self) -> Option<[f64; 2]> {
+        None
+    }
+    /// The member of this family with isotropic roughness α (see [`Ndf::roughness`]).
+    fn with_roughness(&self, _alpha: f64) -> Option<Self> {
+        None
+    }
 }
 
 /// `p` where it is a positive finite density, else 0 (a guard for the sampling densities).

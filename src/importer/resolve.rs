@@ -46,10 +46,17 @@ impl<'a> Resolver<'a> {
             d.with_help(format!("known models: {}", names.join(", ")))
         })?;
 
-        if reg.takes_children {
-            let mut children = vec![];
-            for a in &m.args {
-                if let Some((n, s)) = &a.name {
+        // A composite's positional arguments are its child models; named ones are its own
+        // parameters (if its table has any).
+        let mut children = vec![];
+        let mut own: Vec<&super::ast::Arg> = vec![];
+        for a in &m.args {
+            if !reg.takes_children {
+                own.push(a);
+                continue;
+            }
+            if let Some((n, s)) = &a.name {
+                if reg.params.is_empty() {
                     return Err(self
                         .diag(
                             format!(
@@ -61,42 +68,42 @@ impl<'a> Resolver<'a> {
                         )
                         .into());
                 }
-                match &a.value {
-                    Expr::Model(child) => children.push(self.build(child)?),
-                    v => {
-                        let mut d = self.diag(
-                            format!("`{}` takes models, found {}", m.name, v.describe()),
-                            v.span(),
-                        );
-                        if let Expr::Text(t, _) = v {
-                            if self.registry.get(t).is_some() {
-                                d = d.with_help(format!("a model needs parentheses: `{t}()`"));
-                            }
+                own.push(a);
+                continue;
+            }
+            match &a.value {
+                Expr::Model(child) => children.push(self.build(child)?),
+                v => {
+                    let mut d = self.diag(
+                        format!("`{}` takes models, found {}", m.name, v.describe()),
+                        v.span(),
+                    );
+                    if let Expr::Text(t, _) = v {
+                        if self.registry.get(t).is_some() {
+                            d = d.with_help(format!("a model needs parentheses: `{t}()`"));
                         }
-                        return Err(d.into());
                     }
+                    return Err(d.into());
                 }
             }
-            if children.is_empty() {
-                return Err(self
-                    .diag(format!("`{}()` needs at least one model", m.name), m.span)
-                    .with_help(format!(
-                        "e.g. {}(Lambertian(), GGX(roughness = 0.2))",
-                        m.name
-                    ))
-                    .into());
-            }
-            return (reg.build)(&Params::new(reg.params, vec![]), children).map_err(|e| {
-                self.diag(format!("cannot build `{}`: {e}", m.name), m.span)
-                    .into()
-            });
+        }
+        if reg.takes_children && children.is_empty() {
+            let example = if reg.example.is_empty() {
+                format!("{}(Lambertian(), GGX(roughness = 0.2))", m.name)
+            } else {
+                reg.example.to_string()
+            };
+            return Err(self
+                .diag(format!("`{}()` needs at least one model", m.name), m.span)
+                .with_help(format!("e.g. {example}"))
+                .into());
         }
 
         let specs = reg.params;
         let mut slots: Vec<Option<(ParamValue, Span)>> = vec![None; specs.len()];
         let mut seen_named: Option<&str> = None;
         let mut positional = 0usize;
-        for a in &m.args {
+        for a in own {
             let (index, span) = match &a.name {
                 Some((n, s)) => {
                     seen_named = Some(n);
@@ -189,7 +196,7 @@ impl<'a> Resolver<'a> {
                 }
             }
         }
-        (reg.build)(&Params::new(specs, values), vec![]).map_err(|e| {
+        (reg.build)(&Params::new(specs, values), children).map_err(|e| {
             self.diag(format!("cannot build `{}`: {e}", m.name), m.span)
                 .into()
         })
@@ -306,6 +313,13 @@ impl<'a> Resolver<'a> {
             ParamKind::Text => match e {
                 Expr::Text(s, _) => ParamValue::Text(s.clone().into()),
                 _ => return Err(wrong("a quoted string")),
+            },
+            ParamKind::Bool => match e {
+                Expr::Text(s, _) if s.eq_ignore_ascii_case("true") => ParamValue::Bool(true),
+                Expr::Text(s, _) if s.eq_ignore_ascii_case("false") => ParamValue::Bool(false),
+                Expr::Number(v, _) if *v == 1.0 => ParamValue::Bool(true),
+                Expr::Number(v, _) if *v == 0.0 => ParamValue::Bool(false),
+                _ => return Err(wrong("true or false")),
             },
         })
     }

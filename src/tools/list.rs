@@ -48,7 +48,7 @@ pub fn list_models(reg: &Registry) -> String {
     for m in reg.models() {
         s += &format!("{}: {}\n", m.name, m.description);
         if m.takes_children {
-            s += "    (models...)  one or more models, e.g. Aggregate(Lambertian(), GGX())\n";
+            s += &format!("    (models...)  e.g. {}\n", example(m));
         }
         let width = m.params.iter().map(|p| p.name.len()).max().unwrap_or(0);
         for p in m.params {
@@ -80,7 +80,11 @@ fn default_and_bounds(p: &ParamSpec) -> String {
 
 fn example(m: &ModelRegistration) -> String {
     if m.takes_children {
-        return format!("{}(Lambertian(), GGX(roughness = 0.2))", m.name);
+        return if m.example.is_empty() {
+            format!("{}(Lambertian(), GGX(roughness = 0.2))", m.name)
+        } else {
+            m.example.to_string()
+        };
     }
     let args: Vec<String> = m
         .params
@@ -123,8 +127,10 @@ pub fn describe_model(reg: &Registry, name: &str) -> Result<String> {
     if !notes.is_empty() {
         s += &format!("notes: {}\n", notes.join("; "));
     }
-    if m.takes_children {
+    if m.takes_children && m.params.is_empty() {
         s += "arguments: one or more models (no named parameters)\n";
+    } else if m.takes_children {
+        s += "arguments: the model(s), then the named parameters below\n";
     }
     if !m.params.is_empty() {
         s += "parameters (in positional order):\n";

@@ -223,7 +223,7 @@ impl ParamSpace {
         let mut params: Vec<(String, &'static str, usize, usize)> = vec![];
         for (ni, (node, label)) in nodes.iter().zip(&labels).enumerate() {
             for (pi, spec) in node.reg.params.iter().enumerate() {
-                if spec.kind != ParamKind::Text {
+                if !matches!(spec.kind, ParamKind::Text | ParamKind::Bool) {
                     params.push((format!("{label}.{}", spec.name), spec.name, ni, pi));
                 }
             }

@@ -1,0 +1,391 @@
+//! Directional-albedo tables of single-scattering microfacet reflection, for the
+//! energy-compensation wrapper (models/energycompensated.rs; Kulla & Conty 2017, "Revisiting
+//! Physically Based Shading at Imageworks", SIGGRAPH course notes).
+//!
+//! For an NDF family whose shape the roughness α alone sets (GGX, Beckmann) and a masking
+//! term, E(μ, α) = ∫ D G /(4 i.z o.z) i.z dωi is the albedo of the lobe with Fresnel 1 for a
+//! view at cosine μ, and E_avg(α) = 2 ∫₀¹ E(μ, α) μ dμ its cosine-weighted average.
+//!
+//! Cubature ([`directional_albedo`]): over the half vector m, E = ∫ D(m) G(i, o, m) (o·m)/o.z
+//! dωm with i = o mirrored about m. For an isotropic D and o in the xz plane, i is above the
+//! horizon for every azimuth of m up to the polar angle θ1 = (π/2 − θo)/2, for the azimuths
+//! |φ| < φmax(θ) with cos φmax = −μ cos 2θ/(sinθo sin 2θ) up to θ2 = (π/2 + θo)/2, and never
+//! beyond; so the azimuth integral runs over (−φmax, φmax) exactly, where the integrand is
+//! smooth, and the polar one over pieces in τ = tan²θ/(α² + tan²θ) (which flattens the peak
+//! of D; the pieces shrink geometrically towards θ1 at grazing views, where φmax closes
+//! within a polar angle of the order of μ), each with the smoothstep map that removes the
+//! square-root ends of φmax. Gauss-Legendre with [`NODES`] points per dimension and piece
+//! gives E to about 5·10⁻⁵ (tests).
+//!
+//! Table ([`AlbedoTable`]): E on [`ALPHAS`] roughness values α_j = (j/(ALPHAS − 1))² (dense
+//! where smooth surfaces change fastest; α = 0 is the mirror, E = 1) and, per row, [`MUS`]
+//! values of v = μ(1 + 2α)/(μ + 2α), uniform in [0, 1]: E dips at views of cosine about α,
+//! and in v the dip stays in place from row to row. Lookups interpolate linearly in v within
+//! the two rows around α, then linearly in √α (α beyond 1 takes the last row); they stay
+//! within 10⁻³ of E for α ∈ [0.05, 1] (tests). E_avg is the integral of the interpolated E
+//! (to round-off), so a multiple-scattering lobe normalised with it integrates to exactly
+//! 1 − E of the table.
+//!
+//! One table per (NDF type, masking type), built on first use and kept for the life of the
+//! process ([`table`]: a `OnceLock` per family; the cost is measured by the `albedo_table`
+//! benchmark, benches/tools.rs).
+
+use crate::models::masking::MaskingShadowing;
+use crate::models::ndf::Ndf;
+use crate::prelude::*;
+use std::any::TypeId;
+use std::f64::consts::FRAC_PI_2;
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+/// Roughness values of the table (α = 0, (1/40)², ..., 1).
+pub const ALPHAS: usize = 41;
+/// Views per roughness of the table (v = 0, 1/32, ..., 1).
+pub const MUS: usize = 33;
+/// Gauss-Legendre nodes per dimension and piece of the cubature.
+pub const NODES: usize = 24;
+
+/// E(μ, α) on the grid and E_avg(α) per row.
+#[derive(Debug, Clone)]
+pub struct AlbedoTable {
+    /// E at (α_j, v_k): `e[j * MUS + k]`.
+    e: Vec<f64>,
+    /// E_avg(α_j) of the interpolated rows.
+    e_avg: Vec<f64>,
+}
+
+fn alpha_at(j: usize) -> f64 {
+    (j as f64 / (ALPHAS - 1) as f64).powi(2)
+}
+
+/// The table coordinate v of the view cosine μ in the row of roughness α > 0.
+fn v_of(alpha: f64, mu: f64) -> f64 {
+    mu * (1.0 + 2.0 * alpha) / (mu + 2.0 * alpha)
+}
+
+/// The view cosine μ of the coordinate v in the row of roughness α > 0.
+fn mu_of(alpha: f64, v: f64) -> f64 {
+    (v * 2.0 * alpha / ((1.0 + 2.0 * alpha) - v)).clamp(0.0, 1.0)
+}
+
+fn v_at(k: usize) -> f64 {
+    k as f64 / (MUS - 1) as f64
+}
+
+/// The row j and weight t of α in the table (α clamped to [0, 1]).
+fn alpha_position(alpha: f64) -> (usize, f64) {
+    let x = alpha.clamp(0.0, 1.0).sqrt() * (ALPHAS - 1) as f64;
+    let j = (x as usize).min(ALPHAS - 2);
+    (j, x - j as f64)
+}
+
+impl AlbedoTable {
+    /// Tabulate `albedo(α, μ)` (α > 0, μ > 0; the α = 0 row is 1).
+    pub fn build(albedo: impl Fn(f64, f64) -> f64 + Sync) -> AlbedoTable {
+        use rayon::prelude::*;
+        let e: Vec<f64> = (0..ALPHAS * MUS)
+            .into_par_iter()
+            .map(|n| {
+                let (j, k) = (n / MUS, n % MUS);
+                if j == 0 {
+                    return 1.0;
+                }
+                let alpha = alpha_at(j);
+                // μ = 0 itself has no view: E is flat there, take it just above.
+                albedo(alpha, mu_of(alpha, v_at(k)).max(1e-4)).clamp(0.0, 1.0)
+            })
+            .collect();
+        let mut t = AlbedoTable {
+            e,
+            e_avg: vec![0.0; ALPHAS],
+        };
+        t.e_avg = (0..ALPHAS).map(|j| t.row_average(j)).collect();
+        t
+    }
+
+    /// E(μ) of row j, interpolated linearly in v.
+    fn row(&self, j: usize, mu: f64) -> f64 {
+        if j == 0 {
+            return 1.0;
+        }
+        let x = v_of(alpha_at(j), mu.clamp(0.0, 1.0)) * (MUS - 1) as f64;
+        let k = (x as usize).min(MUS - 2);
+        let t = (x - k as f64).clamp(0.0, 1.0);
+        let r = &self.e[j * MUS..];
+        r[k] * (1.0 - t) + r[k + 1] * t
+    }
+
+    /// 2 ∫₀¹ E μ dμ of row j as interpolated: Gauss-Legendre on each piece between grid
+    /// points, where the interpolant is smooth (exact to round-off).
+    fn row_average(&self, j: usize) -> f64 {
+        if j == 0 {
+            return 1.0;
+        }
+        let nodes = gauss_legendre(16);
+        let alpha = alpha_at(j);
+        let mut s = 0.0;
+        for k in 0..MUS - 1 {
+            let (a, b) = (mu_of(alpha, v_at(k)), mu_of(alpha, v_at(k + 1)));
+            for &(x, w) in &nodes {
+                let mu = a + (b - a) * x;
+                s += (b - a) * w * self.row(j, mu) * mu;
+            }
+        }
+        2.0 * s
+    }
+
+    /// E(μ, α), interpolated.
+    pub fn e(&self, alpha: f64, mu: f64) -> f64 {
+        let (j, t) = alpha_position(alpha);
+        self.row(j, mu) * (1.0 - t) + self.row(j + 1, mu) * t
+    }
+
+    /// E_avg(α) = 2 ∫₀¹ E(μ, α) μ dμ of the interpolated table.
+    pub fn e_avg(&self, alpha: f64) -> f64 {
+        let (j, t) = alpha_position(alpha);
+        self.e_avg[j] * (1.0 - t) + self.e_avg[j + 1] * t
+    }
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1] (Newton iteration on the Legendre
+/// polynomial; deterministic, computed once).
+pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            let w = 2.0 / ((1.0 - x * x) * dp * dp);
+            (0.5 * (1.0 - x), 0.5 * w)
+        })
+        .collect()
+}
+
+/// E(μ) of the lobe D G/(4 i.z o.z) (Fresnel 1) of an isotropic NDF of roughness `alpha`,
+/// for the view at cosine μ, by the cubature of the module documentation (`nodes` per
+/// dimension and segment).
+pub fn directional_albedo<D: Ndf, G: MaskingShadowing>(
+    ndf: &D,
+    masking: &G,
+    alpha: f64,
+    mu: f64,
+    nodes: &[(f64, f64)],
+) -> f64 {
+    let mu = mu.clamp(1e-9, 1.0);
+    let s = safe_sqrt(1.0 - mu * mu);
+    let o = DVec3::new(s, 0.0, mu);
+    let theta_o = s.atan2(mu);
+    // The half-vector polar angles below which i = o mirrored about m is above the horizon
+    // for every azimuth (θ1), for some (up to θ2).
+    let (t1, t2) = (0.5 * (FRAC_PI_2 - theta_o), 0.5 * (FRAC_PI_2 + theta_o));
+    let tau_of = |t: f64| {
+        let q = t.tan() / alpha;
+        if q.is_finite() {
+            q * q / (1.0 + q * q)
+        } else {
+            1.0
+        }
+    };
+    // ∫ over φ ∈ (−φmax, φmax) of D G |o·m| / o.z at polar angle θ.
+    let azimuths = |theta: f64, full: bool| {
+        let (st, ct) = theta.sin_cos();
+        let phi_max = if full {
+            PI
+        } else {
+            (-mu * (2.0 * theta).cos() / (s * (2.0 * theta).sin()))
+                .clamp(-1.0, 1.0)
+                .acos()
+        };
+        let mut sum = 0.0;
+        for &(x, w) in nodes {
+            let (sp, cp) = (phi_max * x).sin_cos();
+            let m = DVec3::new(st * cp, st * sp, ct);
+            let i = reflect(o, m);
+            if i.z > 0.0 {
+                sum += w * ndf.d(m) * masking.g(ndf, i, o, m) * o.dot(m) / mu;
+            }
+        }
+        2.0 * phi_max * sum
+    };
+    // τ = tan²θ/(α² + tan²θ) flattens the peak of D at θ = 0 (exactly so for GGX).
+    // On a partial range the azimuth range has square-root ends (at θ1 and θ2, where it
+    // opens and closes): the smoothstep map x ↦ 3x² − 2x³ removes them.
+    let segment = |ta: f64, tb: f64, full: bool| {
+        let mut sum = 0.0;
+        for &(x, w) in nodes {
+            let (y, w) = (x * x * (3.0 - 2.0 * x), w * 6.0 * x * (1.0 - x));
+            let tau = ta + (tb - ta) * y;
+            let theta = (alpha * (tau / (1.0 - tau)).sqrt()).atan();
+            let dtheta =
+                alpha / (2.0 * (tau * (1.0 - tau)).sqrt() * ((1.0 - tau) + alpha * alpha * tau));
+            let v = azimuths(theta, full) * theta.sin() * dtheta;
+            if v.is_finite() {
+                sum += w * v;
+            }
+        }
+        (tb - ta) * sum
+    };
+    // The azimuth range closes from π to π/2 over polar angles of the order of μ above θ1:
+    // at grazing views that is far finer than the lobe, so the partial range is split
+    // geometrically towards θ1.
+    let mut total = segment(0.0, tau_of(t1), true);
+    let mut hi = t2;
+    while hi > t1 {
+        let lo = if hi - t1 > mu { t1 + 0.25 * (hi - t1) } else { t1 };
+        total += segment(tau_of(lo), tau_of(hi), false);
+        hi = lo;
+    }
+    total
+}
+
+/// The table of the family of `ndf` (see [`Ndf::roughness`]) with `masking`, built on first
+/// use; `None` when the NDF is not of a one-parameter family.
+pub fn table<D: Ndf + 'static, G: MaskingShadowing + 'static>(
+    ndf: &D,
+    masking: &G,
+) -> Option<&'static AlbedoTable> {
+    ndf.roughness()?;
+    let family = ndf.clone();
+    let masking = masking.clone();
+    Some(cached(TypeId::of::<(D, G)>(), move || {
+        let nodes = gauss_legendre(NODES);
+        AlbedoTable::build(|alpha, mu| match family.with_roughness(alpha) {
+            Some(d) => directional_albedo(&d, &masking, alpha, mu, &nodes),
+            None => 1.0,
+        })
+    }))
+}
+
+/// The table of `key`, built by `build` the first time it is asked for. Different families
+/// build in parallel; callers of one family wait for its one build.
+fn cached(key: TypeId, build: impl FnOnce() -> AlbedoTable) -> &'static AlbedoTable {
+    type Slots = Mutex<HashMap<TypeId, &'static OnceLock<AlbedoTable>>>;
+    static SLOTS: OnceLock<Slots> = OnceLock::new();
+    let slot = {
+        let mut map = SLOTS
+            .get_or_init(Default::default)
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        *map.entry(key)
+            .or_insert_with(|| Box::leak(Box::new(OnceLock::new())))
+    };
+    slot.get_or_init(build)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::masking::heightcorrelated::HeightCorrelated;
+    use crate::models::masking::uncorrelated::Uncorrelated;
+    use crate::models::ndf::beckmann::Beckmann;
+    use crate::models::ndf::ggx::Ggx;
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        let r = gauss_legendre(8);
+        assert!((r.iter().map(|p| p.1).sum::<f64>() - 1.0).abs() < 1e-14);
+        // ∫₀¹ x^15 dx = 1/16 (degree 2n − 1)
+        let s: f64 = r.iter().map(|(x, w)| w * x.powi(15)).sum();
+        assert!((s - 1.0 / 16.0).abs() < 1e-14, "{s}");
+    }
+
+    /// E by a fine midpoint rule over the hemisphere of wi (the definition).
+    fn albedo_by_definition<D: Ndf, G: MaskingShadowing>(ndf: &D, g: &G, mu: f64) -> f64 {
+        let o = DVec3::new(safe_sqrt(1.0 - mu * mu), 0.0, mu);
+        crate::models::testing::integrate(
+            |i| {
+                let h = halfway(i, o);
+                if h.z <= 0.0 {
+                    return 0.0;
+                }
+                ndf.d(h) * g.g(ndf, i, o, h) / (4.0 * o.z)
+            },
+            PI / 2.0,
+            2000,
+            1000,
+        )
+    }
+
+    #[test]
+    fn the_cubature_is_the_directional_albedo() {
+        let nodes = gauss_legendre(NODES);
+        for alpha in [0.2, 0.5, 1.0] {
+            for mu in [0.05, 0.3, 0.8, 1.0] {
+                let g = Ggx::isotropic(alpha);
+                let a = directional_albedo(&g, &Uncorrelated, alpha, mu, &nodes);
+                let b = albedo_by_definition(&g, &Uncorrelated, mu);
+                assert!((a - b).abs() < 2e-4, "GGX α {alpha} μ {mu}: {a} vs {b}");
+                let k = Beckmann::isotropic(alpha);
+                let a = directional_albedo(&k, &HeightCorrelated, alpha, mu, &nodes);
+                let b = albedo_by_definition(&k, &HeightCorrelated, mu);
+                assert!((a - b).abs() < 2e-4, "Beckmann α {alpha} μ {mu}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn lookups_stay_within_a_thousandth_of_the_albedo() {
+        // Between the grid points, at roughness from 0.05 to 1 and every view.
+        let t = table(&Ggx::isotropic(0.5), &Uncorrelated).unwrap();
+        let nodes = gauss_legendre(NODES);
+        let mut worst = (0.0, 0.0, 0.0);
+        for a in 0..40 {
+            let alpha = 0.05 + 0.95 * (a as f64 + 0.37) / 40.0;
+            for k in 0..40 {
+                let mu = ((k as f64 + 0.61) / 40.0).powi(2);
+                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                let d = (t.e(alpha, mu) - e).abs();
+                if d > worst.0 {
+                    worst = (d, alpha, mu);
+                }
+            }
+        }
+        eprintln!("worst lookup error (ΔE, α, μ): {worst:?}");
+        assert!(worst.0 < 1e-3, "{worst:?}");
+    }
+
+    #[test]
+    fn the_average_is_the_integral_of_the_lookups() {
+        let t = table(&Ggx::isotropic(0.5), &HeightCorrelated).unwrap();
+        for alpha in [0.0, 0.13, 0.5, 0.97] {
+            let n = 20000;
+            let s: f64 = (0..n)
+                .map(|k| {
+                    let mu = (k as f64 + 0.5) / n as f64;
+                    t.e(alpha, mu) * mu
+                })
+                .sum::<f64>()
+                * 2.0
+                / n as f64;
+            assert!((s - t.e_avg(alpha)).abs() < 1e-6, "{alpha}: {s}");
+        }
+        // The mirror loses nothing; GGX at α = 1 loses a fifth or more on average.
+        assert_eq!(t.e_avg(0.0), 1.0);
+        assert!(t.e_avg(1.0) < 0.8, "{}", t.e_avg(1.0));
+    }
+
+    #[test]
+    fn families_have_their_own_tables_and_others_none() {
+        let a = table(&Ggx::isotropic(0.3), &Uncorrelated).unwrap();
+        let b = table(&Ggx::isotropic(0.9), &Uncorrelated).unwrap();
+        let c = table(&Ggx::isotropic(0.3), &HeightCorrelated).unwrap();
+        assert!(std::ptr::eq(a, b));
+        assert!(!std::ptr::eq(a, c));
+        // height-correlated masking shadows less: more single scattering
+        assert!(c.e(0.8, 0.3) > a.e(0.8, 0.3));
+        assert!(table(&Beckmann::unnormalized(0.3), &Uncorrelated).is_none());
+    }
+}
