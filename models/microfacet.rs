@@ -8,10 +8,25 @@
 //! normal m from the NDF and reflects `wo` about it; pdf = pdf_m(wo, h) / (4 |wo·h|).
 //! The reflectance approximation treats the surface as a mirror: albedo · F(o.z) · 4 / N.
 
+use crate::models::albedotable::{self, AlbedoTable};
 use crate::models::fresnel::Fresnel;
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
+
+/// What a wrapper that restores the energy a single-scattering microfacet lobe loses
+/// (models/energycompensated.rs) needs from it; models give it through
+/// [`Bsdf::microfacet_lobe`].
+pub trait MicrofacetLobe: Send + Sync + std::fmt::Debug {
+    /// D G / (4 i.z o.z): the lobe with Fresnel 1 and albedo 1 (0 unless both directions
+    /// are above the horizon).
+    fn white(&self, wi: DVec3, wo: DVec3) -> f64;
+    /// The reflectance of one microfacet at the cosine `cos`: albedo times Fresnel.
+    fn facet_reflectance(&self, cos: f64) -> Spectrum;
+    /// The roughness (αx, αy) and the directional-albedo table of the lobe's NDF and masking
+    /// family (built on first use); `None` where the family has none.
+    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])>;
+}
 
 /// Walter et al.'s normalisation constant (the 4 of 4 i.z o.z).
 pub const WALTER: f64 = 4.0;
@@ -114,9 +129,40 @@ pub fn sample_reflected(
     })
 }
 
-impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Bsdf for Microfacet<D, G, F> {
+impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
+    for Microfacet<D, G, F>
+{
+    fn white(&self, wi: DVec3, wo: DVec3) -> f64 {
+        if wi.z <= 0.0 || wo.z <= 0.0 {
+            return 0.0;
+        }
+        let h = halfway(wi, wo);
+        let d = self.ndf.d(h);
+        if d == 0.0 {
+            return 0.0;
+        }
+        let g = self.masking.g(&self.ndf, wi, wo, h);
+        saturate(div_by_product(d * g / WALTER, wi.z, wo.z))
+    }
+    fn facet_reflectance(&self, cos: f64) -> Spectrum {
+        self.albedo * self.fresnel.eval(cos)
+    }
+    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])> {
+        let roughness = self.ndf.roughness()?;
+        Some((albedotable::table(&self.ndf, &self.masking)?, roughness))
+    }
+}
+
+impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
+    for Microfacet<D, G, F>
+{
     fn name(&self) -> &'static str {
         self.name
+    }
+    /// The lobe, where Walter's normalisation makes it a microfacet distribution and its NDF
+    /// is of a one-parameter family ([`Ndf::roughness`]).
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
+        (self.normalization == WALTER && self.ndf.roughness().is_some()).then_some(self)
     }
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()

@@ -10,6 +10,7 @@ pub mod common_params;
 pub mod cooktorrance;
 pub mod cooktorranceheitz;
 pub mod cooktorrancewalter;
+pub mod energycompensated;
 pub mod epd;
 pub mod fresnel;
 pub mod ggx;

@@ -209,6 +209,12 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         1.0
     }
 
+    /// The single-scattering microfacet reflection lobe this model is, for a wrapper that
+    /// restores the energy such a lobe loses (`EnergyCompensated`); `None` for any other model.
+    fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
+        None
+    }
+
     /// Child models, for composites such as `Aggregate`.
     fn children(&self) -> &[Box<dyn Bsdf>] {
         &[]

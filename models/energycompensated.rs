@@ -1,0 +1,415 @@
+//! EnergyCompensated: the multiple-scattering lobe of Kulla & Conty 2017, "Revisiting
+//! Physically Based Shading at Imageworks" (SIGGRAPH course "Physically Based Shading in
+//! Theory and Practice"), added to a single-scattering microfacet reflection model, which
+//! loses the energy of light that leaves after more than one bounce on the microsurface.
+//!
+//! With E(μ) the directional albedo of the inner lobe with Fresnel 1 (its NDF and masking at
+//! its roughness α), E_avg = 2 ∫ E(μ) μ dμ, and F_avg = 2 ∫ F(μ) μ dμ the cosine-weighted
+//! average of the inner model's microfacet reflectance F (its albedo times its Fresnel term):
+//!
+//! f = f_inner + F_ms (1 − E(μi)) (1 − E(μo)) / (π (1 − E_avg)),
+//! F_ms = F_avg² E_avg / (1 − F_avg (1 − E_avg))  (per RGB channel).
+//!
+//! The added lobe integrates to 1 − E(μo) times F_ms: with `furnace = true` (Fresnel 1 and
+//! albedo 1 in both lobes, so F_ms = 1) the directional albedo is exactly 1 for every view, up
+//! to the tables' accuracy (models/albedotable.rs); with Fresnel it is E_F(μo) + F_ms (1 −
+//! E(μo)), E_F the inner model's own albedo (the series of bounces with average Fresnel F_avg).
+//!
+//! How the wrapper finds its inner model's lobe: through the trait method
+//! [`Bsdf::microfacet_lobe`], which the generic microfacet base (models/microfacet.rs) gives
+//! when its normalisation is Walter's and its NDF is of a one-parameter family
+//! ([`crate::models::ndf::Ndf::roughness`]: GGX, normalised Beckmann): GGX, GGXHeitz,
+//! CookTorranceWalter, CookTorranceHeitz. The E table is the family's (one per NDF and
+//! masking type). An anisotropic inner model (αx ≠ αy) is looked up at α = √(αx αy), an
+//! approximation (Kulla & Conty's tables are isotropic), as is any α > 1 (the last row).
+//!
+//! Sampling: the added lobe is cosine-weighted, chosen with probability (1 − E(μo)) F̄_ms /
+//! ((1 − E(μo)) F̄_ms + E(μo) F̄(μo)) (bars: channel means), else the inner model's sampler;
+//! pdf is the mixture. `reflectance(wo)` = E(μo) F(μo) + (1 − E(μo)) F_ms.
+//!
+//! Arguments: one microfacet model, then `furnace` (false).
+
+use crate::models::albedotable::{gauss_legendre, AlbedoTable};
+use crate::models::microfacet::MicrofacetLobe;
+use crate::prelude::*;
+use std::fmt;
+
+const PARAMS: &[ParamSpec] = &[ParamSpec::boolean("furnace", false, ParamFlags::NONE)
+    .describe("white furnace: Fresnel 1 and albedo 1 in both lobes")];
+
+#[derive(Debug)]
+pub struct EnergyCompensated {
+    inner: Box<dyn Bsdf>,
+    furnace: bool,
+    table: &'static AlbedoTable,
+    /// The roughness the table is read at.
+    alpha: f64,
+    /// 1 − E_avg: the average energy the inner lobe loses.
+    loss_avg: f64,
+    /// F_ms, the colour of the added lobe (1 in the furnace).
+    tint: Spectrum,
+}
+
+impl EnergyCompensated {
+    /// Wrap `inner`, a single-scattering microfacet model (see the module documentation).
+    pub fn new(inner: Box<dyn Bsdf>, furnace: bool) -> Result<Self, ModelError> {
+        let refuse = || {
+            ModelError(format!(
+                "EnergyCompensated needs a single-scattering microfacet model with a GGX or \
+                 Beckmann distribution and Walter's normalisation (GGX, GGXHeitz, \
+                 CookTorranceWalter, CookTorranceHeitz), not {}",
+                inner.name()
+            ))
+        };
+        let lobe = inner.microfacet_lobe().ok_or_else(refuse)?;
+        let (table, [ax, ay]) = lobe.albedo_table().ok_or_else(refuse)?;
+        if !(ax.is_finite() && ay.is_finite() && ax >= 0.0 && ay >= 0.0) {
+            return Err(ModelError(format!("roughness [{ax}, {ay}] is not a roughness")));
+        }
+        let alpha = (ax * ay).sqrt();
+        let e_avg = table.e_avg(alpha);
+        let tint = if furnace {
+            Spectrum::ONE
+        } else {
+            let f_avg = cosine_average(|mu| lobe.facet_reflectance(mu));
+            f_avg.map(|f| f * f * e_avg / (1.0 - f * (1.0 - e_avg)))
+        };
+        Ok(EnergyCompensated {
+            furnace,
+            table,
+            alpha,
+            loss_avg: 1.0 - e_avg,
+            tint: tint.map(|t| if t.is_finite() { t } else { 0.0 }),
+            inner,
+        })
+    }
+
+    fn build(p: &Params, children: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
+        let mut children = children.into_iter();
+        let (Some(inner), None) = (children.next(), children.next()) else {
+            return Err(ModelError(
+                "EnergyCompensated takes exactly one model, e.g. EnergyCompensated(GGX())".into(),
+            ));
+        };
+        Ok(Box::new(Self::new(inner, p.boolean("furnace"))?))
+    }
+
+    fn lobe(&self) -> Option<&dyn MicrofacetLobe> {
+        self.inner.microfacet_lobe()
+    }
+
+    /// E(μ) of the inner lobe.
+    #[inline]
+    fn e(&self, mu: f64) -> f64 {
+        self.table.e(self.alpha, mu)
+    }
+
+    /// The added lobe (without its tint): (1 − E(μi))(1 − E(μo))/(π(1 − E_avg)).
+    fn multiple(&self, wi: DVec3, wo: DVec3) -> f64 {
+        if wi.z <= 0.0 || wo.z <= 0.0 || self.loss_avg <= 1e-12 {
+            return 0.0;
+        }
+        (1.0 - self.e(wi.z)) * (1.0 - self.e(wo.z)) / (PI * self.loss_avg)
+    }
+
+    /// The inner lobe's value (white in the furnace).
+    fn single(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+        if !self.furnace {
+            return self.inner.eval(wi, wo, c, unit);
+        }
+        match self.lobe() {
+            Some(l) if c.has_specular() => Spectrum::splat(l.white(wi, wo)),
+            _ => Spectrum::ZERO,
+        }
+    }
+
+    /// The microfacet reflectance at the cosine μ (1 in the furnace).
+    fn facet(&self, mu: f64) -> Spectrum {
+        match self.lobe() {
+            Some(l) if !self.furnace => l.facet_reflectance(mu),
+            _ => Spectrum::ONE,
+        }
+    }
+
+    /// The probability of sampling the added lobe for `wo`.
+    fn multiple_probability(&self, wo: DVec3) -> f64 {
+        let e = self.e(wo.z);
+        let m = (1.0 - e) * self.tint.mean().max(0.0);
+        let s = e * self.facet(wo.z).mean().max(0.0);
+        if m + s > 0.0 && m.is_finite() && s.is_finite() {
+            m / (m + s)
+        } else {
+            0.0
+        }
+    }
+
+    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit, p: f64) -> f64 {
+        let inner = if p < 1.0 {
+            self.inner.pdf(wi, wo, c, unit)
+        } else {
+            0.0
+        };
+        saturate((1.0 - p) * inner + p * crate::math::warp::cosine_hemisphere_pdf(wi))
+    }
+}
+
+/// 2 ∫₀¹ f(μ) μ dμ by 64-point Gauss-Legendre.
+fn cosine_average(f: impl Fn(f64) -> Spectrum) -> Spectrum {
+    gauss_legendre(64)
+        .into_iter()
+        .map(|(mu, w)| f(mu) * (2.0 * w * mu))
+        .sum()
+}
+
+impl Bsdf for EnergyCompensated {
+    fn name(&self) -> &'static str {
+        "EnergyCompensated"
+    }
+    fn param_values(&self) -> Vec<ParamValue> {
+        vec![ParamValue::Bool(self.furnace)]
+    }
+    fn children(&self) -> &[Box<dyn Bsdf>] {
+        std::slice::from_ref(&self.inner)
+    }
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+        let single = self.single(wi, wo, c, unit);
+        if !c.has_specular() {
+            return single;
+        }
+        (single + self.tint * self.multiple(wi, wo)).map(saturate)
+    }
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+        if !c.has_specular() || !valid_u(u) || wo.z <= 0.0 {
+            return None;
+        }
+        let p = self.multiple_probability(wo);
+        let s = if u[0] < p {
+            BsdfSample {
+                direction: crate::math::warp::cosine_hemisphere([u[0] / p, u[1]]),
+                pdf: 0.0,
+                component: Component::SPECULAR,
+            }
+        } else {
+            let u0 = ((u[0] - p) / (1.0 - p)).min(1.0);
+            self.inner.sample(wo, [u0, u[1]], c, unit)?
+        };
+        Some(BsdfSample {
+            pdf: self.mixture_pdf(s.direction, wo, c, unit, p),
+            ..s
+        })
+    }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+        if !c.has_specular() || wo.z <= 0.0 {
+            return 0.0;
+        }
+        self.mixture_pdf(wi, wo, c, unit, self.multiple_probability(wo))
+    }
+    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+        if !c.has_specular() || wo.z <= 0.0 {
+            return Spectrum::ZERO;
+        }
+        let e = self.e(wo.z);
+        self.facet(wo.z) * e + self.tint * (1.0 - e)
+    }
+    fn write_string(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("EnergyCompensated(")?;
+        self.inner.write_string(f)?;
+        write!(f, ", furnace = {})", self.furnace)
+    }
+}
+
+inventory::submit! {
+    ModelRegistration {
+        name: "EnergyCompensated",
+        description: "a microfacet model with the multiple-scattering lobe it lacks (tabulated albedo)",
+        citation: "Kulla, Conty 2017, Revisiting Physically Based Shading at Imageworks, SIGGRAPH course notes",
+        params: PARAMS,
+        build: EnergyCompensated::build,
+        takes_children: true,
+        example: "EnergyCompensated(GGX(roughness = 0.8))",
+        ..ModelRegistration::DEFAULT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::albedotable::directional_albedo;
+    use crate::models::fresnel::cook::Cook;
+    use crate::models::masking::uncorrelated::Uncorrelated;
+    use crate::models::ndf::ggx::Ggx;
+    use crate::models::testing as checks;
+
+    /// ∫ f(wi, wo) wi.z dωi by the midpoint rule over the hemisphere (the definition, not
+    /// the tables' cubature), channel 0.
+    fn albedo(b: &dyn Bsdf, wo: DVec3) -> f64 {
+        checks::integrate(
+            |wi| b.eval(wi, wo, Component::ALL, Unit::Radiance)[0] * wi.z,
+            PI / 2.0,
+            1200,
+            600,
+        )
+    }
+
+    fn view(mu: f64) -> DVec3 {
+        checks::out_direction(mu, 0.3)
+    }
+
+    const ROUGHNESS: [f64; 7] = [0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0];
+    const VIEWS: [f64; 7] = [1.0, 0.8, 0.5, 0.3, 0.15, 0.07, 0.03];
+
+    #[test]
+    fn the_white_furnace_reflects_everything() {
+        let mut worst = (0.0f64, 0.0, 0.0);
+        for alpha in ROUGHNESS {
+            for inner in ["GGX", "GGXHeitz", "CookTorranceWalter"] {
+                let b = checks::model(&format!(
+                    "EnergyCompensated({inner}(roughness = {alpha}), furnace = true)"
+                ));
+                for mu in VIEWS {
+                    let a = albedo(b.as_ref(), view(mu));
+                    if (a - 1.0).abs() > worst.0.abs() {
+                        worst = (a - 1.0, alpha, mu);
+                    }
+                    assert!((a - 1.0).abs() < 0.005, "{b} μ {mu}: albedo {a}");
+                }
+            }
+        }
+        eprintln!("furnace: worst albedo − 1 = {worst:?} (error, α, μ)");
+    }
+
+    #[test]
+    fn without_compensation_the_lobe_loses_the_tabulated_energy() {
+        // The inner white lobe alone (furnace minus the added lobe) integrates to E(μ):
+        // GGX at α = 1 loses about 40 % at normal incidence and more at grazing views.
+        let nodes = crate::models::albedotable::gauss_legendre(48);
+        for alpha in [0.2, 0.6, 1.0] {
+            let b = checks::model(&format!(
+                "EnergyCompensated(GGX(roughness = {alpha}), furnace = true)"
+            ));
+            let ec = b.as_ref() as *const dyn Bsdf as *const EnergyCompensated;
+            // SAFETY: the model string above builds an EnergyCompensated.
+            let ec = unsafe { &*ec };
+            let lobe = ec.lobe().unwrap();
+            for mu in [1.0, 0.5, 0.1] {
+                let wo = view(mu);
+                let single = checks::integrate(|wi| lobe.white(wi, wo) * wi.z, PI / 2.0, 1200, 600);
+                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                assert!((single - e).abs() < 1e-3, "α {alpha} μ {mu}: {single} vs {e}");
+                if alpha == 1.0 {
+                    assert!(1.0 - single > 0.35, "α 1 μ {mu}: loses only {}", 1.0 - single);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn with_fresnel_the_albedo_follows_kulla_and_contys_formula() {
+        let nodes = crate::models::albedotable::gauss_legendre(48);
+        for (alpha, eta, a) in [(0.3, 1.5, 1.0), (0.8, 2.5, 0.7), (1.0, 1.3, 0.9)] {
+            let inner = format!("GGX(roughness = {alpha}, eta = {eta}, albedo = {a})");
+            let b = checks::model(&format!("EnergyCompensated({inner})"));
+            let single = checks::model(&inner);
+            // F_avg by a midpoint rule of the Cook Fresnel term, E_avg by the cubature.
+            let n = 4000;
+            let f_avg = (0..n)
+                .map(|k| {
+                    let mu = (k as f64 + 0.5) / n as f64;
+                    2.0 * a * Cook { eta }.scalar(mu) * mu / n as f64
+                })
+                .sum::<f64>();
+            let e_avg = (0..n)
+                .map(|k| {
+                    let mu = (k as f64 + 0.5) / n as f64;
+                    let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                    2.0 * e * mu / n as f64
+                })
+                .step_by(1)
+                .sum::<f64>();
+            let f_ms = f_avg * f_avg * e_avg / (1.0 - f_avg * (1.0 - e_avg));
+            for mu in [1.0, 0.6, 0.2] {
+                let wo = view(mu);
+                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                let expected = albedo(single.as_ref(), wo) + f_ms * (1.0 - e);
+                let got = albedo(b.as_ref(), wo);
+                assert!(
+                    (got - expected).abs() < 2e-3,
+                    "{inner} μ {mu}: {got} vs {expected} (F_ms {f_ms})"
+                );
+                assert!(got <= 1.0 + 1e-3, "{inner} μ {mu}: {got}");
+            }
+        }
+    }
+
+    #[test]
+    fn samples_follow_the_pdf_and_match_it() {
+        for (k, s) in [
+            "EnergyCompensated(GGX(roughness = 0.8))",
+            "EnergyCompensated(GGXHeitz(roughness = [0.3, 0.6]), furnace = true)",
+            "EnergyCompensated(CookTorranceWalter(roughness = 0.5))",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let b = checks::model(s);
+            checks::assert_bsdf_chi2_passes(b.as_ref(), 40 + 10 * k as u64);
+            checks::assert_sample_pdf_consistent(b.as_ref(), 1000, 3);
+            checks::assert_finite_everywhere(b.as_ref());
+            checks::assert_batches_match_single_queries(b.as_ref());
+        }
+    }
+
+    #[test]
+    fn reciprocal_and_printed_in_a_form_that_parses_back() {
+        let b = checks::model("EnergyCompensated(GGX(roughness = 0.6, eta = 1.7), furnace = false)");
+        for (wi, wo) in [
+            (DVec3::new(0.3, 0.1, 0.9), DVec3::new(-0.6, 0.2, 0.4)),
+            (DVec3::new(0.8, -0.1, 0.1), DVec3::new(0.1, 0.1, 0.95)),
+        ] {
+            let (wi, wo) = (wi.normalize(), wo.normalize());
+            let a = b.eval(wi, wo, Component::ALL, Unit::Radiance);
+            let c = b.eval(wo, wi, Component::ALL, Unit::Radiance);
+            assert!((a - c).abs().max_channel() <= 1e-12 * a.max_channel(), "{a:?} {c:?}");
+        }
+        let s = b.to_string();
+        assert!(s.starts_with("EnergyCompensated(GGX(") && s.ends_with(", furnace = false)"));
+        assert_eq!(checks::model(&s).to_string(), s);
+    }
+
+    #[test]
+    fn only_tabulated_microfacet_models_can_be_wrapped() {
+        for s in [
+            "EnergyCompensated(Lambertian())",
+            "EnergyCompensated(CookTorrance())",
+            "EnergyCompensated(Ribardiere())",
+            "EnergyCompensated(GGX(), GGX())",
+            "EnergyCompensated(GGX(), furnace = 2)",
+        ] {
+            assert!(crate::parse_bsdf(s).is_err(), "{s}");
+        }
+        assert!(crate::parse_bsdf("EnergyCompensated(GGX(), furnace = 1)").is_ok());
+    }
+}
+#[cfg(test)]
+mod scratch {
+    use super::*;
+    use crate::models::albedotable::directional_albedo;
+    use crate::models::masking::uncorrelated::Uncorrelated;
+    use crate::models::ndf::ggx::Ggx;
+    use crate::models::testing as checks;
+    #[test]
+    fn scratch_debug() {
+        let b = checks::model("EnergyCompensated(GGX(roughness = 0.05), furnace = true)");
+        let ec = unsafe { &*(b.as_ref() as *const dyn Bsdf as *const EnergyCompensated) };
+        let lobe = ec.lobe().unwrap();
+        let wo = checks::out_direction(0.07, 0.3);
+        for (nt, np) in [(1200, 600), (4000, 2000), (8000, 4000)] {
+            let single = checks::integrate(|wi| lobe.white(wi, wo) * wi.z, PI / 2.0, nt, np);
+            let ms = checks::integrate(|wi| ec.multiple(wi, wo) * wi.z, PI / 2.0, nt, np);
+            eprintln!("{nt}: single {single} ms {ms} total {}", single + ms);
+        }
+        let nodes = crate::models::albedotable::gauss_legendre(48);
+        let e = directional_albedo(&Ggx::isotropic(0.05), &Uncorrelated, 0.05, 0.07, &nodes);
+        eprintln!("E cubature {e}, table {}, 1-E_table {}", ec.e(0.07), 1.0 - ec.e(0.07));
+    }
+}
