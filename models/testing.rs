@@ -60,6 +60,35 @@ pub fn integrate(f: impl Fn(DVec3) -> f64, theta_max: f64, nt: usize, np: usize)
     s * dt * dp
 }
 
+/// ∫ max_rgb f(i, o) i.z dω_i, an upper bound of every channel's directional albedo at `o`,
+/// by adaptive cubature over the half vector h (θ_h = π s²/2, so that a lobe at h = ẑ is
+/// resolved), with i = 2(o·h)h − o and dω_i = 4(o·h) dω_h. Returns (value, error estimate).
+pub fn max_albedo(f: impl Fn(DVec3, DVec3) -> Spectrum + Sync, o: DVec3) -> (f64, f64) {
+    use crate::tools::check::quadrature::{integrate_2d, Tolerance};
+    let e = integrate_2d(
+        |s: f64, phi: f64| {
+            let theta = 0.5 * PI * s * s;
+            let h = spherical::from_angles(phi, theta);
+            let oh = o.dot(h);
+            let i = 2.0 * oh * h - o;
+            if oh <= 0.0 || i.z <= 0.0 {
+                return 0.0;
+            }
+            let f = f(i, o);
+            f[0].max(f[1]).max(f[2]) * i.z * 4.0 * oh * theta.sin() * PI * s
+        },
+        [0.0, 1.0],
+        [0.0, 2.0 * PI],
+        Tolerance {
+            grid: 8,
+            abs: 1e-9,
+            rel: 1e-5,
+            max_evals: 400_000,
+        },
+    );
+    (e.value[0], e.error[0])
+}
+
 /// ∫ D(m) m.z dω over the upper hemisphere (1 for a normalised NDF).
 pub fn projected_area<D: Ndf>(ndf: &D) -> f64 {
     integrate(|m| ndf.d(m) * m.z, PI / 2.0, 4000, 400)
@@ -714,7 +743,8 @@ fn numbers_for(s: &ParamSpec, pick: &mut dyn FnMut(f64, f64, f64, f64) -> f64) -
 }
 
 /// Parameter sets of a table: defaults, every bound corner, the typical-range corners, and
-/// random values (mostly in the typical range, sometimes at a bound).
+/// random values (mostly in the typical range, sometimes at a bound; every other set leaves the
+/// computed dependents out).
 pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params> {
     let mut sets = vec![Params::defaults(specs)];
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
@@ -732,7 +762,11 @@ pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params>
             specs.iter().map(|s| numbers_for(s, &mut pick)).collect(),
         ));
     }
-    for _ in 0..random {
+    for k in 0..random {
+        // Every other set leaves the parameters a model computes when not given (Bagher's
+        // dependents) to the model.
+        let computed =
+            |s: &ParamSpec| k % 2 == 1 && s.default.as_ref().is_some_and(|d| d.is_computed());
         let mut pick = |l: f64, h: f64, tl: f64, th: f64| {
             let r: f64 = rng.gen();
             if r < 0.05 {
@@ -745,7 +779,13 @@ pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params>
         };
         sets.push(Params::new(
             specs,
-            specs.iter().map(|s| numbers_for(s, &mut pick)).collect(),
+            specs
+                .iter()
+                .map(|s| match computed(s) {
+                    true => s.default.clone().unwrap(),
+                    false => numbers_for(s, &mut pick),
+                })
+                .collect(),
         ));
     }
     sets
