@@ -1,6 +1,7 @@
 //! Timing of the two workloads the C++ BBM is measured on (issue 2): a 1024 x 1024
 //! CookTorrance sphere (BBM: about 0.16 s on this 2-core machine class) and
-//! `plot=sample samples=16` of GGX at 512 x 256 (BBM: about 0.73 s).
+//! `plot=sample samples=16` of GGX at 512 x 256 (BBM: about 0.73 s); and the build of
+//! EnergyCompensated's albedo table (once per process and NDF family).
 //!
 //! Run with `cargo bench --bench tools` (add `-- --threads N` to fix the pool size).
 //! Models that are not registered on this build fall back to GGX, and the report says so.
@@ -73,6 +74,19 @@ fn main() {
         });
         println!(
             "plot sample samples=16 512x256 {name}: best {:.4} s, median {:.4} s (BBM 0.73 s)",
+            best.as_secs_f64(),
+            median.as_secs_f64()
+        );
+
+        // The albedo table of EnergyCompensated (built once per NDF and masking family and
+        // cached for the process): the cost of one build, beside the sphere above.
+        let (best, median) = time(3, || {
+            std::hint::black_box(bbm::models::albedotable::build_uncached_ggx_table());
+        });
+        println!(
+            "albedo table GGX/uncorrelated {}x{}: best {:.4} s, median {:.4} s",
+            bbm::models::albedotable::ALPHAS,
+            bbm::models::albedotable::MUS,
             best.as_secs_f64(),
             median.as_secs_f64()
         );

@@ -27,15 +27,16 @@
 //! 1 − E of the table.
 //!
 //! One table per (NDF type, masking type), built on first use and kept for the life of the
-//! process ([`table`]: a `OnceLock` per family; the cost is measured by the `albedo_table`
-//! benchmark, benches/tools.rs).
+//! process ([`table`]: a `OnceLock` per family; the cost is measured by the `albedo table`
+//! line of `cargo bench --bench tools`:
+//! 0.043 s on 2 threads, 1.6 times a 1024 x 1024 CookTorrance sphere in the same run).
 
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
 use std::any::TypeId;
-use std::f64::consts::FRAC_PI_2;
 use std::collections::HashMap;
+use std::f64::consts::FRAC_PI_2;
 use std::sync::{Mutex, OnceLock};
 
 /// Roughness values of the table (α = 0, (1/40)², ..., 1).
@@ -244,7 +245,11 @@ pub fn directional_albedo<D: Ndf, G: MaskingShadowing>(
     let mut total = segment(0.0, tau_of(t1), true);
     let mut hi = t2;
     while hi > t1 {
-        let lo = if hi - t1 > mu { t1 + 0.25 * (hi - t1) } else { t1 };
+        let lo = if hi - t1 > mu {
+            t1 + 0.25 * (hi - t1)
+        } else {
+            t1
+        };
         total += segment(tau_of(lo), tau_of(hi), false);
         hi = lo;
     }
@@ -267,6 +272,18 @@ pub fn table<D: Ndf + 'static, G: MaskingShadowing + 'static>(
             None => 1.0,
         })
     }))
+}
+
+/// A fresh (not cached) table of GGX with uncorrelated masking, for the `albedo table`
+/// benchmark (benches/tools.rs).
+#[doc(hidden)]
+pub fn build_uncached_ggx_table() -> AlbedoTable {
+    use crate::models::masking::uncorrelated::Uncorrelated;
+    use crate::models::ndf::ggx::Ggx;
+    let nodes = gauss_legendre(NODES);
+    AlbedoTable::build(|alpha, mu| {
+        directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes)
+    })
 }
 
 /// The table of `key`, built by `build` the first time it is asked for. Different families
@@ -331,7 +348,10 @@ mod tests {
                 let k = Beckmann::isotropic(alpha);
                 let a = directional_albedo(&k, &HeightCorrelated, alpha, mu, &nodes);
                 let b = albedo_by_definition(&k, &HeightCorrelated, mu);
-                assert!((a - b).abs() < 2e-4, "Beckmann α {alpha} μ {mu}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < 2e-4,
+                    "Beckmann α {alpha} μ {mu}: {a} vs {b}"
+                );
             }
         }
     }
@@ -346,7 +366,8 @@ mod tests {
             let alpha = 0.05 + 0.95 * (a as f64 + 0.37) / 40.0;
             for k in 0..40 {
                 let mu = ((k as f64 + 0.61) / 40.0).powi(2);
-                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                let e =
+                    directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
                 let d = (t.e(alpha, mu) - e).abs();
                 if d > worst.0 {
                     worst = (d, alpha, mu);

@@ -64,7 +64,9 @@ impl EnergyCompensated {
         let lobe = inner.microfacet_lobe().ok_or_else(refuse)?;
         let (table, [ax, ay]) = lobe.albedo_table().ok_or_else(refuse)?;
         if !(ax.is_finite() && ay.is_finite() && ax >= 0.0 && ay >= 0.0) {
-            return Err(ModelError(format!("roughness [{ax}, {ay}] is not a roughness")));
+            return Err(ModelError(format!(
+                "roughness [{ax}, {ay}] is not a roughness"
+            )));
         }
         let alpha = (ax * ay).sqrt();
         let e_avg = table.e_avg(alpha);
@@ -240,15 +242,13 @@ mod tests {
     use crate::models::ndf::ggx::Ggx;
     use crate::models::testing as checks;
 
-    /// ∫ f(wi, wo) wi.z dωi by the midpoint rule over the hemisphere (the definition, not
-    /// the tables' cubature), channel 0.
+    /// ∫ f(wi, wo) wi.z dωi by the check engine's adaptive cubature over the half vector
+    /// (the definition, not the tables' cubature); the channels are equal in these tests.
     fn albedo(b: &dyn Bsdf, wo: DVec3) -> f64 {
-        checks::integrate(
-            |wi| b.eval(wi, wo, Component::ALL, Unit::Radiance)[0] * wi.z,
-            PI / 2.0,
-            1200,
-            600,
-        )
+        let (a, err) =
+            checks::max_albedo(|wi, wo| b.eval(wi, wo, Component::ALL, Unit::Radiance), wo);
+        assert!(err < 2e-4, "{b}: cubature error {err}");
+        a
     }
 
     fn view(mu: f64) -> DVec3 {
@@ -294,10 +294,18 @@ mod tests {
             for mu in [1.0, 0.5, 0.1] {
                 let wo = view(mu);
                 let single = checks::integrate(|wi| lobe.white(wi, wo) * wi.z, PI / 2.0, 1200, 600);
-                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
-                assert!((single - e).abs() < 1e-3, "α {alpha} μ {mu}: {single} vs {e}");
+                let e =
+                    directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                assert!(
+                    (single - e).abs() < 1e-3,
+                    "α {alpha} μ {mu}: {single} vs {e}"
+                );
                 if alpha == 1.0 {
-                    assert!(1.0 - single > 0.35, "α 1 μ {mu}: loses only {}", 1.0 - single);
+                    assert!(
+                        1.0 - single > 0.35,
+                        "α 1 μ {mu}: loses only {}",
+                        1.0 - single
+                    );
                 }
             }
         }
@@ -321,7 +329,13 @@ mod tests {
             let e_avg = (0..n)
                 .map(|k| {
                     let mu = (k as f64 + 0.5) / n as f64;
-                    let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                    let e = directional_albedo(
+                        &Ggx::isotropic(alpha),
+                        &Uncorrelated,
+                        alpha,
+                        mu,
+                        &nodes,
+                    );
                     2.0 * e * mu / n as f64
                 })
                 .step_by(1)
@@ -329,7 +343,8 @@ mod tests {
             let f_ms = f_avg * f_avg * e_avg / (1.0 - f_avg * (1.0 - e_avg));
             for mu in [1.0, 0.6, 0.2] {
                 let wo = view(mu);
-                let e = directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
+                let e =
+                    directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
                 let expected = albedo(single.as_ref(), wo) + f_ms * (1.0 - e);
                 let got = albedo(b.as_ref(), wo);
                 assert!(
@@ -361,7 +376,8 @@ mod tests {
 
     #[test]
     fn reciprocal_and_printed_in_a_form_that_parses_back() {
-        let b = checks::model("EnergyCompensated(GGX(roughness = 0.6, eta = 1.7), furnace = false)");
+        let b =
+            checks::model("EnergyCompensated(GGX(roughness = 0.6, eta = 1.7), furnace = false)");
         for (wi, wo) in [
             (DVec3::new(0.3, 0.1, 0.9), DVec3::new(-0.6, 0.2, 0.4)),
             (DVec3::new(0.8, -0.1, 0.1), DVec3::new(0.1, 0.1, 0.95)),
@@ -369,7 +385,10 @@ mod tests {
             let (wi, wo) = (wi.normalize(), wo.normalize());
             let a = b.eval(wi, wo, Component::ALL, Unit::Radiance);
             let c = b.eval(wo, wi, Component::ALL, Unit::Radiance);
-            assert!((a - c).abs().max_channel() <= 1e-12 * a.max_channel(), "{a:?} {c:?}");
+            assert!(
+                (a - c).abs().max_channel() <= 1e-12 * a.max_channel(),
+                "{a:?} {c:?}"
+            );
         }
         let s = b.to_string();
         assert!(s.starts_with("EnergyCompensated(GGX(") && s.ends_with(", furnace = false)"));
@@ -388,28 +407,5 @@ mod tests {
             assert!(crate::parse_bsdf(s).is_err(), "{s}");
         }
         assert!(crate::parse_bsdf("EnergyCompensated(GGX(), furnace = 1)").is_ok());
-    }
-}
-#[cfg(test)]
-mod scratch {
-    use super::*;
-    use crate::models::albedotable::directional_albedo;
-    use crate::models::masking::uncorrelated::Uncorrelated;
-    use crate::models::ndf::ggx::Ggx;
-    use crate::models::testing as checks;
-    #[test]
-    fn scratch_debug() {
-        let b = checks::model("EnergyCompensated(GGX(roughness = 0.05), furnace = true)");
-        let ec = unsafe { &*(b.as_ref() as *const dyn Bsdf as *const EnergyCompensated) };
-        let lobe = ec.lobe().unwrap();
-        let wo = checks::out_direction(0.07, 0.3);
-        for (nt, np) in [(1200, 600), (4000, 2000), (8000, 4000)] {
-            let single = checks::integrate(|wi| lobe.white(wi, wo) * wi.z, PI / 2.0, nt, np);
-            let ms = checks::integrate(|wi| ec.multiple(wi, wo) * wi.z, PI / 2.0, nt, np);
-            eprintln!("{nt}: single {single} ms {ms} total {}", single + ms);
-        }
-        let nodes = crate::models::albedotable::gauss_legendre(48);
-        let e = directional_albedo(&Ggx::isotropic(0.05), &Uncorrelated, 0.05, 0.07, &nodes);
-        eprintln!("E cubature {e}, table {}, 1-E_table {}", ec.e(0.07), 1.0 - ec.e(0.07));
     }
 }

@@ -478,7 +478,10 @@ mod tests {
     }
 
     fn both_sides(views: Vec<DVec3>) -> Vec<DVec3> {
-        let below: Vec<DVec3> = views.iter().map(|v| *v * DVec3::new(1.0, 1.0, -1.0)).collect();
+        let below: Vec<DVec3> = views
+            .iter()
+            .map(|v| *v * DVec3::new(1.0, 1.0, -1.0))
+            .collect();
         views.into_iter().chain(below).collect()
     }
 
@@ -577,9 +580,13 @@ mod tests {
         // A nearly smooth surface refracts wo by Snell's law and reflects it in the mirror.
         let b = dielectric([1e-4, 1e-4], 1.5);
         let wo = DVec3::new(0.6, 0.0, 0.8);
-        let refl = b.sample(wo, [0.0, 0.3], Component::ALL, Unit::Radiance).unwrap();
+        let refl = b
+            .sample(wo, [0.0, 0.3], Component::ALL, Unit::Radiance)
+            .unwrap();
         assert!((refl.direction - reflect_z(wo)).length() < 1e-3);
-        let refr = b.sample(wo, [0.99, 0.3], Component::ALL, Unit::Radiance).unwrap();
+        let refr = b
+            .sample(wo, [0.99, 0.3], Component::ALL, Unit::Radiance)
+            .unwrap();
         let d = refr.direction;
         assert!(d.z < 0.0);
         let sin_t = (d.x * d.x + d.y * d.y).sqrt();

@@ -33,7 +33,11 @@ pub struct Refraction {
 impl Dielectric {
     /// [`Refraction`] for the signed cosine `cos_i` between the incident direction and n.
     pub fn refraction(&self, cos_i: f64) -> Refraction {
-        let eta_t = if cos_i >= 0.0 { self.eta } else { 1.0 / self.eta };
+        let eta_t = if cos_i >= 0.0 {
+            self.eta
+        } else {
+            1.0 / self.eta
+        };
         let c = cos_i.abs().min(1.0);
         let sin2_t = (1.0 - c * c) / (eta_t * eta_t);
         if sin2_t >= 1.0 {
@@ -49,7 +53,11 @@ impl Dielectric {
         // c = ct = 0 only for η' = 1 at grazing incidence, where nothing is reflected.
         let f = 0.5 * (rs * rs + rp * rp);
         Refraction {
-            reflectance: if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 },
+            reflectance: if f.is_finite() {
+                f.clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
             cos_t: if cos_i >= 0.0 { -ct } else { ct },
             eta_t,
         }
