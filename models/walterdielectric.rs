@@ -173,13 +173,14 @@ impl WalterDielectric {
         if d == 0.0 || g == 0.0 {
             return 0.0;
         }
-        let f = self.fresnel.scalar(wo.dot(s.m));
         let (ci, co) = (wi.z.abs(), wo.z.abs());
         let v = if s.reflect {
+            let f = self.fresnel.scalar(wo.dot(s.m));
             div_by_product(f * d * g / 4.0, ci, co)
         } else {
-            let dots = wi.dot(s.m).abs() * wo.dot(s.m).abs();
-            div_by_product((1.0 - f) * d * g * dots / s.h2, ci, co)
+            let (mi, mo) = (wi.dot(s.m).abs(), wo.dot(s.m).abs());
+            let t = Dielectric::transmittance(mo, mi, s.eta_io);
+            div_by_product(t * d * g * (mi * mo) / s.h2, ci, co)
         };
         saturate(v)
     }

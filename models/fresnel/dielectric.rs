@@ -39,8 +39,16 @@ impl Dielectric {
             1.0 / self.eta
         };
         let c = cos_i.abs().min(1.0);
+        if eta_t == 1.0 {
+            // No interface: nothing reflects, the direction goes straight on.
+            return Refraction {
+                reflectance: 0.0,
+                cos_t: -cos_i.clamp(-1.0, 1.0),
+                eta_t,
+            };
+        }
         let sin2_t = (1.0 - c * c) / (eta_t * eta_t);
-        if sin2_t >= 1.0 {
+        if sin2_t > 1.0 {
             return Refraction {
                 reflectance: 1.0,
                 cos_t: 0.0,
@@ -60,6 +68,22 @@ impl Dielectric {
             },
             cos_t: if cos_i >= 0.0 { -ct } else { ct },
             eta_t,
+        }
+    }
+
+    /// The transmittance 1 − F of a refraction between directions at cosines `c1` and `c2`
+    /// (magnitudes) to the normal, on sides of relative index `n21` = η₂/η₁: ½(ts + tp) with
+    /// ts = 4 n c1 c2/(c1 + n c2)², tp = 4 n c1 c2/(n c1 + c2)². Written without 1 − F, which
+    /// loses all precision where F is near 1 (grazing): swapping the sides (c2, c1, 1/n)
+    /// gives the same value to round-off, as generalised reciprocity needs.
+    pub fn transmittance(c1: f64, c2: f64, n21: f64) -> f64 {
+        let p = 4.0 * n21 * c1 * c2;
+        let (s, q) = (c1 + n21 * c2, n21 * c1 + c2);
+        let t = 0.5 * (p / (s * s) + p / (q * q));
+        if t.is_finite() {
+            t.clamp(0.0, 1.0)
+        } else {
+            0.0
         }
     }
 
@@ -124,5 +148,22 @@ mod tests {
         // Index matched: nothing reflects.
         assert_eq!(Dielectric { eta: 1.0 }.scalar(0.3), 0.0);
         assert_eq!(Dielectric { eta: 1.0 }.scalar(0.0), 0.0);
+    }
+
+    #[test]
+    fn transmittance_is_one_minus_the_reflectance_without_its_cancellation() {
+        let d = Dielectric { eta: 1.5 };
+        for c in [1e-6, 1e-3, 0.1, 0.5, 1.0] {
+            let r = d.refraction(c);
+            let t = Dielectric::transmittance(c, r.cos_t.abs(), 1.5);
+            assert!((t - (1.0 - r.reflectance)).abs() < 1e-12, "{c}");
+            // From the other side with the inverse index: the same to round-off.
+            let back = Dielectric::transmittance(r.cos_t.abs(), c, 1.0 / 1.5);
+            assert!((back - t).abs() <= 4e-16 * t, "{c}: {back} vs {t}");
+        }
+        // At grazing incidence T → 0 and keeps its relative precision (1 − F would not).
+        let t = Dielectric::transmittance(1e-12, 0.745, 1.5);
+        let expected = 2e-12 * (1.0 / 1.5 + 1.5) / 0.745;
+        assert!((t - expected).abs() < 1e-9 * expected, "{t} vs {expected}");
     }
 }

@@ -215,6 +215,35 @@ pub fn declared_samples_eval(b: &dyn Bsdf) -> bool {
     declared(b, |m| m.importance_samples_eval)
 }
 
+/// Whether the model or one of its children declares transmission (a BTDF): the checks then
+/// test generalised reciprocity, draw out directions over the whole sphere and report
+/// reflected and transmitted energy apart.
+pub fn declared_transmission(b: &dyn Bsdf) -> bool {
+    let own = Registry::global()
+        .ok()
+        .and_then(|r| r.get(b.name()))
+        .is_some_and(|m| m.transmission);
+    own || b
+        .children()
+        .iter()
+        .any(|c| declared_transmission(c.as_ref()))
+}
+
+/// Out directions over the sphere: asked for (`sampleSphere`), or a model with transmission.
+pub(crate) fn over_sphere(b: &dyn Bsdf, o: &super::Options) -> bool {
+    o.sample_sphere || declared_transmission(b)
+}
+
+/// The index of refraction on the side of `d`: 1 above the surface, the model's
+/// [`Bsdf::interior_ior`] below.
+pub(crate) fn side_index(b: &dyn Bsdf, d: DVec3) -> f64 {
+    if d.z >= 0.0 {
+        1.0
+    } else {
+        b.interior_ior()
+    }
+}
+
 /// Samples below which a Monte Carlo estimate is too uncertain to judge (its standard error
 /// is itself unreliable): such criteria report INCONCLUSIVE.
 pub const MIN_MC_SAMPLES: usize = 1000;

@@ -4,7 +4,8 @@
 //! Radiance and Importance; the run stops after `maxError` failures, as in BBM.
 
 use super::common::{
-    gd, key, ordered, out_direction, pdf_into, sample_into, stream, tag, u2, unit_count, unit_range,
+    declared_transmission, gd, key, ordered, out_direction, over_sphere, pdf_into, sample_into,
+    stream, tag, u2, unit_count, unit_range,
 };
 use super::{g6, CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Unit};
@@ -174,10 +175,16 @@ fn judge(
     }
 }
 
+/// Whether directions below the horizon are failures: asked for (`checkBelowHorizon`), and
+/// not a model with transmission (which samples there by design).
+fn below_checked(b: &dyn Bsdf, o: &Options) -> bool {
+    o.check_below_horizon && !declared_transmission(b)
+}
+
 /// Every unit in order, stopping at `max_error` failures exactly as a sequential run would:
 /// (the merged figures, whether the run stopped early).
 fn run(b: &dyn Bsdf, o: &Options, samples: usize, max_error: usize) -> (PdfAcc, bool) {
-    let (sphere, below) = (o.sample_sphere, o.check_below_horizon);
+    let (sphere, below) = (over_sphere(b, o), below_checked(b, o));
     let per_unit = |u: usize, budget: usize| {
         let q = queries(b, sphere, o.seed, u, unit_range(samples, u).len());
         scan(&q, budget, below, max_error)
@@ -207,7 +214,7 @@ fn run(b: &dyn Bsdf, o: &Options, samples: usize, max_error: usize) -> (PdfAcc, 
 pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let samples = o.samples.unwrap_or(100_000);
     let max_error = o.max_error.unwrap_or(10);
-    let below_check = o.check_below_horizon;
+    let below_check = below_checked(b, o);
     let (acc, stopped) = run(b, o, samples, max_error);
     let mut lines = vec![format!("Testing PDF properties with {samples} samples.")];
     lines.extend(acc.failures.iter().cloned());
@@ -235,7 +242,7 @@ pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckReport {
                 String::new()
             }
         ),
-        criteria: criteria(&acc, below_check),
+        criteria: criteria(&acc, below_check, declared_transmission(b)),
         figures: json!({
             "samples": samples, "examined": acc.examined,
             "negative": acc.negative, "mismatch": acc.mismatch,
@@ -274,7 +281,7 @@ fn figure_lines(acc: &PdfAcc, samples: usize, below_check: bool) -> Vec<String> 
     ]
 }
 
-fn criteria(acc: &PdfAcc, below_check: bool) -> Vec<Criterion> {
+fn criteria(acc: &PdfAcc, below_check: bool, transmission: bool) -> Vec<Criterion> {
     let neg = acc.negative[0] + acc.negative[1];
     let mis = acc.mismatch[0] + acc.mismatch[1];
     let bel = acc.below_with_pdf[0] + acc.below_with_pdf[1];
@@ -309,7 +316,11 @@ fn criteria(acc: &PdfAcc, below_check: bool) -> Vec<Criterion> {
     } else {
         Criterion::info(
             "below horizon",
-            "not checked (give checkBelowHorizon)",
+            if transmission {
+                "not checked (the model transmits: it samples below the horizon by design)"
+            } else {
+                "not checked (give checkBelowHorizon)"
+            },
             format!("{below_all} below the horizon"),
         )
     });

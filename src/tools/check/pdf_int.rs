@@ -4,8 +4,8 @@
 //! fraction of BSDF samples that end below the horizon or are rejected.
 
 use super::common::{
-    gd, hemi_name, key, ordered, pdf_into, sample_into, stream, tag, trial_directions, u2,
-    unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
+    declared_transmission, gd, hemi_name, key, ordered, over_sphere, pdf_into, sample_into, stream,
+    tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
 use super::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
@@ -75,6 +75,12 @@ fn mc_integrals(
 /// The fraction of BSDF samples lost (no direction, zero pdf or below the horizon) for each
 /// out direction, from `n` samples.
 fn lost_fractions(b: &dyn Bsdf, dirs: &[(usize, DVec3)], n: usize, seed: u64) -> Vec<f64> {
+    // Below the horizon is lost only for a model without transmission.
+    let floor = if declared_transmission(b) {
+        f64::NEG_INFINITY
+    } else {
+        0.0
+    };
     let per = unit_count(n);
     let mut lost = vec![0usize; dirs.len()];
     let job = |k: usize| {
@@ -86,7 +92,7 @@ fn lost_fractions(b: &dyn Bsdf, dirs: &[(usize, DVec3)], n: usize, seed: u64) ->
             s.same_wo(wo, m);
             sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
             s.s.iter()
-                .filter(|d| !matches!(d, Some(d) if d.pdf > 0.0 && d.direction.z >= 0.0))
+                .filter(|d| !matches!(d, Some(d) if d.pdf > 0.0 && d.direction.z >= floor))
                 .count()
         })
     };
@@ -111,7 +117,7 @@ pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let m = 2 * trials;
     let z = normal_quantile(1.0 - sidak(o.significance, m));
     let dirs: Vec<(usize, DVec3)> =
-        trial_directions(o.seed, tag::PDF_INT_DIR, trials, o.sample_sphere)
+        trial_directions(o.seed, tag::PDF_INT_DIR, trials, over_sphere(b, o))
             .into_iter()
             .enumerate()
             .collect();
@@ -130,7 +136,7 @@ pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let mut t = Tally::new(z);
     let mut lines = vec![format!(
         "Testing PDF integral with {samples} samples, for {trials} random directions sampled over the {}",
-        hemi_name(o.sample_sphere)
+        hemi_name(over_sphere(b, o))
     )];
     let mut trial_json = vec![];
     for (k, &(_, out)) in dirs.iter().enumerate() {

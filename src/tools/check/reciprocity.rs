@@ -1,19 +1,33 @@
 //! The `reciprocity` check: f(i, o) = f(o, i) for Radiance and for Importance, over pairs
 //! uniform on the sphere (both units on the same pairs, as BBM does).
+//!
+//! For a model with transmission (registry flag `transmission`), Veach's generalised
+//! reciprocity (1997, eq. 5.14): f(i, o)/η(o)² = f(o, i)/η(i)² for radiance, η(d) the index on
+//! the side of d (1 above, [`Bsdf::interior_ior`] below); the importance BSDF is the adjoint
+//! f*(i, o) = f(o, i), so there f(i, o)/η(i)² = f(o, i)/η(o)².
 
-use super::common::{declared_reciprocal, evals, gv, pair, tag};
+use super::common::{declared_reciprocal, declared_transmission, evals, gv, pair, side_index, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
 use super::{g6, CheckReport, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Unit};
+use crate::math::DVec3;
+use crate::spectrum::Spectrum;
 use serde_json::json;
 
 /// reciprocity: f(i, o) = f(o, i).
 pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let samples = o.samples.unwrap_or(100_000);
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
+    let transmission = declared_transmission(b);
     let accs = diff_run(samples, o.seed, tag::RECIPROCITY, &|wi, wo| {
         [Unit::Radiance, Unit::Importance]
-            .map(|u| (evals(b, wi, wo, u), evals(b, wo, wi, u)))
+            .map(|u| {
+                let (mut a, mut c) = (evals(b, wi, wo, u), evals(b, wo, wi, u));
+                if transmission {
+                    generalise(b, wi, wo, u, &mut a, &mut c);
+                }
+                (a, c)
+            })
             .into()
     });
     let (r, i) = (&accs[0], &accs[1]);
@@ -32,7 +46,11 @@ pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
     ];
     let c = symmetry_criterion(
         "reciprocity",
-        "f(i, o) = f(o, i)",
+        if transmission {
+            "f(i, o)/η(o)² = f(o, i)/η(i)² (radiance), f(i, o)/η(i)² = f(o, i)/η(o)² (importance): generalised reciprocity"
+        } else {
+            "f(i, o) = f(o, i)"
+        },
         reciprocal,
         &[("radiance", r), ("importance", i)],
     );
@@ -52,5 +70,30 @@ pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
             "radiance": {"average": r.average(samples), "max": r.max, "max_relative": r.max_rel},
             "importance": {"average": i.average(samples), "max": i.max, "max_relative": i.max_rel},
         }),
+    }
+}
+
+/// Divide f(i, o) and f(o, i) by the squared indices of generalised reciprocity (see the module
+/// documentation): η(o)² and η(i)² for radiance, the other way round for importance.
+fn generalise(
+    b: &dyn Bsdf,
+    wi: &[DVec3],
+    wo: &[DVec3],
+    unit: Unit,
+    forward: &mut [Spectrum],
+    backward: &mut [Spectrum],
+) {
+    for ((&i, &o), (f, g)) in wi
+        .iter()
+        .zip(wo)
+        .zip(forward.iter_mut().zip(backward.iter_mut()))
+    {
+        let (ni, no) = (side_index(b, i), side_index(b, o));
+        let (nf, nb) = match unit {
+            Unit::Radiance => (no, ni),
+            Unit::Importance => (ni, no),
+        };
+        *f = *f / (nf * nf);
+        *g = *g / (nb * nb);
     }
 }

@@ -2,10 +2,16 @@
 //! at θ = k·(π/2)/theta, φ = 0, estimated three ways: cosine-weighted hemisphere sampling
 //! (BBM's estimate), BSDF sampling, and a deterministic adaptive cubature over 8 x 16 bins of
 //! the hemisphere that BSDF samples guide to narrow peaks. What it judges: `docs/checks.md`.
+//!
+//! A model with transmission (registry flag `transmission`) is measured as the energy it
+//! scatters, ∫ f*(i, o) |i.z| di over the whole sphere with the importance BSDF f* (Veach's
+//! adjoint; for radiance a refracted ray's value carries (ηo/ηi)² and its albedo may exceed 1),
+//! at the out directions above and their mirror images below (light from inside), and the
+//! reflected (i on o's side) and transmitted parts are reported apart: their sum is at most 1.
 
 use super::common::{
-    declared_samples_eval, eval_into, gd, gv, key, ordered, sample_into, stream, tag, u2,
-    unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
+    declared_samples_eval, declared_transmission, eval_into, gd, gv, key, ordered, sample_into,
+    stream, tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::quadrature::{integrate, Integral, Point, Tolerance};
 use super::sample::cubature_queries;
@@ -21,9 +27,18 @@ const Q_THETA: usize = 8;
 const Q_PHI: usize = 16;
 const Q_BINS: usize = Q_THETA * Q_PHI;
 
-/// Bin of the upper hemisphere for the albedo cubature (θ by comparing z with the bins'
-/// cosines, φ by the sector of (x, y): no inverse trigonometry per sample).
-fn q_bin(d: DVec3) -> Option<usize> {
+/// The mirror image of `d` below (or above) the surface.
+fn mirror(d: DVec3) -> DVec3 {
+    DVec3::new(d.x, d.y, -d.z)
+}
+
+/// Bin of the albedo cubature: the upper hemisphere's, then (`sphere`) the mirror images of
+/// those below (θ by comparing z with the bins' cosines, φ by the sector of (x, y): no
+/// inverse trigonometry per sample).
+fn q_bin(d: DVec3, sphere: bool) -> Option<usize> {
+    if sphere && d.z < 0.0 {
+        return q_bin(mirror(d), false).map(|k| k + Q_BINS);
+    }
     if !(d.z >= 0.0 && d.is_finite()) {
         return None;
     }
@@ -71,20 +86,50 @@ fn phi_sector(x: f64, y: f64) -> usize {
 }
 
 /// The Monte Carlo estimates of one out direction.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct Estimates {
     cos: MeanVar3,
     imp: MeanVar3,
+    /// The transmitted parts (directions on the other side of the surface from the out
+    /// direction) of `cos` and `imp`; zero without transmission.
+    cos_t: MeanVar3,
+    imp_t: MeanVar3,
     /// Per cubature bin: the BSDF-sampled contribution (summed over RGB) and the sample count.
     bins: Vec<(f64, u32)>,
 }
 
-impl Default for Estimates {
-    fn default() -> Self {
+/// How a model is measured: over the hemisphere in radiance, or (with transmission) over the
+/// sphere in importance.
+#[derive(Clone, Copy, Debug)]
+struct Domain {
+    sphere: bool,
+    unit: Unit,
+}
+
+impl Domain {
+    fn of(b: &dyn Bsdf) -> Domain {
+        let sphere = declared_transmission(b);
+        Domain {
+            sphere,
+            unit: if sphere {
+                Unit::Importance
+            } else {
+                Unit::Radiance
+            },
+        }
+    }
+    /// Cubature bins.
+    fn bins(self) -> usize {
+        if self.sphere {
+            2 * Q_BINS
+        } else {
+            Q_BINS
+        }
+    }
+    fn estimates(self) -> Estimates {
         Estimates {
-            cos: MeanVar3::default(),
-            imp: MeanVar3::default(),
-            bins: vec![(0.0, 0); Q_BINS],
+            bins: vec![(0.0, 0); self.bins()],
+            ..Estimates::default()
         }
     }
 }
@@ -103,50 +148,77 @@ fn cosine_direction(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> DVec3 {
     }
 }
 
-/// The cosine-weighted estimate of one unit: the mean of π·f(i, o) for cosine-distributed i.
+/// The cosine-weighted estimate of one unit: the mean of π·f(i, o) for cosine-distributed i
+/// (over the sphere: π·(f(i, o) + f(i', o)) with i' the mirror image of i), and its
+/// transmitted part.
 fn cosine_unit(
     b: &dyn Bsdf,
     out: DVec3,
     rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
     n: usize,
     s: &mut Scratch,
-) -> MeanVar3 {
+    dom: Domain,
+) -> (MeanVar3, MeanVar3) {
     s.wi.clear();
     s.wi.extend((0..n).map(|_| cosine_direction(rng)));
-    s.same_wo(out, n);
-    eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
-    ShiftedSums3::of(s.f.iter().map(|v| v.0))
-        .scaled(PI)
-        .mean_var()
+    if !dom.sphere {
+        s.same_wo(out, n);
+        eval_into(b, &s.wi, &s.wo, dom.unit, &mut s.f);
+        let all = ShiftedSums3::of(s.f.iter().map(|v| v.0)).scaled(PI);
+        return (all.mean_var(), MeanVar3::default());
+    }
+    for k in 0..n {
+        let d = mirror(s.wi[k]);
+        s.wi.push(d);
+    }
+    s.same_wo(out, 2 * n);
+    eval_into(b, &s.wi, &s.wo, dom.unit, &mut s.f);
+    let (up, down) = s.f.split_at(n);
+    let transmitted = if out.z >= 0.0 { down } else { up };
+    let all = ShiftedSums3::of(up.iter().zip(down).map(|(a, c)| (*a + *c).0)).scaled(PI);
+    let t = ShiftedSums3::of(transmitted.iter().map(|v| v.0)).scaled(PI);
+    (all.mean_var(), t.mean_var())
 }
 
 /// The BSDF-sampled estimate of one unit (from the uniform numbers in `s.u`): the mean of
-/// f(i, o)·i.z/pdf for i from sample(o) (no sample or pdf 0 adds 0), and each sample's
-/// contribution per cubature bin.
-fn bsdf_unit(b: &dyn Bsdf, out: DVec3, s: &mut Scratch) -> (MeanVar3, Vec<(f64, u32)>) {
+/// f(i, o)·i.z/pdf for i from sample(o) (no sample or pdf 0 adds 0; over the sphere |i.z|),
+/// its transmitted part, and each sample's contribution per cubature bin.
+fn bsdf_unit(b: &dyn Bsdf, out: DVec3, s: &mut Scratch, dom: Domain) -> BsdfUnit {
     s.same_wo(out, s.u.len());
-    sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+    sample_into(b, &s.wo, &s.u, dom.unit, &mut s.s);
     s.wi.clear();
     s.wi.extend(s.s.iter().map(|d| d.map_or(DVec3::Z, |d| d.direction)));
-    eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
+    eval_into(b, &s.wi, &s.wo, dom.unit, &mut s.f);
     let mut acc = ShiftedSums3::default();
-    let mut bins = vec![(0.0, 0u32); Q_BINS];
+    let mut acc_t = ShiftedSums3::default();
+    let mut bins = vec![(0.0, 0u32); dom.bins()];
     for (d, v) in s.s.iter().zip(&s.f) {
-        let x = match d {
+        let (x, across) = match d {
             Some(d) if d.pdf > 0.0 => {
-                let x = *v * (d.direction.z / d.pdf);
-                if let Some(k) = q_bin(d.direction) {
+                let z = if dom.sphere {
+                    d.direction.z.abs()
+                } else {
+                    d.direction.z
+                };
+                let x = *v * (z / d.pdf);
+                if let Some(k) = q_bin(d.direction, dom.sphere) {
                     bins[k].0 += x.sum();
                     bins[k].1 += 1;
                 }
-                x
+                (x, dom.sphere && d.direction.z * out.z < 0.0)
             }
-            _ => Spectrum::ZERO,
+            _ => (Spectrum::ZERO, false),
         };
         acc.push(x.0);
+        if dom.sphere {
+            acc_t.push(if across { x.0 } else { [0.0; 3] });
+        }
     }
-    (acc.mean_var(), bins)
+    (acc.mean_var(), acc_t.mean_var(), bins)
 }
+
+/// A BSDF-sampled unit: the estimate, its transmitted part, the per-bin contributions.
+type BsdfUnit = (MeanVar3, MeanVar3, Vec<(f64, u32)>);
 
 /// Samples of the BSDF-sampled estimate when BBM's printed estimate is the cosine-weighted
 /// one: all up to 100,000, then one in 32. Its standard error is usually far below the
@@ -168,6 +240,7 @@ fn estimates(
     counts: [usize; 2],
     seed: u64,
     tags: [u64; 2],
+    dom: Domain,
 ) -> Vec<Estimates> {
     // Jobs: (direction, estimator, unit).
     let jobs: Vec<(usize, usize, usize)> = (0..dirs.len())
@@ -175,7 +248,7 @@ fn estimates(
             (0..2).flat_map(move |kind| (0..unit_count(counts[kind])).map(move |u| (d, kind, u)))
         })
         .collect();
-    let mut out = vec![Estimates::default(); dirs.len()];
+    let mut out = vec![dom.estimates(); dirs.len()];
     let job = |k: usize| {
         let (d, kind, u) = jobs[k];
         let (index, wo) = dirs[d];
@@ -183,20 +256,23 @@ fn estimates(
         let n = unit_range(counts[kind], u).len();
         with_scratch(|s| {
             if kind == 0 {
-                (cosine_unit(b, wo, &mut rng, n, s), vec![])
+                let (all, t) = cosine_unit(b, wo, &mut rng, n, s, dom);
+                (all, t, vec![])
             } else {
                 s.uniforms(&mut rng, n);
-                bsdf_unit(b, wo, s)
+                bsdf_unit(b, wo, s, dom)
             }
         })
     };
-    ordered(jobs.len(), job, |k, (acc, bins)| {
+    ordered(jobs.len(), job, |k, (acc, acc_t, bins)| {
         let (d, kind, _) = jobs[k];
         let e = &mut out[d];
         if kind == 0 {
             e.cos.merge(&acc);
+            e.cos_t.merge(&acc_t);
         } else {
             e.imp.merge(&acc);
+            e.imp_t.merge(&acc_t);
             for (x, y) in e.bins.iter_mut().zip(&bins) {
                 x.0 += y.0;
                 x.1 += y.1;
@@ -207,8 +283,12 @@ fn estimates(
     out
 }
 
-/// The θ and φ range of cubature bin `k`.
+/// The θ and φ range of cubature bin `k` (bins from [`Q_BINS`] on: the mirror images below).
 fn q_bounds(k: usize) -> ([f64; 2], [f64; 2]) {
+    if k >= Q_BINS {
+        let ([t0, t1], p) = q_bounds(k - Q_BINS);
+        return ([PI - t1, PI - t0], p);
+    }
     let (t, p) = ((k / Q_PHI) as f64, (k % Q_PHI) as f64);
     let (dt, dp) = (0.5 * PI / Q_THETA as f64, 2.0 * PI / Q_PHI as f64);
     ([t * dt, (t + 1.0) * dt], [p * dp, (p + 1.0) * dp])
@@ -221,6 +301,7 @@ fn bin_albedos(
     dirs: &[DVec3],
     list: &[(usize, usize)],
     grid: usize,
+    unit: Unit,
 ) -> Vec<super::quadrature::Estimate<3>> {
     let tol = Tolerance {
         grid,
@@ -238,23 +319,29 @@ fn bin_albedos(
     let f = |pts: &[Point], out: &mut [[f64; 3]]| {
         with_scratch(|s| {
             cubature_queries(pts, &|k| dirs[list[k].0], s);
-            eval_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.f);
+            eval_into(b, &s.wi, &s.wo, unit, &mut s.f);
             for (((o, v), w), sin) in out.iter_mut().zip(&s.f).zip(&s.wi).zip(&s.p2) {
-                *o = (*v * (w.z * sin)).0;
+                *o = (*v * (w.z.abs() * sin)).0;
             }
         })
     };
     integrate(&integrals, &f)
 }
 
-/// Deterministic directional albedos (value, error estimate per channel) for every direction:
-/// adaptive cubature over 8 x 16 bins; a bin where the BSDF-sampled estimate is far above the
-/// cubature is integrated again on finer grids (a peak narrower than the first grid).
-fn albedo_cubature(b: &dyn Bsdf, dirs: &[DVec3], est: &[Estimates]) -> Vec<([f64; 3], [f64; 3])> {
-    let all: Vec<(usize, usize)> = (0..dirs.len() * Q_BINS)
-        .map(|k| (k / Q_BINS, k % Q_BINS))
-        .collect();
-    let mut q = bin_albedos(b, dirs, &all, 3);
+/// Deterministic directional albedos for every direction: value and error estimate per
+/// channel, and the transmitted part of the value. Adaptive cubature over 8 x 16 bins of the
+/// hemisphere (and of its mirror image, with transmission); a bin where the BSDF-sampled
+/// estimate is far above the cubature is integrated again on finer grids (a peak narrower
+/// than the first grid).
+fn albedo_cubature(
+    b: &dyn Bsdf,
+    dirs: &[DVec3],
+    est: &[Estimates],
+    dom: Domain,
+) -> (Vec<([f64; 3], [f64; 3])>, Vec<[f64; 3]>) {
+    let nb = dom.bins();
+    let all: Vec<(usize, usize)> = (0..dirs.len() * nb).map(|k| (k / nb, k % nb)).collect();
+    let mut q = bin_albedos(b, dirs, &all, 3, dom.unit);
     let mut grid = 3;
     for _ in 0..2 {
         grid *= 4;
@@ -262,7 +349,7 @@ fn albedo_cubature(b: &dyn Bsdf, dirs: &[DVec3], est: &[Estimates]) -> Vec<([f64
             .iter()
             .copied()
             .filter(|&(d, k)| {
-                let v: f64 = q[d * Q_BINS + k].value.iter().sum();
+                let v: f64 = q[d * nb + k].value.iter().sum();
                 let (is, count) = est[d].bins[k];
                 let n = est[d].imp.0[0].n.max(1.0);
                 count >= 5 && (is / n > 2.0 * v + 1e-12 || v.is_nan())
@@ -271,23 +358,32 @@ fn albedo_cubature(b: &dyn Bsdf, dirs: &[DVec3], est: &[Estimates]) -> Vec<([f64
         if redo.is_empty() {
             break;
         }
-        for (&(d, k), e) in redo.iter().zip(bin_albedos(b, dirs, &redo, grid)) {
-            q[d * Q_BINS + k] = e;
+        for (&(d, k), e) in redo.iter().zip(bin_albedos(b, dirs, &redo, grid, dom.unit)) {
+            q[d * nb + k] = e;
         }
     }
-    q.chunks(Q_BINS)
-        .map(|bins| {
+    let mut transmitted = vec![[0.0; 3]; dirs.len()];
+    let totals = q
+        .chunks(nb)
+        .zip(dirs)
+        .zip(&mut transmitted)
+        .map(|((bins, out), t)| {
             let mut v = [0.0; 3];
             let mut e = [0.0; 3];
-            for x in bins {
+            for (k, x) in bins.iter().enumerate() {
+                let across = (k >= Q_BINS) == (out.z >= 0.0);
                 for ch in 0..3 {
                     v[ch] += x.value[ch];
                     e[ch] += x.error[ch];
+                    if dom.sphere && across {
+                        t[ch] += x.value[ch];
+                    }
                 }
             }
             (v, e)
         })
-        .collect()
+        .collect();
+    (totals, transmitted)
 }
 
 /// The first-stage tests of one direction's estimates (energy by cosine sampling, agreement
@@ -331,26 +427,27 @@ impl Tests {
 pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let samples = o.samples.unwrap_or(100_000);
     let ntheta = o.theta.unwrap_or(1);
-    let m = 3 * ntheta;
+    let dom = Domain::of(b);
+    let ndirs = if dom.sphere { 2 * ntheta } else { ntheta };
+    let m = 3 * ndirs;
     let tests = Tests {
         z_one: normal_quantile(1.0 - sidak(o.significance, m)),
         z_two: normal_quantile(1.0 - 0.5 * sidak(o.significance, m)),
     };
-    let dirs: Vec<(usize, DVec3)> = (0..ntheta)
+    // With transmission, the mirror images below follow (light from inside).
+    let dirs: Vec<(usize, DVec3)> = (0..ndirs)
         .map(|t| {
-            (
-                t,
-                spherical::from_angles(0.0, t as f64 * 0.5 * PI / ntheta as f64),
-            )
+            let d = spherical::from_angles(0.0, (t % ntheta) as f64 * 0.5 * PI / ntheta as f64);
+            (t, if t < ntheta { d } else { mirror(d) })
         })
         .collect();
     let wo: Vec<DVec3> = dirs.iter().map(|d| d.1).collect();
     let tags = [tag::REFLECTANCE_COS, tag::REFLECTANCE_IMP];
     let counts = [samples, bsdf_samples(samples, o.importance_sampling)];
-    let est = estimates(b, &dirs, counts, o.seed, tags);
-    let mut refl = vec![Spectrum::ZERO; ntheta];
-    b.reflectance_batch(&wo, Component::ALL, Unit::Radiance, &mut refl);
-    let cub = albedo_cubature(b, &wo, &est);
+    let est = estimates(b, &dirs, counts, o.seed, tags, dom);
+    let mut refl = vec![Spectrum::ZERO; ndirs];
+    b.reflectance_batch(&wo, Component::ALL, dom.unit, &mut refl);
+    let (cub, cub_t) = albedo_cubature(b, &wo, &est, dom);
     // Suspect directions are measured again on fresh samples.
     let flags: Vec<(bool, bool)> = est
         .iter()
@@ -362,8 +459,15 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         .copied()
         .filter(|&(t, _)| flags[t].0 || flags[t].1)
         .collect();
-    let again = estimates(b, &suspect, counts, o.seed, tags.map(|t| t | tag::CONFIRM));
-    let mut tally = Tally::new(o.importance_sampling, samples);
+    let again = estimates(
+        b,
+        &suspect,
+        counts,
+        o.seed,
+        tags.map(|t| t | tag::CONFIRM),
+        dom,
+    );
+    let mut tally = Tally::new(o.importance_sampling, samples, dom.sphere);
     for (t, &(_, out)) in dirs.iter().enumerate() {
         let confirm = suspect.iter().position(|s| s.0 == t).map(|i| &again[i]);
         let redo = confirm.map(|c| tests.suspect(c, &cub[t]));
@@ -371,7 +475,7 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
             Stage::of(flags[t].0, || redo.is_some_and(|r| r.0)),
             Stage::of(flags[t].1, || redo.is_some_and(|r| r.1)),
         );
-        tally.add(out, &est[t], confirm, &cub[t], refl[t], stages);
+        tally.add(out, &est[t], confirm, (&cub[t], cub_t[t]), refl[t], stages);
     }
     let samples_eval = declared_samples_eval(b);
     CheckReport {
@@ -383,8 +487,13 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         ),
         criteria: tally.criteria(&tests, m, samples_eval),
         lines: std::iter::once(format!(
-            "Reflectance test with {ntheta} directions and {samples} samples ({} for the BSDF-sampled estimate).",
-            counts[1]
+            "Reflectance test with {ndirs} directions and {samples} samples ({} for the BSDF-sampled estimate){}.",
+            counts[1],
+            if dom.sphere {
+                "; the model transmits: the energy it scatters (importance) over the sphere, out directions above and below"
+            } else {
+                ""
+            }
         ))
         .chain(tally.lines.drain(..))
         .collect(),
@@ -395,6 +504,8 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
 /// The figures and verdicts over the directions.
 struct Tally {
     importance_sampling: bool,
+    /// Reflected and transmitted parts are reported (a model with transmission).
+    transmission: bool,
     samples: usize,
     lines: Vec<String>,
     dirs: Vec<serde_json::Value>,
@@ -425,9 +536,10 @@ fn worse_stage(a: Stage, b: Stage) -> Stage {
 }
 
 impl Tally {
-    fn new(importance_sampling: bool, samples: usize) -> Tally {
+    fn new(importance_sampling: bool, samples: usize, transmission: bool) -> Tally {
         Tally {
             importance_sampling,
+            transmission,
             samples,
             lines: vec![],
             dirs: vec![],
@@ -448,7 +560,7 @@ impl Tally {
         out: DVec3,
         e: &Estimates,
         confirm: Option<&Estimates>,
-        q: &([f64; 3], [f64; 3]),
+        (q, q_t): (&([f64; 3], [f64; 3]), [f64; 3]),
         refl: Spectrum,
         (energy, agree): (Stage, Stage),
     ) {
@@ -476,6 +588,21 @@ impl Tally {
             gv(&qm),
             gv(&qe)
         ));
+        if self.transmission {
+            let minus = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            let (ct, it) = (e.cos_t.mean(), e.imp_t.mean());
+            self.lines.push(format!(
+                "   reflected {} / {} / {}, transmitted {} ± {} / {} ± {} / {} (cosine-weighted / BSDF-sampled / cubature)",
+                gv(&minus(cm, ct)),
+                gv(&minus(im, it)),
+                gv(&minus(qm, q_t)),
+                gv(&ct),
+                gv(&e.cos_t.std_error()),
+                gv(&it),
+                gv(&e.imp_t.std_error()),
+                gv(&q_t)
+            ));
+        }
         if let Some(c) = confirm {
             self.lines.push(format!(
                 "   suspect: re-run on fresh samples cosine-weighted {} ± {}, BSDF-sampled {} ± {} ({})",
@@ -495,6 +622,11 @@ impl Tally {
             "out": [out.x, out.y, out.z],
             "cosine": cm, "cosine_se": cs, "cubature": qm, "cubature_error": qe,
             "importance": im, "importance_se": is,
+            "transmitted": self.transmission.then(|| json!({
+                "cosine": e.cos_t.mean(), "cosine_se": e.cos_t.std_error(),
+                "importance": e.imp_t.mean(), "importance_se": e.imp_t.std_error(),
+                "cubature": q_t,
+            })),
             "confirm": confirm.map(|c| json!({
                 "cosine": c.cos.mean(), "cosine_se": c.cos.std_error(),
                 "importance": c.imp.mean(), "importance_se": c.imp.std_error(),
@@ -664,10 +796,15 @@ mod tests {
             let d = warp::uniform_hemisphere(u2(&mut rng));
             let t = ((spherical::theta(d) / (0.5 * PI) * Q_THETA as f64) as usize).min(Q_THETA - 1);
             let p = ((spherical::phi(d) / (2.0 * PI) * Q_PHI as f64) as usize).min(Q_PHI - 1);
-            assert_eq!(q_bin(d), Some(t * Q_PHI + p), "{d:?}");
+            assert_eq!(q_bin(d, false), Some(t * Q_PHI + p), "{d:?}");
+            assert_eq!(
+                q_bin(mirror(d), true),
+                Some(Q_BINS + t * Q_PHI + p),
+                "{d:?}"
+            );
         }
-        assert_eq!(q_bin(DVec3::new(0.0, 0.0, -1.0)), None);
-        assert_eq!(q_bin(DVec3::Z), Some(0));
+        assert_eq!(q_bin(DVec3::new(0.0, 0.0, -1.0), false), None);
+        assert_eq!(q_bin(DVec3::Z, false), Some(0));
     }
 
     #[test]

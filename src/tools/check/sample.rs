@@ -17,8 +17,8 @@
 //!   (same direction and expected counts); it fails only when the re-run also has p < α₁.
 
 use super::common::{
-    gd, key, ordered, pdf_into, sample_into, stream, tag, trial_directions, unit_count, unit_range,
-    with_scratch, Scratch, Stage,
+    gd, key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions,
+    unit_count, unit_range, with_scratch, Scratch, Stage,
 };
 use super::quadrature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
 use super::stats::{chi2_sf, pearson, sidak};
@@ -559,7 +559,7 @@ pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckReport> {
         seed: o.seed,
     };
     let alpha = sidak(o.significance, trials);
-    let dirs = trial_directions(o.seed, tag::SAMPLE_DIR, trials, o.sample_sphere);
+    let dirs = trial_directions(o.seed, tag::SAMPLE_DIR, trials, over_sphere(b, o));
     let mut lines = vec![format!(
         "Testing if sample and pdf match: {pdf_samples} PDF evaluations per bin ({g} x {g} adaptive cubature cells), and {samples} direction samples, with ({} x {}) bins over {trials} trials{}.",
         bins.phi, bins.theta,
