@@ -106,7 +106,8 @@ fn every_check_passes_on_every_registered_model() {
     );
 }
 
-/// The suite's strength still catches the planted defects on GGX (glossy and rough).
+/// The suite's strength still catches the planted defects on GGX (glossy and rough) and on
+/// the rough dielectric (a BTDF: generalised reciprocity, the sphere, the adjoint).
 #[test]
 fn suite_strength_catches_planted_defects() {
     let registry = Registry::global().unwrap();
@@ -118,6 +119,11 @@ fn suite_strength_catches_planted_defects() {
     for (base, other) in [
         ("GGX()", "GGX(roughness = 0.105)"),
         ("GGX(roughness = 0.5)", "GGX(roughness = 0.525)"),
+        ("WalterDielectric()", "WalterDielectric(roughness = 0.105)"),
+        (
+            "WalterDielectric(roughness = 0.5, eta = 1.33)",
+            "WalterDielectric(roughness = 0.525, eta = 1.33)",
+        ),
     ] {
         let scaled = Broken::new(m(base), Defect::PdfScale(1.02));
         let r = run_check("sample", &scaled, &so).unwrap();
@@ -135,7 +141,14 @@ fn suite_strength_catches_planted_defects() {
             ..o.clone()
         };
         assert!(!run_check("pdf", &below, &po).unwrap().passed());
+        let gain = Broken::new(m(base), Defect::EvalScale(1.1));
+        assert!(!run_check("reflectance", &gain, &o).unwrap().passed());
     }
+    // Veach's adjoint: the dielectric answering importance queries with radiance.
+    let adj = Broken::new(m("WalterDielectric()"), Defect::RadianceForImportance);
+    assert!(!run_check("adjoint", &adj, &o).unwrap().passed());
+    let fine = Broken::new(m("GGX()"), Defect::RadianceForImportance);
+    assert!(run_check("adjoint", &fine, &o).unwrap().passed());
     let lamb = Broken::new(m("Lambertian()"), Defect::PdfScale(1.02));
     assert!(!run_check("sample", &lamb, &so).unwrap().passed());
     assert!(!run_check("reflectance", &lamb, &o).unwrap().passed());

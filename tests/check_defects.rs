@@ -449,3 +449,51 @@ fn wrappers_plant_only_their_defect() {
     let p = g.pdf(wi, wo, Component::ALL, Unit::Radiance);
     assert!((b.pdf(wi, wo, Component::ALL, Unit::Radiance) - 1.02 * p).abs() < 1e-12 * p);
 }
+
+/// A BTDF (registry flag `transmission`): generalised reciprocity, the below-horizon samples
+/// of refraction are no defect, and the reflectance check splits the scattered energy into
+/// its reflected and transmitted parts, which add up to 1 for a nearly smooth dielectric
+/// (the Fresnel reflectance 0.04 at normal incidence for η = 1.5).
+#[test]
+fn btdf_checks_use_generalised_reciprocity_and_split_the_energy() {
+    let o = Options {
+        theta: Some(2),
+        samples: Some(50_000),
+        ..Options::default()
+    };
+    let smooth = model("WalterDielectric(roughness = 0.02, eta = 1.5)");
+    for check in ["reciprocity", "adjoint", "pdf", "pdfInt", "reflectance"] {
+        assert_passes(check, smooth.as_ref(), &o);
+    }
+    let below = Options {
+        check_below_horizon: true,
+        ..o.clone()
+    };
+    assert_passes("pdf", smooth.as_ref(), &below);
+    let r = run("reflectance", smooth.as_ref(), &o);
+    let dirs = r.figures["directions"].as_array().unwrap();
+    assert_eq!(dirs.len(), 4, "views above and below");
+    let num = |v: &serde_json::Value| v[0].as_f64().unwrap();
+    let normal = &dirs[0];
+    let (all, t) = (
+        num(&normal["cubature"]),
+        num(&normal["transmitted"]["cubature"]),
+    );
+    assert!((all - 1.0).abs() < 5e-3, "R + T = {all}");
+    assert!((all - t - 0.04).abs() < 2e-3, "R = {}", all - t);
+    // From inside at normal incidence: the same split (Stokes), T in energy, not radiance.
+    let inside = &dirs[2];
+    assert!(num(&inside["out"]) == 0.0 && inside["out"][2].as_f64().unwrap() < 0.0);
+    let t_in = num(&inside["transmitted"]["cubature"]);
+    assert!((t_in - t).abs() < 5e-3, "{t_in} vs {t}");
+    // Plain reciprocity f(i, o) = f(o, i) does not hold for refraction: the check compares
+    // the generalised form; a planted asymmetry still fails it.
+    let refr = (DVec3::new(0.3, 0.1, 0.9).normalize(), DVec3::new(-0.2, 0.0, -0.95).normalize());
+    let a = smooth.eval(refr.0, refr.1, Component::ALL, Unit::Radiance)[0];
+    let b = smooth.eval(refr.1, refr.0, Component::ALL, Unit::Radiance)[0];
+    assert!(a > 0.0 && (a / b - 1.0).abs() > 0.5, "{a} {b}");
+    let asym = broken("WalterDielectric(roughness = 0.3)", Defect::Asymmetry(1e-6));
+    assert_fails("reciprocity", "reciprocity", asym.as_ref(), &o);
+    let adj = broken("WalterDielectric(roughness = 0.3)", Defect::RadianceForImportance);
+    assert_fails("adjoint", "adjoint", adj.as_ref(), &o);
+}

@@ -16,8 +16,12 @@ pub enum Defect {
     SamplePdfScale(f64),
     /// eval scaled by (1 + k · wi.z): breaks reciprocity and the adjoint relation.
     Asymmetry(f64),
-    /// For u[0] < fraction, the sample is mirrored below the horizon and keeps its pdf.
+    /// For u[0] < fraction, the sample is mirrored below the horizon and keeps its pdf (for a
+    /// model with transmission, which samples both sides: mirrored to the other side).
     BelowHorizon(f64),
+    /// Importance queries answered with the radiance BSDF: a BTDF that forgets Veach's
+    /// adjoint (the (ηi/ηo)² of refraction); no defect for a reciprocal BRDF.
+    RadianceForImportance,
     /// eval scaled by a constant (energy gain); pdf and sampling unchanged.
     EvalScale(f64),
     /// Directions drawn by another model (e.g. a 5% different roughness); pdf(), eval and the
@@ -43,10 +47,17 @@ impl Bsdf for Broken {
     fn name(&self) -> &'static str {
         self.inner.name()
     }
+    fn interior_ior(&self) -> f64 {
+        self.inner.interior_ior()
+    }
     fn param_values(&self) -> Vec<ParamValue> {
         self.inner.param_values()
     }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+        let unit = match self.defect {
+            Defect::RadianceForImportance => Unit::Radiance,
+            _ => unit,
+        };
         let f = self.inner.eval(wi, wo, c, unit);
         match self.defect {
             Defect::Asymmetry(k) => f * (1.0 + k * wi.z),
@@ -80,7 +91,11 @@ impl Bsdf for Broken {
             Defect::BelowHorizon(fraction) => {
                 let mut s = self.inner.sample(wo, u, c, unit)?;
                 if u[0] < *fraction {
-                    s.direction.z = -s.direction.z.abs();
+                    s.direction.z = if crate::tools::check::common::declared_transmission(self) {
+                        -s.direction.z
+                    } else {
+                        -s.direction.z.abs()
+                    };
                 }
                 Some(s)
             }
@@ -103,6 +118,7 @@ impl Bsdf for Broken {
             Defect::SamplePdfScale(k) => format!("sample pdf x {k}"),
             Defect::Asymmetry(k) => format!("eval x (1 + {k} in.z)"),
             Defect::BelowHorizon(k) => format!("{k} of samples below the horizon"),
+            Defect::RadianceForImportance => "importance = radiance".into(),
             Defect::EvalScale(k) => format!("eval x {k}"),
             Defect::SampleFrom(m) => format!("sampled from {m}"),
         };
