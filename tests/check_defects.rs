@@ -488,12 +488,18 @@ fn btdf_checks_use_generalised_reciprocity_and_split_the_energy() {
     assert!((t_in - t).abs() < 5e-3, "{t_in} vs {t}");
     // Plain reciprocity f(i, o) = f(o, i) does not hold for refraction: the check compares
     // the generalised form; a planted asymmetry still fails it.
-    let refr = (DVec3::new(0.3, 0.1, 0.9).normalize(), DVec3::new(-0.2, 0.0, -0.95).normalize());
+    let refr = (
+        DVec3::new(0.3, 0.1, 0.9).normalize(),
+        DVec3::new(-0.2, 0.0, -0.95).normalize(),
+    );
     let a = smooth.eval(refr.0, refr.1, Component::ALL, Unit::Radiance)[0];
     let b = smooth.eval(refr.1, refr.0, Component::ALL, Unit::Radiance)[0];
     assert!(a > 0.0 && (a / b - 1.0).abs() > 0.5, "{a} {b}");
     let asym = broken("WalterDielectric(roughness = 0.3)", Defect::Asymmetry(1e-6));
     assert_fails("reciprocity", "reciprocity", asym.as_ref(), &o);
-    let adj = broken("WalterDielectric(roughness = 0.3)", Defect::RadianceForImportance);
+    let adj = broken(
+        "WalterDielectric(roughness = 0.3)",
+        Defect::RadianceForImportance,
+    );
     assert_fails("adjoint", "adjoint", adj.as_ref(), &o);
 }

@@ -4,7 +4,8 @@
 //! Pixel (x, y) covers φ ∈ 2π[x, x + 1)/width and θ ∈ π[y, y + 1)/height; the top row is
 //! θ = 0 (the normal). Jittered directions are φ = 2π(x + ξ₁)/width, θ = π(y + ξ₂)/height.
 //!
-//! - `eval`: the mean over `samples` jittered ω of eval(ω, view) · cos θ_ω.
+//! - `eval`: the mean over `samples` jittered ω of eval(ω, view) · cos θ_ω (|cos θ_ω| for a
+//!   model with transmission, whose lower half is its refracted lobe).
 //! - `pdf`: the mean over `samples` jittered ω of pdf(ω, view) · 2π² sin θ_ω/(width · height),
 //!   a Monte Carlo estimate of the pdf's integral over the pixel (its probability).
 //! - `sample`: samples · width · height draws of sample(view, ξ), each adding
@@ -193,8 +194,11 @@ impl Batch<'_> {
                 let mut f = vec![crate::Spectrum::ZERO; dirs.len()];
                 self.bsdf
                     .eval_batch(&dirs, &view, Component::ALL, Unit::Radiance, &mut f);
+                // A BTDF's lower half is transmission: its cosine is |cos θ|.
+                let transmission = crate::tools::check::declared_transmission(self.bsdf);
                 for (&(k, dir, _), v) in self.queries.iter().zip(f) {
-                    for (s, c) in self.sums[k].iter_mut().zip((v * dir.z).0) {
+                    let cos = if transmission { dir.z.abs() } else { dir.z };
+                    for (s, c) in self.sums[k].iter_mut().zip((v * cos).0) {
                         *s += c;
                     }
                 }
@@ -451,6 +455,39 @@ mod tests {
         fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> crate::Spectrum {
             crate::Spectrum::ONE
         }
+    }
+
+    #[test]
+    fn a_dielectric_plots_its_refracted_lobe_in_the_lower_half() {
+        // View at θ = 32°, φ = 0: refraction into η = 1.5 leaves at θ = 180° − 20.7° behind
+        // (φ = 180°); the eval plot there is positive (|cos θ|), and it matches the pdf plot's
+        // mass below the horizon with sampling.
+        let b = crate::parse_bsdf("WalterDielectric(roughness = 0.1, eta = 1.5)").unwrap();
+        let mut o = PlotOptions::new(PlotKind::Eval);
+        (o.width, o.height, o.samples) = (64, 32, 4);
+        o.view = DVec3::new(0.53, 0.0, 0.848).normalize();
+        let img = plot(b.as_ref(), &o, &Progress::hidden());
+        assert!(img.pixels().iter().all(|p| p[0] >= 0.0));
+        let (mut best, mut at) = (0.0, (0, 0));
+        for y in 16..32 {
+            for x in 0..64 {
+                if img.get(x, y)[0] > best {
+                    (best, at) = (img.get(x, y)[0], (x, y));
+                }
+            }
+        }
+        // Pixel row of θ = 159.3° (32 rows over 180°) and column of φ = 180°.
+        assert!(
+            best > 0.0 && at.1 == 28 && (at.0 as i64 - 32).abs() <= 1,
+            "{at:?}"
+        );
+        o.kind = PlotKind::Sample;
+        let s = plot(b.as_ref(), &o, &Progress::hidden());
+        let lower: f64 = (16..32)
+            .flat_map(|y| (0..64).map(move |x| (x, y)))
+            .map(|(x, y)| s.get(x, y)[0])
+            .sum();
+        assert!(lower > 0.8, "sampled mass below the horizon {lower}");
     }
 
     #[test]

@@ -223,4 +223,30 @@ mod tests {
         assert!(img.get(8, 3)[0] > 0.05, "top lit");
         assert_eq!(img.get(8, 13)[0], 0.0, "bottom dark");
     }
+
+    #[test]
+    fn a_dielectric_lit_from_behind_shows_its_refracted_lobe() {
+        // Light behind the sphere (z < 0): a BRDF is black, the rough dielectric transmits
+        // towards the viewer where the light refracts through the surface (the centre, for
+        // light straight from behind: refraction at normal incidence, (1 − F)/η² = 0.427 of
+        // the radiance of a Dirac light, spread by the roughness).
+        let opts = RenderOptions {
+            width: 33,
+            height: 33,
+            light: -DVec3::Z,
+        };
+        let glossy = crate::parse_bsdf("GGX(roughness = 0.3)").unwrap();
+        let img = render_sphere(glossy.as_ref(), &opts, &Progress::hidden());
+        assert!(img.pixels().iter().all(|p| p[0] == 0.0));
+        let glass = crate::parse_bsdf("WalterDielectric(roughness = 0.3, eta = 1.5)").unwrap();
+        let img = render_sphere(glass.as_ref(), &opts, &Progress::hidden());
+        let centre = img.get(16, 16)[0];
+        assert!(centre > 0.1, "{centre}");
+        // The lobe falls off away from the centre, and nothing is negative.
+        assert!(img.get(16, 28)[0] < 0.5 * centre);
+        assert!(img.pixels().iter().all(|p| p[0] >= 0.0));
+        // The same value as eval at the centre: wi = −z, wo = +z, |wi.z| = 1.
+        let f = glass.eval(-DVec3::Z, DVec3::Z, Component::ALL, Unit::Radiance)[0];
+        assert!((centre - f).abs() < 1e-12, "{centre} vs {f}");
+    }
 }
