@@ -141,8 +141,11 @@ fn suite_strength_catches_planted_defects() {
             ..o.clone()
         };
         assert!(!run_check("pdf", &below, &po).unwrap().passed());
-        let gain = Broken::new(m(base), Defect::EvalScale(1.1));
-        assert!(!run_check("reflectance", &gain, &o).unwrap().passed());
+        // A dielectric scatters nearly all the energy it receives: 10% more is a gain.
+        if base.starts_with("WalterDielectric") {
+            let gain = Broken::new(m(base), Defect::EvalScale(1.1));
+            assert!(!run_check("reflectance", &gain, &o).unwrap().passed());
+        }
     }
     // Veach's adjoint: the dielectric answering importance queries with radiance.
     let adj = Broken::new(m("WalterDielectric()"), Defect::RadianceForImportance);

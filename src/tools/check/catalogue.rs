@@ -92,6 +92,14 @@ pub fn parameter_sets(reg: &'static ModelRegistration) -> Vec<(String, Vec<Param
         return vec![];
     };
     let mut sets = vec![("default".to_string(), defaults.clone())];
+    // A switch that is off by default is also checked on (EnergyCompensated's furnace).
+    for (i, s) in reg.params.iter().enumerate() {
+        if s.default == Some(ParamValue::Bool(false)) {
+            let mut v = defaults.clone();
+            v[i] = ParamValue::Bool(true);
+            sets.push((s.name.to_string(), v));
+        }
+    }
     let rp = roughness_params(reg);
     if rp.is_empty() {
         return sets;
@@ -124,7 +132,19 @@ pub fn parameter_sets(reg: &'static ModelRegistration) -> Vec<(String, Vec<Param
     sets
 }
 
-fn children_for(registry: &Registry) -> Result<Vec<Box<dyn Bsdf>>> {
+/// The children a composite is checked with: those of its registered example, else a
+/// Lambertian and a GGX.
+fn children_for(registry: &Registry, reg: &ModelRegistration) -> Result<Vec<Box<dyn Bsdf>>> {
+    if !reg.example.is_empty() {
+        let example = reg
+            .build_example()
+            .map_err(|e| Error::Usage(e.to_string()))?;
+        return example
+            .children()
+            .iter()
+            .map(|c| crate::importer::parse_bsdf(&c.to_string()).map_err(Error::Import))
+            .collect();
+    }
     let mut v = vec![];
     for name in ["Lambertian", "GGX"] {
         if let Some(r) = registry.get(name) {
@@ -151,7 +171,7 @@ pub fn configs(
             });
             continue;
         }
-        let mut sets = if needs_file {
+        let sets = if needs_file {
             let v: Vec<ParamValue> = reg
                 .params
                 .iter()
@@ -164,13 +184,10 @@ pub fn configs(
         } else {
             parameter_sets(reg)
         };
-        if reg.takes_children {
-            sets.truncate(1);
-        }
         for (label, values) in sets {
             let params = Params::new(reg.params, values);
             let children = if reg.takes_children {
-                children_for(registry)?
+                children_for(registry, reg)?
             } else {
                 vec![]
             };
