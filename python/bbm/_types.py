@@ -36,6 +36,7 @@ class ModelInfo:
     reciprocal: bool
     importance_samples_eval: bool
     anisotropic: bool
+    transmission: bool = False
 
     @staticmethod
     def _from(d: dict) -> "ModelInfo":

@@ -87,6 +87,7 @@ pub fn models(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("reciprocal", m.reciprocal)?;
         d.set_item("importance_samples_eval", m.importance_samples_eval)?;
         d.set_item("anisotropic", m.anisotropic)?;
+        d.set_item("transmission", m.transmission)?;
         out.append(d)?;
     }
     Ok(out)

@@ -102,25 +102,40 @@ def _adapter(sampler, density, view):
     return sample_func, pdf_func
 
 
-VIEWS = [[0.0, 0.0, 1.0], [0.6, 0.0, 0.8], [0.48, 0.36, -0.8]]
+# Views whose lobes stay off the poles and are not too sharp for Mitsuba's grid (101 x 101
+# cells, 400,000 samples): its own roughdielectric "integrates to 1.21" at normal incidence,
+# and with alpha_u = 0.25 fails at (-0.4, 0.5, 0.77) and (0, -0.9, 0.44) (p < 1e-3). The test
+# runs Mitsuba's own model at every view as a control.
+VIEWS = [[0.6, 0.0, 0.8], [0.48, 0.36, -0.8], [-0.4, 0.5, 0.7681145747868608],
+         [0.0, -0.9, 0.4358898943540674]]
 
 
-@pytest.mark.parametrize("model", ["WalterDielectric(roughness = 0.3, eta = 1.5)",
-                                   "WalterDielectric(roughness = [0.25, 0.5], eta = 1.33)"])
-def test_mitsubas_chi2_test_passes_on_the_sampler(model):
+@pytest.mark.parametrize("roughness, alpha, eta, views", [
+    (0.3, {"alpha": 0.3}, 1.5, VIEWS),
+    ([0.25, 0.5], {"alpha_u": 0.25, "alpha_v": 0.5}, 1.33, VIEWS[:2]),
+])
+def test_mitsubas_chi2_test_passes_on_the_sampler(roughness, alpha, eta, views, tmp_path,
+                                                   monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a rejected test writes chi2_data.py into the working directory
     _llvm_or_skip()
-    from mitsuba.chi2 import ChiSquareTest, SphericalDomain
+    from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
 
-    b = bbm.parse(model)
-    for view in VIEWS:
+    b = _bbm(roughness, eta)
+    theirs = {"type": "roughdielectric", "distribution": "ggx", "int_ior": eta, **alpha}
+    for view in views:
+        sample_theirs, pdf_theirs = BSDFAdapter("roughdielectric", theirs, wi=view)
+        control = ChiSquareTest(domain=SphericalDomain(), sample_func=sample_theirs,
+                                pdf_func=pdf_theirs, sample_dim=3, sample_count=400_000)
+        assert control.run(), f"Mitsuba's own model at {view}: {control.messages}"
         sample_func, pdf_func = _adapter(b, b, view)
         chi2 = ChiSquareTest(domain=SphericalDomain(), sample_func=sample_func,
                              pdf_func=pdf_func, sample_dim=2, sample_count=400_000)
-        assert chi2.run(), f"{model} at {view}: {chi2.messages}"
+        assert chi2.run(), f"{b} at {view}: {chi2.messages}"
 
 
-def test_mitsubas_chi2_test_catches_a_wrong_refraction_density():
+def test_mitsubas_chi2_test_catches_a_wrong_refraction_density(tmp_path, monkeypatch):
     """Not vacuous: bbm's sampler against the density of another index fails."""
+    monkeypatch.chdir(tmp_path)
     _llvm_or_skip()
     from mitsuba.chi2 import ChiSquareTest, SphericalDomain
 

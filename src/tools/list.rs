@@ -126,6 +126,9 @@ pub fn describe_model(reg: &Registry, name: &str) -> Result<String> {
     if m.anisotropic {
         notes.push("anisotropic");
     }
+    if m.transmission {
+        notes.push("transmits (a BTDF: light below the surface, index interior_ior)");
+    }
     if !notes.is_empty() {
         s += &format!("notes: {}\n", notes.join("; "));
     }
