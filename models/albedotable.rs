@@ -374,7 +374,7 @@ mod tests {
                 }
             }
         }
-        eprintln!("worst lookup error (ΔE, α, μ): {worst:?}");
+        crate::console::note(format!("worst lookup error (ΔE, α, μ): {worst:?}"));
         assert!(worst.0 < 1e-3, "{worst:?}");
     }
 

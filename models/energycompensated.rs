@@ -275,7 +275,9 @@ mod tests {
                 }
             }
         }
-        eprintln!("furnace: worst albedo − 1 = {worst:?} (error, α, μ)");
+        crate::console::note(format!(
+            "furnace: worst albedo − 1 = {worst:?} (error, α, μ)"
+        ));
     }
 
     #[test]

@@ -93,7 +93,7 @@ fn generalise(
             Unit::Radiance => (no, ni),
             Unit::Importance => (ni, no),
         };
-        *f = *f / (nf * nf);
-        *g = *g / (nb * nb);
+        *f /= nf * nf;
+        *g /= nb * nb;
     }
 }

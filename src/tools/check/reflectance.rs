@@ -328,6 +328,9 @@ fn bin_albedos(
     integrate(&integrals, &f)
 }
 
+/// A cubature albedo: value and error estimate per channel.
+type Albedo = ([f64; 3], [f64; 3]);
+
 /// Deterministic directional albedos for every direction: value and error estimate per
 /// channel, and the transmitted part of the value. Adaptive cubature over 8 x 16 bins of the
 /// hemisphere (and of its mirror image, with transmission); a bin where the BSDF-sampled
@@ -338,7 +341,7 @@ fn albedo_cubature(
     dirs: &[DVec3],
     est: &[Estimates],
     dom: Domain,
-) -> (Vec<([f64; 3], [f64; 3])>, Vec<[f64; 3]>) {
+) -> (Vec<Albedo>, Vec<[f64; 3]>) {
     let nb = dom.bins();
     let all: Vec<(usize, usize)> = (0..dirs.len() * nb).map(|k| (k / nb, k % nb)).collect();
     let mut q = bin_albedos(b, dirs, &all, 3, dom.unit);
