@@ -305,8 +305,10 @@ fn value(src: &str, v: &Json, path: &str) -> Result<Expr, ImportError> {
         ),
         Json::Str(s, span) => Expr::Text(s.clone(), *span),
         Json::Object(..) => Expr::Model(model(src, v, path)?),
-        // A switch (the resolver checks that the parameter is one).
-        Json::Other(t @ ("true" | "false"), span) => Expr::Text(t.to_string(), *span),
+        // A switch, as a whole value only (the resolver checks that the parameter is one).
+        Json::Other(t @ ("true" | "false"), span) if !path.ends_with(']') => {
+            Expr::Text(t.to_string(), *span)
+        }
         Json::Other(t, span) => {
             return Err(err(
                 src,
