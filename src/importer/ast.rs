@@ -27,6 +27,7 @@ impl Expr {
                 v.len(),
                 if v.len() == 1 { "" } else { "s" }
             ),
+            Expr::Text(t, _) if t == "true" || t == "false" => format!("the switch value `{t}`"),
             Expr::Text(t, _) => format!("the text `{}`", crate::text::quote(t)),
             Expr::Model(m) => format!("a model `{}`", m.name),
         }
