@@ -14,6 +14,16 @@ def random_directions(n, rng, upper=True):
     return v
 
 
+def mitsuba_llvm_or_skip():
+    """Set Mitsuba's llvm_ad_rgb variant, or skip the test (libLLVM missing or too old)."""
+    import mitsuba as mi
+    try:
+        mi.set_variant("llvm_ad_rgb")
+    except Exception as e:
+        pytest.skip(f"llvm_ad_rgb unavailable ({e}); install libllvm19 and set "
+                    "DRJIT_LIBLLVM_PATH to its libLLVM-19.so")
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(7)

@@ -10,14 +10,11 @@ mi = pytest.importorskip("mitsuba", reason="Mitsuba 3 is not installed (pip inst
 import drjit as dr  # noqa: E402
 
 import bbm  # noqa: E402
+from conftest import mitsuba_llvm_or_skip  # noqa: E402
 
 
 def _llvm_or_skip():
-    try:
-        mi.set_variant("llvm_ad_rgb")
-    except Exception as e:  # libLLVM missing or too old
-        pytest.skip(f"llvm_ad_rgb unavailable ({e}); install libllvm19 and set "
-                    "DRJIT_LIBLLVM_PATH to its libLLVM-19.so")
+    mitsuba_llvm_or_skip()
     import bbm.mitsuba  # noqa: F401  (registers for the variant)
 
 

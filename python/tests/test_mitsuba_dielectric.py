@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 mi = pytest.importorskip("mitsuba", reason="Mitsuba 3 is not installed (pip install mitsuba)")
-import drjit as dr  # noqa: E402
 
 import bbm  # noqa: E402
+from conftest import mitsuba_llvm_or_skip  # noqa: E402
 
 CASES = [
     # (bbm roughness, Mitsuba's alpha properties, eta)
@@ -74,14 +74,6 @@ def test_eval_matches_roughdielectric_on_both_sides(roughness, alpha, eta, mode)
         f"Mitsuba {got[worst]:.6g}, bbm {want[worst]:.6g}")
 
 
-def _llvm_or_skip():
-    try:
-        mi.set_variant("llvm_ad_rgb")
-    except Exception as e:  # libLLVM missing or too old
-        pytest.skip(f"llvm_ad_rgb unavailable ({e}); install libllvm19 and set "
-                    "DRJIT_LIBLLVM_PATH to its libLLVM-19.so")
-
-
 def _adapter(sampler, density, view):
     """Mitsuba's chi-square functions for bbm's sample(view, u) and pdf(·, view)."""
     view = np.asarray(view, dtype=np.float64)
@@ -117,7 +109,7 @@ VIEWS = [[0.6, 0.0, 0.8], [0.48, 0.36, -0.8], [-0.4, 0.5, 0.7681145747868608],
 def test_mitsubas_chi2_test_passes_on_the_sampler(roughness, alpha, eta, views, tmp_path,
                                                    monkeypatch):
     monkeypatch.chdir(tmp_path)  # a rejected test writes chi2_data.py into the working directory
-    _llvm_or_skip()
+    mitsuba_llvm_or_skip()
     from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
 
     b = _bbm(roughness, eta)
@@ -136,7 +128,7 @@ def test_mitsubas_chi2_test_passes_on_the_sampler(roughness, alpha, eta, views, 
 def test_mitsubas_chi2_test_catches_a_wrong_refraction_density(tmp_path, monkeypatch):
     """Not vacuous: bbm's sampler against the density of another index fails."""
     monkeypatch.chdir(tmp_path)
-    _llvm_or_skip()
+    mitsuba_llvm_or_skip()
     from mitsuba.chi2 import ChiSquareTest, SphericalDomain
 
     sampler = bbm.parse("WalterDielectric(roughness = 0.3, eta = 1.5)")
