@@ -68,8 +68,8 @@ def test_eval_matches_roughdielectric_on_both_sides(roughness, alpha, eta, mode)
         assert (want[lobe] > 1e-3).sum() > 50
     rel = np.abs(got - want) / np.maximum(np.abs(want), 1e-3)
     worst = int(np.argmax(rel))
-    # float32 against float64: 1e-3 relative for nearly all pairs, 1e-2 for every one.
-    assert np.quantile(rel, 0.99) < 1e-3 and rel.max() < 1e-2, (
+    # float32 against float64 (measured: median ~1e-7, 99% below 5e-6, max 2.5e-4).
+    assert np.quantile(rel, 0.99) < 3e-5 and rel.max() < 1e-3, (
         f"worst {rel[worst]:.3g} at wi {wi[worst]}, wo {wo[worst]}: "
         f"Mitsuba {got[worst]:.6g}, bbm {want[worst]:.6g}")
 
