@@ -22,7 +22,10 @@
 //! values of v = μ(1 + 2α)/(μ + 2α), uniform in [0, 1]: E dips at views of cosine about α,
 //! and in v the dip stays in place from row to row. Lookups interpolate linearly in v within
 //! the two rows around α, then linearly in √α (α beyond 1 takes the last row); they stay
-//! within 10⁻³ of E for α ∈ [0.05, 1] (tests). E_avg is the integral of the interpolated E
+//! within 10⁻³ of E for α ∈ [0.05, 1], and each row is then raised by the most its
+//! interpolant falls below E between grid points, so lookups do not underestimate E (a lobe
+//! that adds 1 − E keeps the white furnace at or below 1; lookups overestimate E by at most
+//! 2·10⁻³, tests). E_avg is the integral of the interpolated E
 //! (to round-off), so a multiple-scattering lobe normalised with it integrates to exactly
 //! 1 − E of the table.
 //!
@@ -100,8 +103,44 @@ impl AlbedoTable {
             e,
             e_avg: vec![0.0; ALPHAS],
         };
+        t.raise_to_bound(&albedo);
         t.e_avg = (0..ALPHAS).map(|j| t.row_average(j)).collect();
         t
+    }
+
+    /// Raise each row by the most the interpolant falls below `albedo` between grid points
+    /// (at the midpoints in v of its own row and of the half-way roughness to the next), so
+    /// that lookups do not underestimate E: a lobe that adds 1 − E then never reflects more
+    /// than the light it receives (the furnace stays at or below 1, within 2·shift).
+    fn raise_to_bound(&mut self, albedo: &(impl Fn(f64, f64) -> f64 + Sync)) {
+        use rayon::prelude::*;
+        // Interval j lies between rows j and j + 1 (row 0, E = 1, is never below).
+        let deficit: Vec<f64> = (0..ALPHAS - 1)
+            .into_par_iter()
+            .map(|j| {
+                let a_mid = ((j as f64 + 0.5) / (ALPHAS - 1) as f64).powi(2);
+                let mut worst: f64 = 0.0;
+                for k in 0..MUS - 1 {
+                    let v = (k as f64 + 0.5) / (MUS - 1) as f64;
+                    let mut points = vec![a_mid];
+                    if j > 0 {
+                        points.push(alpha_at(j));
+                    }
+                    for a in points {
+                        let mu = mu_of(a, v).max(1e-4);
+                        let exact = albedo(a, mu).clamp(0.0, 1.0);
+                        worst = worst.max(exact - self.e(a, mu));
+                    }
+                }
+                worst
+            })
+            .collect();
+        for j in 1..ALPHAS {
+            let shift = deficit[j - 1].max(deficit.get(j).copied().unwrap_or(0.0));
+            for x in &mut self.e[j * MUS..(j + 1) * MUS] {
+                *x = (*x + shift).min(1.0);
+            }
+        }
     }
 
     /// E(μ) of row j, interpolated linearly in v.
@@ -357,25 +396,33 @@ mod tests {
     }
 
     #[test]
-    fn lookups_stay_within_a_thousandth_of_the_albedo() {
-        // Between the grid points, at roughness from 0.05 to 1 and every view.
+    fn lookups_bound_the_albedo_from_above_within_two_thousandths() {
+        // Between the grid points, at roughness from 0.05 to 1 and every view: the raised
+        // rows overestimate E by at most 2·10⁻³ and (up to the cubature's 5·10⁻⁵) never
+        // underestimate it.
         let t = table(&Ggx::isotropic(0.5), &Uncorrelated).unwrap();
         let nodes = gauss_legendre(NODES);
-        let mut worst = (0.0, 0.0, 0.0);
+        let (mut over, mut under) = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0));
         for a in 0..40 {
             let alpha = 0.05 + 0.95 * (a as f64 + 0.37) / 40.0;
             for k in 0..40 {
                 let mu = ((k as f64 + 0.61) / 40.0).powi(2);
                 let e =
                     directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
-                let d = (t.e(alpha, mu) - e).abs();
-                if d > worst.0 {
-                    worst = (d, alpha, mu);
+                let d = t.e(alpha, mu) - e;
+                if d > over.0 {
+                    over = (d, alpha, mu);
+                }
+                if -d > under.0 {
+                    under = (-d, alpha, mu);
                 }
             }
         }
-        crate::console::note(format!("worst lookup error (ΔE, α, μ): {worst:?}"));
-        assert!(worst.0 < 1e-3, "{worst:?}");
+        crate::console::note(format!(
+            "lookup − E: worst over {over:?}, worst under {under:?} (ΔE, α, μ)"
+        ));
+        assert!(over.0 < 2e-3, "{over:?}");
+        assert!(under.0 < 1e-4, "{under:?}");
     }
 
     #[test]
