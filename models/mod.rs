@@ -11,6 +11,7 @@ pub mod cooktorrance;
 pub mod cooktorranceheitz;
 pub mod cooktorrancewalter;
 pub mod energycompensated;
+pub mod disneyprincipled;
 pub mod epd;
 pub mod fresnel;
 pub mod ggx;

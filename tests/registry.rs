@@ -44,7 +44,7 @@ const EXPECTED: [&str; 36] = [
 ];
 
 /// Models bbm adds beyond BBM's catalogue (issue 12: BBM's roadmap).
-const ADDED: [&str; 2] = ["EnergyCompensated", "WalterDielectric"];
+const ADDED: [&str; 3] = ["DisneyPrincipled", "EnergyCompensated", "WalterDielectric"];
 
 #[test]
 fn registry_holds_exactly_the_bbm_catalogue_and_the_added_models() {
