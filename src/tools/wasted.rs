@@ -5,7 +5,9 @@
 //! surface; a visible-normal sampler loses fewer).
 //!
 //! The draws are the model's own `sample_batch` for component All, radiance, from seeded
-//! streams per fixed chunk of draws (the figure does not depend on the thread count).
+//! streams per fixed chunk of draws (the figure does not depend on the thread count). For a
+//! model that transmits (a BTDF), a direction below the surface is a refracted sample, not a
+//! waste: only draws with no direction, a zero density or a non-finite direction count.
 
 use crate::bsdf::{Bsdf, Component, Unit};
 use crate::math::spherical;
@@ -29,7 +31,8 @@ pub struct Waste {
     pub draws: u64,
     /// Draws that returned no sample.
     pub none: u64,
-    /// Draws whose direction lies on or below the horizon (z ≤ 0, or not finite).
+    /// Draws whose direction lies on or below the horizon (z ≤ 0, or not finite); for a model
+    /// that transmits, draws with a zero density or a non-finite direction.
     pub below: u64,
 }
 
@@ -49,6 +52,15 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
     let wo = spherical::from_angles(0.0, view_deg.to_radians());
     let chunks = draws.div_ceil(CHUNK);
     let purpose = PURPOSE ^ view_deg.to_bits();
+    let transmits = crate::tools::check::declared_transmission(b);
+    let lost = |s: &crate::bsdf::BsdfSample| {
+        let d = s.direction;
+        if transmits {
+            !d.is_finite() || s.pdf.is_nan() || s.pdf <= 0.0
+        } else {
+            d.z.is_nan() || d.z <= 0.0
+        }
+    };
     let (none, below) = (0..chunks)
         .into_par_iter()
         .map(|c| {
@@ -59,7 +71,7 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
             b.sample_batch(&vec![wo; n], &u, Component::ALL, Unit::Radiance, &mut out);
             out.iter().fold((0u64, 0u64), |(none, below), s| match s {
                 None => (none + 1, below),
-                Some(s) if s.direction.z.is_nan() || s.direction.z <= 0.0 => (none, below + 1),
+                Some(s) if lost(s) => (none, below + 1),
                 Some(_) => (none, below),
             })
         })
@@ -89,7 +101,9 @@ pub fn markdown<'a>(rows: impl Iterator<Item = (&'a str, &'a str, &'a [Waste])>)
     };
     let mut s = String::from(
         "\n## Wasted samples\n\nThe fraction of the sampler's draws that give no direction or one \
-         below the horizon (component All), at views θ from the normal: effort a renderer \
+         below the horizon (component All; for a model that transmits, no direction or a zero \
+         density, since its draws below the surface are refractions), at views θ from the \
+         normal: effort a renderer \
          spends for nothing.\n\n| model | parameters |",
     );
     for w in first.2 {
@@ -156,6 +170,18 @@ mod tests {
             w.iter().all(|w| w.fraction() > 0.1 && w.fraction() < 0.3),
             "{w:?}"
         );
+    }
+
+    #[test]
+    fn a_dielectrics_refracted_draws_are_not_waste() {
+        // About 90 % of WalterDielectric's draws refract below the surface: samples, not waste.
+        let d = model("WalterDielectric(roughness = 0.3)");
+        for w in wasted_at_views(d.as_ref(), 50_000, 1) {
+            assert!(w.fraction() < 0.05, "{w:?}");
+        }
+        // A reflection-only model's draws below the surface are waste.
+        let broken = Broken::new(model("GGX(roughness = 0.3)"), Defect::BelowHorizon(0.5));
+        assert!(wasted(&broken, 10.0, 50_000, 1).fraction() > 0.45);
     }
 
     #[test]

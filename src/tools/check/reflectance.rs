@@ -486,7 +486,7 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         bsdf: to_bsdf_string(b),
         summary: format!(
             "albedo {:.4}, estimators {:.1}σ apart",
-            tally.max_albedo, tally.worst_agree.0
+            tally.max_q, tally.worst_agree.0
         ),
         criteria: tally.criteria(&tests, m, samples_eval),
         lines: std::iter::once(format!(
