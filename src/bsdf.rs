@@ -210,6 +210,20 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         }
     }
 
+    /// The index of refraction of the medium below the surface (z < 0), the medium above
+    /// having index 1: the η of a model that transmits light, 1 for a reflection model.
+    /// Transmission obeys generalised reciprocity f(i, o)/η(o)² = f(o, i)/η(i)², with η(w)
+    /// the index on the side of w (Veach 1997, §5.2).
+    fn interior_ior(&self) -> f64 {
+        1.0
+    }
+
+    /// The single-scattering microfacet reflection lobe this model is, for a wrapper that
+    /// restores the energy such a lobe loses (`EnergyCompensated`); `None` for any other model.
+    fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
+        None
+    }
+
     /// Child models, for composites such as `Aggregate`.
     fn children(&self) -> &[Box<dyn Bsdf>] {
         &[]

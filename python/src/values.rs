@@ -6,7 +6,7 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 
-/// A value as Python sees it: float, tuple of floats, pair of RGB tuples, or str.
+/// A value as Python sees it: float, tuple of floats, pair of RGB tuples, str or bool.
 pub fn value_to_py<'py>(py: Python<'py>, v: &ParamValue) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         ParamValue::Scalar(x) => x.into_pyobject(py)?.into_any(),
@@ -16,6 +16,7 @@ pub fn value_to_py<'py>(py: Python<'py>, v: &ParamValue) -> PyResult<Bound<'py, 
             PyTuple::new(py, [PyTuple::new(py, p[0])?, PyTuple::new(py, p[1])?])?.into_any()
         }
         ParamValue::Text(s) => PyString::new(py, s).into_any(),
+        ParamValue::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
         // A dependent parameter the model computes (not given): None, as it is not printed.
         ParamValue::Computed(_) => py.None().into_bound(py),
     })
@@ -37,6 +38,7 @@ fn kind_name(k: ParamKind) -> &'static str {
         ParamKind::ComplexRgb => "complex_rgb",
         ParamKind::RgbPair => "rgb_pair",
         ParamKind::Text => "text",
+        ParamKind::Bool => "bool",
     }
 }
 
@@ -85,6 +87,7 @@ pub fn models(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("reciprocal", m.reciprocal)?;
         d.set_item("importance_samples_eval", m.importance_samples_eval)?;
         d.set_item("anisotropic", m.anisotropic)?;
+        d.set_item("transmission", m.transmission)?;
         out.append(d)?;
     }
     Ok(out)
@@ -93,6 +96,7 @@ pub fn models(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 /// A Python value written in BBM's string syntax (numbers, nested lists, quoted text), so
 /// that `with_params` goes through the importer and is validated exactly like a string.
 pub fn value_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    // Only composites (which with_params refuses) have switches today.
     if v.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err("a parameter value cannot be a bool"));
     }
