@@ -135,7 +135,12 @@ pub fn check_writable(path: &Path, material: &str, replace: bool) -> Result<()> 
 fn write_locked(path: &Path, entry: &Entry, replace: bool) -> Result<Written> {
     let old = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let (text, written) = updated_text(path, &old, entry, replace)?;
-    crate::files::write_atomic(path, |f| f.write_all(text.as_bytes()))?;
+    // Synced before the rename (unlike images): a fit file collects hours of fitting, and an
+    // operating-system crash must not leave it empty.
+    crate::files::write_atomic(path, |f| {
+        f.write_all(text.as_bytes())?;
+        f.sync_all()
+    })?;
     Ok(written)
 }
 
