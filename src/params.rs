@@ -308,14 +308,7 @@ impl ParamSpec {
         upper: f64,
         flags: ParamFlags,
     ) -> Self {
-        Self::base(
-            name,
-            ParamKind::Rgb,
-            ParamValue::Rgb([default; 3]),
-            ParamValue::Rgb([lower; 3]),
-            ParamValue::Rgb([upper; 3]),
-            flags,
-        )
+        Self::rgb3(name, [default; 3], lower, upper, flags)
     }
     /// An RGB parameter whose default differs per channel.
     pub const fn rgb3(
