@@ -33,6 +33,8 @@
 //! dielectrics; for `metallic = 1` the two define the same specular lobe (pinned by
 //! python/tests/test_mitsuba_principled.py).
 
+use crate::models::fresnel::schlick::Schlick;
+use crate::models::fresnel::Fresnel;
 use crate::models::lambertian::{pdf_cosine, sample_cosine};
 use crate::models::microfacet::{reflected_pdf, sample_reflected};
 use crate::models::ndf::ggx::Ggx;
@@ -123,7 +125,8 @@ pub struct DisneyPrincipled {
     roughness: f64,
     sheen: Spectrum,
     clearcoat: f64,
-    spec0: Spectrum,
+    /// Schlick's Fresnel of the specular lobe, R0 = C_s0.
+    fresnel: Schlick,
     ggx: Ggx,
     coat: Gtr1,
     coat_masking: Ggx,
@@ -166,7 +169,7 @@ impl DisneyPrincipled {
             roughness: r,
             sheen,
             clearcoat,
-            spec0,
+            fresnel: Schlick { r0: spec0 },
             ggx,
             coat: Gtr1 {
                 alpha: 0.1 * (1.0 - gloss) + 0.001 * gloss,
@@ -202,8 +205,7 @@ impl DisneyPrincipled {
     fn eval_specular(&self, wi: DVec3, wo: DVec3, h: DVec3, l: f64) -> Spectrum {
         let fh = schlick_weight(l);
         let spec = self.ggx.d(h) * self.ggx.g1(wi, h) * self.ggx.g1(wo, h);
-        let fs = mix(self.spec0, Spectrum::ONE, fh);
-        let mut f = fs * div_by_product(0.25 * spec, wi.z, wo.z);
+        let mut f = self.fresnel.eval(l) * div_by_product(0.25 * spec, wi.z, wo.z);
         if self.clearcoat > 0.0 {
             let g = self.coat_masking.g1(wi, h) * self.coat_masking.g1(wo, h);
             let fc = 0.04 + 0.96 * fh;
@@ -301,7 +303,7 @@ impl Bsdf for DisneyPrincipled {
             r += self.base * (1.0 - self.metallic) + self.sheen * fo;
         }
         if c.has_specular() {
-            r += mix(self.spec0, Spectrum::ONE, fo);
+            r += self.fresnel.eval(wo.z);
             r += Spectrum::splat(0.25 * self.clearcoat * (0.04 + 0.96 * fo));
         }
         r

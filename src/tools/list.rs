@@ -39,7 +39,7 @@ pub fn run(args: &ListArgs, out: &mut dyn Write) -> Result<()> {
         (None, None) => list_models(Registry::global()?),
     };
     out.write_all(text.as_bytes())
-        .map_err(|e| Error::io(crate::console::STDOUT_NAME, e))
+        .map_err(crate::console::output_error)
 }
 
 /// `bbm list`: one block per model.
