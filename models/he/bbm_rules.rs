@@ -132,7 +132,7 @@ fn bbms_eq78_reproduces_every_he_family_row_of_eval_tsv() {
             let a = Spectrum(num(0).try_into().unwrap());
             (
                 m.brdf(wi, wo) * a,
-                m.brdf_from(wi, wo, false, |i, o, _| bbm_series(&m, r, i, o)) * a,
+                m.brdf_from(wi, wo, false, |i, o, _, _| bbm_series(&m, r, i, o)) * a,
             )
         } else {
             let eta = num(2);
@@ -148,7 +148,7 @@ fn bbms_eq78_reproduces_every_he_family_row_of_eval_tsv() {
             let m = HeBase::new("He", vec![], num(0)[0], num(1)[0], fresnel, variant);
             (
                 m.brdf(wi, wo),
-                m.brdf_from(wi, wo, false, |i, o, _| bbm_series(&m, r, i, o)),
+                m.brdf_from(wi, wo, false, |i, o, _, _| bbm_series(&m, r, i, o)),
             )
         };
         for ch in 0..3 {
@@ -174,7 +174,7 @@ fn bbms_regular_exponent_breaks_the_energy_bound_that_the_papers_keeps() {
     let m = HeBase::new("He", vec![], 0.18, 3.0, Complex::scalar(1.3, 0.0), HE);
     let o = spherical::from_angles(0.0, 67.5f64.to_radians());
     let bbm = crate::models::testing::max_albedo(
-        |i, o| m.brdf_from(i, o, false, |i, o, _| bbm_series(&m, rules("He"), i, o)),
+        |i, o| m.brdf_from(i, o, false, |i, o, _, _| bbm_series(&m, rules("He"), i, o)),
         o,
     );
     let ours = crate::models::testing::max_albedo(|i, o| m.brdf(i, o), o);

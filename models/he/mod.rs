@@ -149,6 +149,15 @@ pub struct HeBase<F> {
     sampler: TabulatedSampler,
 }
 
+/// What the shadowing (eqs. 24–25) and the effective roughness (eq. 80) need of one
+/// direction.
+struct Side {
+    /// S1(v)/v.z.
+    s1_over_cos: f64,
+    /// K(tan θ) = tan θ·erfc(τ cot θ/(2σ0)).
+    k: f64,
+}
+
 /// erfc, also for +∞ (and exactly 0 beyond the range of f64).
 fn erfc(x: f64) -> f64 {
     if x > 27.0 {
@@ -188,13 +197,23 @@ impl<F: Fresnel> HeBase<F> {
     /// it stays finite at grazing angles: with s = sin θ and x = τ v.z/(2σ0 s),
     /// (Λ + 1)·v.z = σ0 s e/(√π τ) + (1 − E) v.z.
     pub fn s1_over_cos(&self, v: DVec3) -> f64 {
+        self.side(v).s1_over_cos
+    }
+
+    /// S1(v)/v.z and eq. 80's K(tan θ) of one direction: both take erfc(τ cot θ/(2σ0)), so
+    /// it is computed once.
+    fn side(&self, v: DVec3) -> Side {
         let (s0, tau) = (self.roughness, self.autocorrelation);
         if s0 < EPS {
-            return 1.0 / v.z;
+            return Side {
+                s1_over_cos: 1.0 / v.z,
+                k: 0.0,
+            };
         }
         let s = spherical::sin_theta(v);
         let x = tau * v.z / (2.0 * s0 * s); // τ cot θ/(2σ0); +∞ at the normal
-        let e_half = 0.5 * erfc(x);
+        let erfc_x = erfc(x);
+        let e_half = 0.5 * erfc_x;
         let e = if self.variant.eq25_exp {
             (-x * x).exp()
         } else {
@@ -202,10 +221,11 @@ impl<F: Fresnel> HeBase<F> {
         };
         let first = s0 * s * e / (PI.sqrt() * tau); // z/(2√π x)·e
         let r = (1.0 - e_half) / (first + (1.0 - e_half) * v.z);
-        if r.is_finite() {
-            r
-        } else {
-            0.0
+        let t = s / v.z;
+        Side {
+            s1_over_cos: if r.is_finite() { r } else { 0.0 },
+            // K(t) = t erfc(τ/(2σ0 t)) (eq. 80) for t > eps.
+            k: if t > EPS { t * erfc_x } else { 0.0 },
         }
     }
 
@@ -220,19 +240,16 @@ impl<F: Fresnel> HeBase<F> {
 
     /// Effective roughness σ (eqs. 80–83).
     pub fn sigma(&self, i: DVec3, o: DVec3) -> f64 {
-        let (s0, tau) = (self.roughness, self.autocorrelation);
+        self.sigma_from(self.side(i).k, self.side(o).k)
+    }
+
+    /// σ from the two directions' K(tan θ) (eq. 80).
+    fn sigma_from(&self, k_i: f64, k_o: f64) -> f64 {
+        let s0 = self.roughness;
         if !(s0 > EPS) {
             return 0.0;
         }
-        let k = |v: DVec3| {
-            let t = spherical::tan_theta(v);
-            if t > EPS {
-                t * erfc(tau / (2.0 * s0 * t))
-            } else {
-                0.0
-            }
-        };
-        let f0 = (k(i) + k(o)) / (8.0 * PI).sqrt();
+        let f0 = (k_i + k_o) / (8.0 * PI).sqrt();
         if !f0.is_finite() {
             // x → ∞ as f0 → ∞.
             return 0.0;
@@ -251,11 +268,18 @@ impl<F: Fresnel> HeBase<F> {
     }
 
     /// The series / rough-approximation part of D per channel, without the factor
-    /// π²τ²/(4λ²): returns (T, T/v_z²) where v_z = i.z + o.z (the second stays finite when v_z
-    /// is tiny, where G = (v·v/v_z)² is huge). Each channel's T/v_z² is within
+    /// π²τ²/(4λ²), for the effective roughness `sigma`: returns (T, T/v_z²) where
+    /// v_z = i.z + o.z (the second stays finite when v_z is tiny, where G = (v·v/v_z)² is
+    /// huge); T only `with_t` (0 otherwise). Each channel's T/v_z² is within
     /// max(eps relative, `abs`) of the full series.
-    fn d_series(&self, i: DVec3, o: DVec3, abs: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-        let sigma = self.sigma(i, o);
+    fn d_series(
+        &self,
+        i: DVec3,
+        o: DVec3,
+        sigma: f64,
+        abs: [f64; 3],
+        with_t: bool,
+    ) -> ([f64; 3], [f64; 3]) {
         let vz = i.z + o.z;
         let ln_vz2 = 2.0 * vz.ln();
         let vxy2 = (i.truncate() + o.truncate()).length_squared();
@@ -286,7 +310,9 @@ impl<F: Fresnel> HeBase<F> {
         if !(gmin - 1.0 > thr) {
             for c in 0..3 {
                 let s = series::sum(ln_g[c], eb[c], ln_vz2, abs[c]);
-                sum[c] = s.value();
+                if with_t {
+                    sum[c] = s.value();
+                }
                 sum_q[c] = s.scaled(ln_vz2);
             }
         }
@@ -301,7 +327,7 @@ impl<F: Fresnel> HeBase<F> {
 
     /// The distribution term D (eqs. 78–79) per channel.
     pub fn d(&self, i: DVec3, o: DVec3) -> Spectrum {
-        let (t, _) = self.d_series(i, o, [0.0; 3]);
+        let (t, _) = self.d_series(i, o, self.sigma(i, o), [0.0; 3], true);
         let tau2 = self.autocorrelation * self.autocorrelation;
         Spectrum(std::array::from_fn(|c| {
             PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]) * t[c]
@@ -324,18 +350,20 @@ impl<F: Fresnel> HeBase<F> {
     /// sampling tables are built with BBM's rule (they evaluate f(h, h), always in that cone),
     /// so bbm draws the same directions as BBM; the table is only a proposal density.
     fn brdf_with(&self, i: DVec3, o: DVec3, bbm_retro_rule: bool) -> Spectrum {
-        self.brdf_from(i, o, bbm_retro_rule, |i, o, abs| self.d_series(i, o, abs))
+        self.brdf_from(i, o, bbm_retro_rule, |i, o, sigma, abs| {
+            self.d_series(i, o, sigma, abs, false)
+        })
     }
 
-    /// The BRDF from F, S, G and a D series `series(i, o, abs)` = (T, T/v_z²), whose T/v_z²
-    /// needs an absolute accuracy of `abs` per channel (what makes f accurate to
+    /// The BRDF from F, S, G and a D series `series(i, o, σ, abs)` = (T, T/v_z²), whose
+    /// T/v_z² needs an absolute accuracy of `abs` per channel (what makes f accurate to
     /// [`F_ABSOLUTE`]) besides the relative one.
     fn brdf_from(
         &self,
         i: DVec3,
         o: DVec3,
         bbm_retro_rule: bool,
-        series: impl Fn(DVec3, DVec3, [f64; 3]) -> ([f64; 3], [f64; 3]),
+        series: impl Fn(DVec3, DVec3, f64, [f64; 3]) -> ([f64; 3], [f64; 3]),
     ) -> Spectrum {
         if !(i.z > 0.0 && o.z > 0.0 && self.roughness > EPS) {
             // σ0 ≤ eps: σ = 0, g = 0 and the series vanishes (D = 0).
@@ -350,7 +378,8 @@ impl<F: Fresnel> HeBase<F> {
         let v = i + o;
         let v4 = v.length_squared().powi(2);
         let f = fresnel_at(&self.fresnel, safe_sqrt((1.0 + k) / 2.0));
-        let s = self.s1_over_cos(i) * self.s1_over_cos(o) / PI;
+        let (side_i, side_o) = (self.side(i), self.side(o));
+        let s = side_i.s1_over_cos * side_o.s1_over_cos / PI;
         let nrm: [f64; 3] =
             std::array::from_fn(|c| PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]));
         // f = scale · T/v_z² per channel.
@@ -365,7 +394,7 @@ impl<F: Fresnel> HeBase<F> {
                 f64::INFINITY
             }
         });
-        let (_, tq) = series(i, o, abs);
+        let (_, tq) = series(i, o, self.sigma_from(side_i.k, side_o.k), abs);
         let out = Spectrum(std::array::from_fn(|c| scale[c] * tq[c]));
         if out.is_finite() {
             out

@@ -24,6 +24,7 @@
 //! The result is returned as (ln t*, T/t*), so that callers can divide by v_z² (g ∝ v_z²)
 //! in log space near grazing angles where g underflows.
 
+use crate::math::exp4;
 use crate::math::special::ln_gamma;
 use crate::math::EPS;
 
@@ -70,41 +71,157 @@ impl Sum {
     }
 }
 
-/// ln r_m = ln(t_{m+1}/t_m).
-#[inline]
-fn ln_ratio(m: f64, ln_g: f64, e: f64) -> f64 {
-    ln_g + m.ln() - 2.0 * (m + 1.0).ln() + e / (m * (m + 1.0))
+/// Terms whose index is below this take their constants from [`Tables`]; beyond it (g in
+/// the thousands, only HeHolzschuch sums there) they are computed.
+const TABLE_LEN: usize = 2048;
+
+/// Per-index constants of the series, so that neither a logarithm nor a division is left in
+/// the summing loops: ln m and ln m! = ln Γ(m + 1) (the values the functions give, so the peak
+/// does not depend on whether a table was used), and for the ratio
+/// r_m = g·m/(m + 1)²·e^{E/(m(m+1))}: m/(m + 1)², (m + 1)²/m and 1/(m(m + 1)).
+struct Tables {
+    ln: Vec<f64>,
+    ln_fact: Vec<f64>,
+    /// Per m: [m/(m + 1)², (m + 1)²/m, 1/(m(m + 1))], one row per index (one load site) in a
+    /// power-of-two array (masked indices need no bounds check).
+    ratio: Box<[[f64; 3]; TABLE_LEN]>,
 }
 
-/// r_m in linear space (one exp, no logarithm: the summing loops' cost), for g = e^{ln g}.
-#[inline]
-fn ratio(m: f64, g: f64, e: f64) -> f64 {
-    let m1 = m + 1.0;
-    g * m / (m1 * m1) * (e / (m * m1)).exp()
+static TABLES: std::sync::LazyLock<Tables> = std::sync::LazyLock::new(|| {
+    let col = |f: fn(f64) -> f64| (0..TABLE_LEN).map(|m| f(m as f64)).collect();
+    let mut ratio = Box::new([[0.0; 3]; TABLE_LEN]);
+    for (m, row) in ratio.iter_mut().enumerate() {
+        let m = m as f64;
+        *row = [ratio_up(m), ratio_down(m), ratio_exponent(m)];
+    }
+    Tables {
+        ln: col(f64::ln),
+        ln_fact: col(|m| ln_gamma(m + 1.0)),
+        ratio,
+    }
+});
+
+/// m/(m + 1)², the algebraic part of r_m/g.
+fn ratio_up(m: f64) -> f64 {
+    m / ((m + 1.0) * (m + 1.0))
+}
+/// (m + 1)²/m = 1/[`ratio_up`].
+fn ratio_down(m: f64) -> f64 {
+    (m + 1.0) * (m + 1.0) / m
+}
+/// 1/(m(m + 1)), r_m's exponent per unit E.
+fn ratio_exponent(m: f64) -> f64 {
+    1.0 / (m * (m + 1.0))
 }
 
-/// ln t_m.
-#[inline]
+impl Tables {
+    /// ln m for an integer m ≥ 1.
+    #[inline(always)]
+    fn ln(&self, m: usize) -> f64 {
+        match self.ln.get(m) {
+            Some(&v) => v,
+            None => (m as f64).ln(),
+        }
+    }
+    /// ln m! for an integer m ≥ 1.
+    #[inline(always)]
+    fn ln_fact(&self, m: usize) -> f64 {
+        match self.ln_fact.get(m) {
+            Some(&v) => v,
+            None => ln_gamma(m as f64 + 1.0),
+        }
+    }
+
+    /// ln t_m.
+    #[inline]
+    fn ln_term(&self, m: usize, ln_g: f64, g: f64, e: f64) -> f64 {
+        let mf = m as f64;
+        mf * ln_g - g - self.ln_fact(m) - self.ln(m) - e / mf
+    }
+
+    /// Fills `out` with the ratios r_m for m = first, first + 1, … (`up`) or with
+    /// 1/r_m for m = first, first − 1, … (indices below 1 are computed as 1 and must not be
+    /// used). The exponentials are independent: four at a time in vector registers, and the
+    /// blocks overlap in the processor. With AVX2 where the processor has it (the same bits).
+    #[inline(always)]
+    fn ratios(&self, out: &mut [f64; BATCH], first: usize, up: bool, (g, e): (f64, f64)) {
+        #[cfg(target_arch = "x86_64")]
+        if exp4::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            unsafe { self.ratios_avx2(out, first, up, (g, e)) };
+            return;
+        }
+        self.ratios_with(out, first, up, (g, e), exp4::exp4);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn ratios_avx2(&self, out: &mut [f64; BATCH], first: usize, up: bool, ge: (f64, f64)) {
+        // SAFETY (of the closure): this function only runs where AVX2 is available.
+        self.ratios_with(out, first, up, ge, |x| unsafe { exp4::avx2::exp4(x) });
+    }
+
+    #[inline(always)]
+    fn ratios_with(
+        &self,
+        out: &mut [f64; BATCH],
+        first: usize,
+        up: bool,
+        (g, e): (f64, f64),
+        exp4: impl Fn([f64; 4]) -> [f64; 4],
+    ) {
+        let (scale, sign) = if up { (g, 1.0) } else { (1.0 / g, -1.0) };
+        let side = if up { 0 } else { 1 };
+        let in_table = first + BATCH <= TABLE_LEN;
+        for (b, chunk) in out.chunks_exact_mut(4).enumerate() {
+            let (mut alg, mut arg) = ([0.0; 4], [0.0; 4]);
+            for l in 0..4 {
+                let k = 4 * b + l;
+                let m = if up {
+                    first + k
+                } else {
+                    first.saturating_sub(k).max(1)
+                };
+                if in_table {
+                    let row = self.ratio[m & (TABLE_LEN - 1)]; // m < TABLE_LEN here
+                    alg[l] = row[side];
+                    arg[l] = sign * e * row[2];
+                } else {
+                    let mf = m as f64;
+                    alg[l] = if up { ratio_up(mf) } else { ratio_down(mf) };
+                    arg[l] = sign * e * ratio_exponent(mf);
+                }
+            }
+            let x = exp4(arg);
+            for l in 0..4 {
+                chunk[l] = scale * alg[l] * x[l];
+            }
+        }
+    }
+}
+
+/// Ratios computed per sweep: two vectors' worth, a fraction of the 10 to 20 terms one side of
+/// a sum takes at the He models' roughness (so that little is computed past the stop).
+const BATCH: usize = 8;
+
+/// ln t_m, computed directly (for the tests).
+#[cfg(test)]
 fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
     m * ln_g - g - ln_gamma(m + 1.0) - m.ln() - e / m
 }
 
-/// The index of the largest term: the smallest m ≥ 1 with r_m < 1 (ln r_m falls with m).
-fn peak(ln_g: f64, e: f64) -> f64 {
-    let past = |m: f64| ln_ratio(m, ln_g, e) < 0.0;
-    if past(1.0) {
-        return 1.0;
-    }
-    // A guess: for large m, ln r_m ≈ ln g − ln m + E/m², so a few Newton steps on x = ln m
-    // for x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise towards the
-    // root).
-    // Start at the larger of the two regimes' roots: x = ln g (E small) and, for E e^{−2x}
-    // dominant, x = ½ ln(E/(x − ln g)) once (a point left of or near the root).
+/// A start near the largest term: for large m, ln r_m ≈ ln g − ln m + E/m², so a few Newton
+/// steps on x = ln m for x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise
+/// towards the root), from the larger of the two regimes' roots, x = ln g (E small) and, for
+/// E e^{−2x} dominant, x = ½ ln(E/(x − ln g)). Within two terms of the peak at the He
+/// models' arguments; the sum does not depend on it being exact (see [`sum`]).
+const NEWTON_STEPS: usize = 1;
+fn start_index(ln_g: f64, e: f64) -> usize {
     let half_ln_e = 0.5 * e.max(1.0).ln();
     let mut x = ln_g
         .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
         .max(0.0);
-    for _ in 0..3 {
+    for _ in 0..NEWTON_STEPS {
         let w = e * (-2.0 * x).exp();
         let f = x - w - ln_g;
         if f >= 0.0 {
@@ -112,88 +229,143 @@ fn peak(ln_g: f64, e: f64) -> f64 {
         }
         x -= f / (1.0 + 2.0 * w);
     }
-    let guess = x.exp().round().clamp(2.0, PEAK_LIMIT);
-    // Gallop from the guess to a bracket (lo not past the peak, hi past it), then bisect.
-    let (mut lo, mut hi);
-    let mut step = 1.0;
-    if past(guess) {
-        hi = guess;
-        lo = (guess - step).max(1.0);
-        while past(lo) {
-            hi = lo;
-            step *= 2.0;
-            lo = (guess - step).max(1.0);
-        }
-    } else {
-        lo = guess;
-        hi = (guess + step).min(PEAK_LIMIT);
-        while !past(hi) && hi < PEAK_LIMIT {
-            lo = hi;
-            step *= 2.0;
-            hi = (guess + step).min(PEAK_LIMIT);
-        }
-    }
-    while hi - lo > 1.0 {
-        let mid = (0.5 * (lo + hi)).floor();
-        if past(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    hi
+    x.exp().round().clamp(1.0, PEAK_LIMIT) as usize
+}
+
+/// The walk of one side of the sum from the start term (t = 1 relative to it).
+struct Walk {
+    /// Σ of the terms taken so far (both sides, the start term once).
+    total: f64,
+    /// Terms taken so far.
+    terms: usize,
+    /// The largest term this side met (relative to the start) and its index.
+    max: f64,
+    max_at: usize,
 }
 
 /// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
 /// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
 /// truncated at [`MAX_TERMS`] terms around the peak). `abs` = 0 asks for the relative accuracy
 /// alone; Q below ~1e-348 is returned as 0.
+///
+/// The walk starts at a term m0 near the peak ([`start_index`]) and goes up and down from
+/// it. While the terms still rise (r ≥ 1 going up, 1/r ≥ 1 going down: m0 was on the other
+/// side of the peak) every term is taken; past the peak the ratios fall monotonically and the
+/// geometric bounds apply. So the terms taken, and the error bound, are those of a walk from
+/// the exact peak, without searching for it.
 pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
-    let g = ln_g.exp();
     if !(ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()) {
         return Sum::ZERO;
     }
-    let m_star = peak(ln_g, e);
-    let ln_peak = ln_term(m_star, ln_g, g, e);
+    sum_from(start_index(ln_g, e), ln_g, e, ln_scale, abs)
+}
+
+/// [`sum`] walking from the term m0 (any index not far from the peak: the terms between it
+/// and the peak are taken, relative to t_{m0}).
+fn sum_from(m0: usize, ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
+    let g = ln_g.exp();
+    let tables = &*TABLES;
+    let ln_t0 = tables.ln_term(m0, ln_g, g, e);
+    if !(ln_t0 - ln_scale > -1000.0) {
+        return Sum::ZERO; // the peak is within a few terms of m0: far below −800 too
+    }
+    // The absolute tolerance in units of the start term, halved per side.
+    let half_abs = 0.5 * abs * (ln_scale - ln_t0).exp();
+    let mut ratios = [0.0; BATCH];
+    let start = Walk {
+        total: 1.0,
+        terms: 1,
+        max: 1.0,
+        max_at: m0,
+    };
+    let up = walk_up(tables, &mut ratios, m0, (g, e), half_abs, start);
+    let total = Walk {
+        max: 1.0,
+        max_at: m0,
+        ..up
+    };
+    let down = walk_down(tables, &mut ratios, m0, (g, e), half_abs, total);
+    let (max, peak) = if up.max >= down.max {
+        (up.max, up.max_at)
+    } else {
+        (down.max, down.max_at)
+    };
+    let ln_peak = if max == 1.0 { ln_t0 } else { ln_t0 + max.ln() };
     if !(ln_peak - ln_scale > -800.0) {
         return Sum::ZERO;
     }
-    // The absolute tolerance in units of the peak term, halved per side.
-    let half_abs = 0.5 * abs * (ln_scale - ln_peak).exp();
-    let half = 0.5 * TOLERANCE;
-    let mut total = 1.0;
-    let mut terms = 1;
-    // Above the peak: ratios below 1 and falling.
-    let (mut m, mut t) = (m_star, 1.0);
-    while terms < MAX_TERMS {
-        let r = ratio(m, g, e);
-        if t * r <= (half * total).max(half_abs) * (1.0 - r) {
-            break;
-        }
-        t *= r;
-        m += 1.0;
-        total += t;
-        terms += 1;
-    }
-    // Below the peak: ratios 1/r_{m−1} below 1 and falling further down.
-    let (mut m, mut t) = (m_star, 1.0);
-    while m > 1.0 && terms < MAX_TERMS {
-        let q = 1.0 / ratio(m - 1.0, g, e);
-        let left = (m - 1.0) * t * q; // at most m − 1 terms, each below t·q
-        if left.min(t * q / (1.0 - q)) <= (half * total).max(half_abs) {
-            break;
-        }
-        t *= q;
-        m -= 1.0;
-        total += t;
-        terms += 1;
-    }
     Sum {
         ln_peak,
-        relative: total,
-        peak: m_star,
-        terms,
+        relative: down.total / max,
+        peak: peak as f64,
+        terms: down.terms,
     }
+}
+
+/// Terms above m0: while r ≥ 1 each is taken; then ratios below 1 and falling, so what is
+/// left after t is at most t·r/(1 − r): stop once that is within the allowed error.
+fn walk_up(
+    tables: &Tables,
+    ratios: &mut [f64; BATCH],
+    m0: usize,
+    (g, e): (f64, f64),
+    half_abs: f64,
+    mut w: Walk,
+) -> Walk {
+    let half = 0.5 * TOLERANCE;
+    let (mut m, mut t) = (m0, 1.0);
+    'walk: while w.terms < MAX_TERMS {
+        tables.ratios(ratios, m, true, (g, e));
+        for &r in ratios.iter() {
+            let x = (half * w.total).max(half_abs);
+            if w.terms >= MAX_TERMS || (r < 1.0 && t * r <= x * (1.0 - r)) {
+                break 'walk;
+            }
+            t *= r;
+            m += 1;
+            w.total += t;
+            w.terms += 1;
+            if r >= 1.0 {
+                w.max = t;
+                w.max_at = m;
+            }
+        }
+    }
+    w
+}
+
+/// Terms below m0: while 1/r ≥ 1 each is taken; then q = 1/r_{m−1} below 1 and falling
+/// further down, and what is left is at most min((m − 1)·t·q, t·q/(1 − q)).
+fn walk_down(
+    tables: &Tables,
+    ratios: &mut [f64; BATCH],
+    m0: usize,
+    (g, e): (f64, f64),
+    half_abs: f64,
+    mut w: Walk,
+) -> Walk {
+    let half = 0.5 * TOLERANCE;
+    let (mut m, mut t) = (m0, 1.0);
+    'walk: while m > 1 && w.terms < MAX_TERMS {
+        tables.ratios(ratios, m - 1, false, (g, e));
+        for &q in ratios.iter() {
+            let next = t * q;
+            let x = (half * w.total).max(half_abs);
+            let small = (m - 1) as f64 * next <= x || next <= x * (1.0 - q);
+            if m <= 1 || w.terms >= MAX_TERMS || (q < 1.0 && small) {
+                break 'walk;
+            }
+            t = next;
+            m -= 1;
+            w.total += t;
+            w.terms += 1;
+            if q >= 1.0 {
+                w.max = t;
+                w.max_at = m;
+            }
+        }
+    }
+    w
 }
 
 #[cfg(test)]
@@ -248,6 +420,53 @@ mod tests {
                 sum(g.ln(), e, 0.0, 1e-3 * b).terms < full.terms,
                 "g {g} E {e}"
             );
+        }
+    }
+
+    #[test]
+    fn the_sum_does_not_depend_on_where_the_walk_starts() {
+        for (g, e) in [(20.0f64, 10.0), (5.0, 400.0), (300.0, 3000.0), (0.5, 2.0)] {
+            let b = brute(g, e);
+            let at_peak = sum(g.ln(), e, 0.0, 0.0);
+            let m = at_peak.peak as usize;
+            for m0 in [
+                m.saturating_sub(12).max(1),
+                m.saturating_sub(3).max(1),
+                m + 3,
+                m + 12,
+            ] {
+                let s = sum_from(m0, g.ln(), e, 0.0, 0.0);
+                let rel = (s.value() / b - 1.0).abs();
+                assert!(rel <= TOLERANCE + 1e-12, "g {g} E {e} m0 {m0}: {rel:e}");
+                assert_eq!(s.peak, at_peak.peak, "g {g} E {e} m0 {m0}");
+                // The same stopping rules past the peak; a start in a tail judges that tail
+                // against a smaller partial sum, so it may take a few more of its terms.
+                let (t, t_peak) = (s.terms, at_peak.terms);
+                assert!(
+                    t + 2 >= t_peak && t <= t_peak + m.abs_diff(m0),
+                    "{g} {e} {m0}: {t} {t_peak}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_start_is_near_the_peak_over_the_he_models_range() {
+        // σ0 up to 1 µm, τ up to 30 µm, every angle: the walk through the rising terms stays
+        // short (each of them is needed anyway, but far starts would overflow t/t_{m0}).
+        for g in [1e-3f64, 0.1, 1.0, 5.0, 18.0, 100.0, 1e3, 1e4] {
+            for e in [0.0, 1.0, 30.0, 300.0, 3e3, 3e4, 3e5] {
+                let m0 = start_index(g.ln(), e) as f64;
+                let s = sum(g.ln(), e, 0.0, 0.0);
+                if s.terms == 0 {
+                    continue; // below 1e-348: no walk
+                }
+                let peak = s.peak;
+                assert!(
+                    (m0 - peak).abs() <= 3.0 + 0.05 * peak,
+                    "g {g} E {e}: {m0} vs {peak}"
+                );
+            }
         }
     }
 

@@ -290,7 +290,7 @@ fn every_channel_of_d_converges_to_the_series_tolerance() {
     ] {
         let i = i.normalize();
         let o = o.normalize();
-        let (t, _) = h.d_series(i, o, [0.0; 3]);
+        let (t, _) = h.d_series(i, o, h.sigma(i, o), [0.0; 3], true);
         let sigma = h.sigma(i, o);
         let vxy2 = (i.truncate() + o.truncate()).length_squared();
         for c in 0..3 {

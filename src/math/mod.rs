@@ -1,5 +1,6 @@
 //! Core math: spherical coordinates, shading frames, warps and small numeric helpers.
 
+pub mod exp4;
 pub mod frame;
 pub mod quadrature;
 pub mod small_angle;
