@@ -286,9 +286,11 @@ impl<F: Fresnel> HeBase<F> {
         let tau2 = self.autocorrelation * self.autocorrelation;
         // g = (2πσ v_z/λ)² (eq. 79) in log space, and the exponent base E = v_xy²τ²/4 with the
         // paper's v = k(k_r − k_i), k = 2π/λ: E = v_xy²τ²π²/λ² (eq. 78).
+        // (ln(2π/λ) is folded to a constant: one logarithm per evaluation, not three.)
+        let ln_sigma = sigma.ln();
         let ln_g: [f64; 3] =
-            std::array::from_fn(|c| 2.0 * (2.0 * PI * sigma / WAVELENGTH[c]).ln() + ln_vz2);
-        let g = ln_g.map(f64::exp);
+            std::array::from_fn(|c| 2.0 * (ln_sigma + (2.0 * PI / WAVELENGTH[c]).ln()) + ln_vz2);
+        let g: [f64; 3] = std::array::from_fn(|c| (2.0 * PI * sigma * vz / WAVELENGTH[c]).powi(2));
         let eb: [f64; 3] =
             std::array::from_fn(|c| vxy2 * tau2 * PI * PI / (WAVELENGTH[c] * WAVELENGTH[c]));
         let gmin = g[0].min(g[1]).min(g[2]);
@@ -309,7 +311,7 @@ impl<F: Fresnel> HeBase<F> {
         let mut sum_q = [0.0; 3];
         if !(gmin - 1.0 > thr) {
             for c in 0..3 {
-                let s = series::sum(ln_g[c], eb[c], ln_vz2, abs[c]);
+                let s = series::sum_with_g(ln_g[c], g[c], eb[c], ln_vz2, abs[c]);
                 if with_t {
                     sum[c] = s.value();
                 }

@@ -254,16 +254,25 @@ struct Walk {
 /// geometric bounds apply. So the terms taken, and the error bound, are those of a walk from
 /// the exact peak, without searching for it.
 pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
+    sum_with_g(ln_g, ln_g.exp(), e, ln_scale, abs)
+}
+
+/// [`sum`] for a caller that has g = e^{ln g} at hand (g may underflow to 0 where ln g is
+/// finite: the sum is then 0 or, scaled, carried by ln g).
+pub fn sum_with_g(ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     if !(ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()) {
         return Sum::ZERO;
     }
-    sum_from(start_index(ln_g, e), ln_g, e, ln_scale, abs)
+    // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
+    // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
+    // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
+    let m0 = if g > 1e-300 { start_index(ln_g, e) } else { 1 };
+    sum_from(m0, ln_g, g, e, ln_scale, abs)
 }
 
 /// [`sum`] walking from the term m0 (any index not far from the peak: the terms between it
 /// and the peak are taken, relative to t_{m0}).
-fn sum_from(m0: usize, ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
-    let g = ln_g.exp();
+fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     let tables = &*TABLES;
     let ln_t0 = tables.ln_term(m0, ln_g, g, e);
     if !(ln_t0 - ln_scale > -1000.0) {
@@ -435,7 +444,7 @@ mod tests {
                 m + 3,
                 m + 12,
             ] {
-                let s = sum_from(m0, g.ln(), e, 0.0, 0.0);
+                let s = sum_from(m0, g.ln(), g, e, 0.0, 0.0);
                 let rel = (s.value() / b - 1.0).abs();
                 assert!(rel <= TOLERANCE + 1e-12, "g {g} E {e} m0 {m0}: {rel:e}");
                 assert_eq!(s.peak, at_peak.peak, "g {g} E {e} m0 {m0}");
@@ -514,6 +523,19 @@ mod tests {
         let full = brute(gb, 0.0);
         assert!(blue < 0.95 * full, "BBM's blue {blue} vs {full}");
         assert!((sum(gb.ln(), 0.0, 0.0, 0.0).value() / full - 1.0).abs() <= TOLERANCE);
+    }
+
+    #[test]
+    fn an_underflowing_g_gives_a_finite_sum() {
+        for ln_g in [-700.0, -709.0, -720.0, -745.0, -800.0] {
+            for e in [0.0, 10.0, 1e3, 1.4e3, 3e3, 1e4, 1e5] {
+                for ln_scale in [ln_g, ln_g - 10.0, 0.0] {
+                    let s = sum(ln_g, e, ln_scale, 0.0);
+                    let q = s.scaled(ln_scale);
+                    assert!(q.is_finite() && q >= 0.0, "{ln_g} {e} {ln_scale}: {s:?}");
+                }
+            }
+        }
     }
 
     #[test]
