@@ -42,7 +42,121 @@ pub fn cook_torrance(name: &'static str, p: &Params) -> Microfacet<Beckmann, VGr
 }
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(cook_torrance("CookTorrance", p)))
+    Ok(Box::new(CookTorrance::new(cook_torrance(
+        "CookTorrance",
+        p,
+    ))))
+}
+
+/// Below this cosine of either direction eval takes the general path (the fast formula's
+/// products of cosines stay far from underflow above it).
+const FAST_MIN_COS: f64 = 1e-6;
+
+/// Above this Beckmann exponent tan²θ_h/m² eval takes the general path (e^−600 ≈ 3e-261
+/// keeps the fast formula's product normal; the value is negligible anyway).
+const FAST_MAX_EXPONENT: f64 = 600.0;
+
+/// The Cook-Torrance model with a fast eval: the general [`Microfacet`] path normalises the
+/// half vector and divides about ten times per query; the same value written with the
+/// unnormalised s = i + o (D, G and F are ratios in s) needs three divisions, with the
+/// constants of the roughness, η and albedo computed once here. Sampling, pdf and
+/// reflectance are the base's. Near the horizon and in the far tail of D (and for anything
+/// non-finite) eval falls back to the general path.
+#[derive(Debug, Clone)]
+pub struct CookTorrance {
+    pub base: Microfacet<Beckmann, VGroove, Cook>,
+    /// 1/m².
+    inv_m2: f64,
+    /// ½/(π m²): Fresnel's ½ and D's 1/m² over Cook's π.
+    scale: f64,
+    /// η² − 1.
+    eta2_minus_1: f64,
+}
+
+impl CookTorrance {
+    pub fn new(base: Microfacet<Beckmann, VGroove, Cook>) -> CookTorrance {
+        let m2 = base.ndf.alpha_x * base.ndf.alpha_y;
+        let eta = base.fresnel.eta;
+        CookTorrance {
+            inv_m2: 1.0 / m2,
+            scale: 0.5 / (PI * m2),
+            eta2_minus_1: eta * eta - 1.0,
+            base,
+        }
+    }
+
+    /// D_u G F / (π i.z o.z) by the fast formula, `None` where the general path must answer.
+    /// With s = i + o, q = s·s, a = i·s, b = o·s: tan²θ_h = (s.x² + s.y²)/s.z²,
+    /// 1/cos⁴θ_h = q²/s.z⁴, G = min(1, 2 s.z min(i.z b, o.z a)/(a b)), F at
+    /// c = ½(a + b)/√q as one fraction; every factor is symmetric in (i, o), so the value is
+    /// reciprocal under round-off like the general path's.
+    #[inline]
+    fn fast_value(&self, wi: DVec3, wo: DVec3) -> Option<f64> {
+        if !(wi.z >= FAST_MIN_COS && wo.z >= FAST_MIN_COS) {
+            return None;
+        }
+        let s = wi + wo;
+        let (a, b) = (wi.dot(s), wo.dot(s));
+        let sz2 = s.z * s.z;
+        let e = (s.x * s.x + s.y * s.y) * self.inv_m2 / sz2;
+        if !(a > 0.0 && b > 0.0 && e <= FAST_MAX_EXPONENT) {
+            return None;
+        }
+        let q = s.length_squared();
+        // Fresnel: ½ ((g − c)/(g + c))² (1 + (u/v)²), u = c(g + c) − 1, v = c(g − c) + 1.
+        let c = 0.5 * (a + b) / q.sqrt();
+        let g = safe_sqrt(self.eta2_minus_1 + c * c);
+        let (gm, gp) = (g - c, g + c);
+        let (u, v) = (c * gp - 1.0, c * gm + 1.0);
+        let shadow = 2.0 * s.z * (wi.z * b).min(wo.z * a);
+        let (g_num, g_den) = if shadow < a * b {
+            (shadow, a * b)
+        } else {
+            (1.0, 1.0)
+        };
+        let num = (-e).exp() * (gm * gm) * (u * u + v * v) * g_num * (q * q);
+        let den = (gp * gp) * (v * v) * g_den * (sz2 * sz2) * (wi.z * wo.z);
+        let f = self.scale * num / den;
+        (f.is_finite() && f >= 0.0).then_some(f)
+    }
+
+    #[inline]
+    fn eval_all(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+        match self.fast_value(wi, wo) {
+            Some(f) if c.has_specular() => (self.base.albedo * f).map(saturate),
+            _ => self.base.eval(wi, wo, c, u),
+        }
+    }
+}
+
+impl Bsdf for CookTorrance {
+    fn name(&self) -> &'static str {
+        self.base.name
+    }
+    fn param_values(&self) -> Vec<ParamValue> {
+        self.base.param_values()
+    }
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+        self.eval_all(wi, wo, c, u)
+    }
+    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+        debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
+        for ((r, &i), &o) in out.iter_mut().zip(wi).zip(wo) {
+            *r = self.eval_all(i, o, c, u);
+        }
+    }
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+        self.base.sample(wo, u, c, unit)
+    }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+        self.base.pdf(wi, wo, c, u)
+    }
+    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+        self.base.reflectance(wo, c, u)
+    }
+    fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
+        self.base.microfacet_lobe()
+    }
 }
 
 inventory::submit! {
@@ -58,7 +172,72 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
+    use super::CookTorrance;
     use crate::prelude::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The fast eval equals the general Microfacet path to 1e-14 relative (times the Beckmann
+    /// exponent, by which exp amplifies a rounding of it), over random directions down to
+    /// grazing, for several roughnesses, indices and albedos; and it is reciprocal bit for bit.
+    #[test]
+    fn fast_eval_equals_the_general_path() {
+        use crate::models::fresnel::cook::Cook;
+        use crate::models::masking::vgroove::VGroove;
+        use crate::models::microfacet::{Microfacet, COOK};
+        use crate::models::ndf::beckmann::Beckmann;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut fast_used = 0;
+        for (m, eta, albedo) in [
+            (0.1, 1.3, Spectrum::splat(0.5)),
+            (0.2, 1.3, Spectrum::splat(0.5)),
+            (0.01, 4.5, Spectrum::new(0.9, 0.3, 0.1)),
+            // (At η = 1 F is cancellation noise, ~1e-32, in both paths.)
+            (1.0, 1.05, Spectrum::splat(1.0)),
+            (0.45, 1.8, Spectrum::new(0.2, 0.7, 0.4)),
+        ] {
+            let ct = CookTorrance::new(Microfacet {
+                name: "CookTorrance",
+                values: vec![],
+                albedo,
+                ndf: Beckmann::unnormalized(m),
+                masking: VGroove,
+                fresnel: Cook { eta },
+                normalization: COOK,
+            });
+            for k in 0..20_000 {
+                let mut dir = || {
+                    let z: f64 = if k % 4 == 0 {
+                        rng.gen::<f64>().powi(8)
+                    } else {
+                        rng.gen()
+                    };
+                    let phi = rng.gen::<f64>() * 2.0 * PI;
+                    spherical::from_angles(phi, z.acos())
+                };
+                let (wi, wo) = (dir(), dir());
+                let want = ct.base.eval(wi, wo, Component::ALL, Unit::Radiance);
+                let got = ct.eval(wi, wo, Component::ALL, Unit::Radiance);
+                assert_eq!(got, ct.eval(wo, wi, Component::ALL, Unit::Radiance));
+                assert_eq!(got, ct.eval(wi, wo, Component::SPECULAR, Unit::Radiance));
+                assert!(ct
+                    .eval(wi, wo, Component::DIFFUSE, Unit::Radiance)
+                    .is_zero());
+                fast_used += usize::from(ct.fast_value(wi, wo).is_some());
+                let h = halfway(wi, wo);
+                let e = (h.x * h.x + h.y * h.y) / (h.z * h.z) / (m * m);
+                for c in 0..3 {
+                    let tol = 1e-14 * (1.0 + e) * want[c].abs() + 1e-300;
+                    assert!(
+                        (got[c] - want[c]).abs() <= tol,
+                        "m {m} eta {eta} {wi} {wo}: {} vs {}",
+                        got[c],
+                        want[c]
+                    );
+                }
+            }
+        }
+        assert!(fast_used > 50_000, "the fast path answered {fast_used}");
+    }
 
     #[test]
     fn matches_bbm_reference_values() {

@@ -9,11 +9,14 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` m (0.1, [eps, 1]), `eta` (index of
 //! refraction, 1.3, [1, 5]).
 
-use crate::models::cooktorrance::{cook_torrance, PARAMS};
+use crate::models::cooktorrance::{cook_torrance, CookTorrance, PARAMS};
 use crate::prelude::*;
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(cook_torrance("LowCookTorrance", p)))
+    Ok(Box::new(CookTorrance::new(cook_torrance(
+        "LowCookTorrance",
+        p,
+    ))))
 }
 
 inventory::submit! {
