@@ -12,19 +12,35 @@ pub fn encode(img: &Image) -> Vec<u8> {
     out
 }
 
-/// Write an RGB PFM file to `out` a row at a time (no copy of the whole file in memory).
+/// Bytes of whole rows [`write`] hands to `out` at once (at least one row): a block as large
+/// as a 64 KB `BufWriter` goes straight to the file instead of being copied into the buffer.
+const WRITE_BLOCK: usize = 1 << 16;
+
+/// Write an RGB PFM file to `out` a block of rows at a time (no copy of the whole file in
+/// memory).
 pub fn write(img: &Image, out: &mut impl std::io::Write) -> std::io::Result<()> {
     let (w, h) = (img.width(), img.height());
     write!(out, "PF\n{w} {h}\n-1.000000\n")?;
-    let mut row = Vec::with_capacity(w * 12);
-    for y in (0..h).rev() {
-        row.clear();
-        for x in 0..w {
-            for c in img.get(x, y) {
-                row.extend_from_slice(&(c as f32).to_le_bytes());
+    if w == 0 || h == 0 {
+        return Ok(());
+    }
+    let rows = (WRITE_BLOCK / (w * 12)).max(1);
+    let mut block = vec![0u8; rows * w * 12];
+    let mut y = h;
+    while y > 0 {
+        let n = rows.min(y);
+        let bytes = &mut block[..n * w * 12];
+        // Rows from the bottom of the image up.
+        for (k, dst) in bytes.chunks_exact_mut(w * 12).enumerate() {
+            let row = &img.pixels()[(y - 1 - k) * w..(y - k) * w];
+            for (d, p) in dst.chunks_exact_mut(12).zip(row) {
+                d[0..4].copy_from_slice(&(p[0] as f32).to_le_bytes());
+                d[4..8].copy_from_slice(&(p[1] as f32).to_le_bytes());
+                d[8..12].copy_from_slice(&(p[2] as f32).to_le_bytes());
             }
         }
-        out.write_all(&row)?;
+        out.write_all(bytes)?;
+        y -= n;
     }
     Ok(())
 }
@@ -114,6 +130,29 @@ mod tests {
         // last stored row is the top one: (0,0) first
         assert_eq!(&floats[6..9], &[1.0, 2.0, 3.0]);
         assert_eq!(decode(&b).unwrap(), img);
+    }
+
+    /// Blocks of rows (several per block, a partial last block, rows wider than a block)
+    /// give the file a row at a time would.
+    #[test]
+    fn block_writes_equal_row_by_row_encoding() {
+        for (w, h) in [(3, 5000), (700, 11), (6000, 3), (1, 1)] {
+            let mut img = Image::new(w, h);
+            for y in 0..h {
+                for x in 0..w {
+                    img.set(x, y, [x as f64, y as f64 + 0.25, (x * y) as f64 - 1.5]);
+                }
+            }
+            let mut want = format!("PF\n{w} {h}\n-1.000000\n").into_bytes();
+            for y in (0..h).rev() {
+                for x in 0..w {
+                    for c in img.get(x, y) {
+                        want.extend_from_slice(&(c as f32).to_le_bytes());
+                    }
+                }
+            }
+            assert!(encode(&img) == want, "{w} x {h}");
+        }
     }
 
     #[test]

@@ -109,16 +109,31 @@ pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress)
 }
 
 /// Shade the rows from `y0` on into `block` (whole rows), with the thread's scratch vectors.
+/// The normals are [`sphere_normal`]'s, with its divisions by r done once per column and row;
+/// for the default light (the view) `in` is `out`, computed once.
 fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f64; 3]]) {
     let (w, h) = (opts.width, opts.height);
+    let r = w.min(h) as f64 / 2.0;
+    let (cx, cy) = ((w / 2) as f64, (h / 2) as f64);
+    let light_is_view = opts.light == DVec3::Z;
     with_scratch(|s| {
         s.idx.clear();
         s.wi.clear();
         s.wo.clear();
+        s.p.clear();
+        s.p.extend((0..w).map(|x| (x as f64 - cx) / r));
         for row in 0..block.len() / w {
-            for x in 0..w {
-                if let Some(n) = sphere_normal(x, y0 + row, w, h) {
-                    let (i, o) = shading_directions(n, opts.light);
+            let ny = (cy - (y0 + row) as f64) / r;
+            for (x, &nx) in s.p.iter().enumerate() {
+                let len2 = nx * nx + ny * ny;
+                if len2 < 1.0 {
+                    let frame = Frame::from_normal(DVec3::new(nx, ny, (1.0 - len2).sqrt()));
+                    let o = frame.to_local(DVec3::Z);
+                    let i = if light_is_view {
+                        o
+                    } else {
+                        frame.to_local(opts.light)
+                    };
                     s.idx.push(row * w + x);
                     s.wi.push(i);
                     s.wo.push(o);
@@ -187,6 +202,30 @@ mod tests {
         let n = sphere_normal(10, 2, 20, 4).unwrap();
         assert_eq!((n.x, n.y), (0.0, 0.0));
         assert_eq!(sphere_normal(13, 2, 20, 4), None);
+    }
+
+    /// The batched render (normals from per-column and per-row terms, `in` reused for the
+    /// default light) gives the bits of [`shade`] at [`sphere_normal`] pixel by pixel.
+    #[test]
+    fn render_equals_shading_pixel_by_pixel() {
+        let b = crate::parse_bsdf("CookTorrance(roughness = 0.3)").unwrap();
+        for (w, h, light) in [
+            (37, 29, DVec3::Z),
+            (24, 40, DVec3::new(0.3, 0.5, 0.8).normalize()),
+        ] {
+            let opts = RenderOptions {
+                width: w,
+                height: h,
+                light,
+            };
+            let img = render_sphere(b.as_ref(), &opts, &Progress::hidden());
+            for y in 0..h {
+                for x in 0..w {
+                    let want = sphere_normal(x, y, w, h).map_or([0.0; 3], |n| shade(&*b, n, light));
+                    assert_eq!(img.get(x, y), want, "{x}, {y}");
+                }
+            }
+        }
     }
 
     #[test]
