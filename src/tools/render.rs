@@ -109,13 +109,14 @@ pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress)
 }
 
 /// Shade the rows from `y0` on into `block` (whole rows), with the thread's scratch vectors.
-/// The normals are [`sphere_normal`]'s, with its divisions by r done once per column and row;
-/// for the default light (the view) `in` is `out`, computed once.
+/// The normals are [`sphere_normal`]'s, with its divisions by r done once per column and row,
+/// and a row's sphere pixels, an interval (n.x² + n.y² grows with |x − c.x| also in floating
+/// point), get their directions in one loop that LLVM vectorises (packed sqrt and division
+/// round as the scalar ones do: the same bits).
 fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f64; 3]]) {
     let (w, h) = (opts.width, opts.height);
     let r = w.min(h) as f64 / 2.0;
     let (cx, cy) = ((w / 2) as f64, (h / 2) as f64);
-    let light_is_view = opts.light == DVec3::Z;
     with_scratch(|s| {
         s.idx.clear();
         s.wi.clear();
@@ -124,21 +125,17 @@ fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f6
         s.p.extend((0..w).map(|x| (x as f64 - cx) / r));
         for row in 0..block.len() / w {
             let ny = (cy - (y0 + row) as f64) / r;
-            for (x, &nx) in s.p.iter().enumerate() {
-                let len2 = nx * nx + ny * ny;
-                if len2 < 1.0 {
-                    let frame = Frame::from_normal(DVec3::new(nx, ny, (1.0 - len2).sqrt()));
-                    let o = frame.to_local(DVec3::Z);
-                    let i = if light_is_view {
-                        o
-                    } else {
-                        frame.to_local(opts.light)
-                    };
-                    s.idx.push(row * w + x);
-                    s.wi.push(i);
-                    s.wo.push(o);
-                }
-            }
+            let inside = |nx: &f64| nx * nx + ny * ny < 1.0;
+            let (Some(x0), Some(x1)) = (s.p.iter().position(inside), s.p.iter().rposition(inside))
+            else {
+                continue;
+            };
+            let start = s.wi.len();
+            s.idx.extend(row * w + x0..=row * w + x1);
+            s.wi.resize(start + x1 + 1 - x0, DVec3::ZERO);
+            s.wo.resize(start + x1 + 1 - x0, DVec3::ZERO);
+            let (wi, wo) = (&mut s.wi[start..], &mut s.wo[start..]);
+            row_directions(&s.p[x0..=x1], ny, opts.light, wi, wo);
         }
         s.f.clear();
         s.f.resize(s.wi.len(), crate::Spectrum::ZERO);
@@ -147,6 +144,16 @@ fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f6
             block[k] = (*v * i.z.abs()).0;
         }
     });
+}
+
+/// The shading directions of the sphere points with normals (nx[k], ny, √(1 − nx[k]² − ny²)),
+/// all inside the disk.
+#[inline(never)]
+fn row_directions(nx: &[f64], ny: f64, light: DVec3, wi: &mut [DVec3], wo: &mut [DVec3]) {
+    for ((&x, i), o) in nx.iter().zip(wi.iter_mut()).zip(wo.iter_mut()) {
+        let z = (1.0 - (x * x + ny * ny)).sqrt();
+        (*i, *o) = shading_directions(DVec3::new(x, ny, z), light);
+    }
 }
 
 /// Run `render-sphere`: load the BSDF, render, write the image.
