@@ -151,6 +151,19 @@ impl Bsdf for CookTorrance {
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
         self.base.pdf(wi, wo, c, u)
     }
+    fn sample_batch(
+        &self,
+        wo: &[DVec3],
+        u: &[[f64; 2]],
+        c: Component,
+        unit: Unit,
+        out: &mut [Option<BsdfSample>],
+    ) {
+        self.base.sample_batch(wo, u, c, unit, out)
+    }
+    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+        self.base.pdf_batch(wi, wo, c, u, out)
+    }
     fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
         self.base.reflectance(wo, c, u)
     }

@@ -129,6 +129,90 @@ pub fn sample_reflected(
     })
 }
 
+/// Queries of one view that the batch methods hand to the NDF at once (stack buffers).
+const VIEW_RUN: usize = 64;
+
+/// The length (at most [`VIEW_RUN`]) of the run of views from `wo[k]` on with its bits.
+#[inline]
+fn view_run(wo: &[DVec3], k: usize) -> usize {
+    let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+    let b = bits(wo[k]);
+    1 + wo[k + 1..]
+        .iter()
+        .take(VIEW_RUN - 1)
+        .take_while(|&&v| bits(v) == b)
+        .count()
+}
+
+impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
+    /// [`Microfacet::sample_direction`] for up to [`VIEW_RUN`] u at one view, the NDF's
+    /// per-view work done once ([`Ndf::sample_many`], [`Ndf::pdf_many`]): the same bits.
+    fn sample_one_view(&self, wo: DVec3, u: &[[f64; 2]], out: &mut [Option<BsdfSample>]) {
+        let n = u.len();
+        if wo.z <= 0.0 {
+            return out.fill(None);
+        }
+        // An invalid u draws nothing (and is not handed to the NDF).
+        let mut uu = [[0.5; 2]; VIEW_RUN];
+        for (d, &u) in uu.iter_mut().zip(u) {
+            if valid_u(u) {
+                *d = u;
+            }
+        }
+        let mut m = [DVec3::ZERO; VIEW_RUN];
+        self.ndf.sample_many(wo, &uu[..n], &mut m[..n]);
+        let mut wi = [DVec3::Z; VIEW_RUN];
+        let mut h = [DVec3::Z; VIEW_RUN];
+        for j in 0..n {
+            if m[j] != DVec3::ZERO && m[j].is_finite() {
+                wi[j] = reflect(wo, m[j]).normalize();
+                h[j] = halfway(wi[j], wo);
+            }
+        }
+        let mut p = [0.0; VIEW_RUN];
+        self.ndf.pdf_many(wo, &h[..n], &mut p[..n]);
+        for j in 0..n {
+            let drawn = valid_u(u[j]) && m[j] != DVec3::ZERO && m[j].is_finite();
+            out[j] = drawn.then(|| BsdfSample {
+                direction: wi[j],
+                pdf: reflected_pdf_of(wi[j], wo, h[j], p[j]),
+                component: Component::SPECULAR,
+            });
+        }
+    }
+
+    /// [`Microfacet::pdf_unscaled`] for up to [`VIEW_RUN`] pairs of one view (the same bits).
+    fn pdf_one_view(&self, wi: &[DVec3], wo: DVec3, out: &mut [f64]) {
+        let n = wi.len();
+        if wo.z <= 0.0 {
+            return out.fill(0.0);
+        }
+        let mut h = [DVec3::Z; VIEW_RUN];
+        for (h, &wi) in h.iter_mut().zip(wi) {
+            *h = halfway(wi, wo);
+        }
+        let mut p = [0.0; VIEW_RUN];
+        self.ndf.pdf_many(wo, &h[..n], &mut p[..n]);
+        for j in 0..n {
+            out[j] = reflected_pdf_of(wi[j], wo, h[j], p[j]);
+        }
+    }
+}
+
+/// [`reflected_pdf`] given the half vector h of (wi, wo) and the normal density p at h, for
+/// wo above the horizon.
+#[inline]
+fn reflected_pdf_of(wi: DVec3, wo: DVec3, h: DVec3, p: f64) -> f64 {
+    if wi.z <= 0.0 {
+        return 0.0;
+    }
+    let c = wo.dot(h).abs();
+    if c == 0.0 {
+        return 0.0;
+    }
+    saturate(p / (4.0 * c))
+}
+
 impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
     for Microfacet<D, G, F>
 {
@@ -184,6 +268,38 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
             return 0.0;
         }
         self.pdf_unscaled(wi, wo)
+    }
+    /// By runs of one view (a plot's, a check's): see [`Microfacet::sample_one_view`].
+    fn sample_batch(
+        &self,
+        wo: &[DVec3],
+        u: &[[f64; 2]],
+        c: Component,
+        _: Unit,
+        out: &mut [Option<BsdfSample>],
+    ) {
+        debug_assert!(wo.len() == u.len() && u.len() == out.len());
+        if !c.has_specular() {
+            return out.fill(None);
+        }
+        let mut k = 0;
+        while k < wo.len() {
+            let n = view_run(wo, k);
+            self.sample_one_view(wo[k], &u[k..k + n], &mut out[k..k + n]);
+            k += n;
+        }
+    }
+    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, _: Unit, out: &mut [f64]) {
+        debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
+        if !c.has_specular() {
+            return out.fill(0.0);
+        }
+        let mut k = 0;
+        while k < wo.len() {
+            let n = view_run(wo, k);
+            self.pdf_one_view(&wi[k..k + n], wo[k], &mut out[k..k + n]);
+            k += n;
+        }
     }
     fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {

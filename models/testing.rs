@@ -487,6 +487,50 @@ pub fn assert_batches_match_single_queries(b: &dyn Bsdf) {
             }
         }
     }
+    assert_one_view_batches_match_single_queries(b, &mut rng);
+}
+
+/// Batches of one view (as plots and checks ask; longer than the models' runs of one view,
+/// with invalid u among them) answer exactly as single queries.
+fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro256PlusPlus) {
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let n = 150;
+    for view in edge_directions().into_iter().take(8) {
+        let wo = vec![view; n];
+        let wi: Vec<DVec3> = (0..n)
+            .map(|_| crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]))
+            .collect();
+        let us: Vec<[f64; 2]> = (0..n)
+            .map(|k| match k % 50 {
+                0 => [0.0, 0.0],
+                1 => [1.0, 1.0],
+                2 => [-0.1, 0.5],
+                3 => [0.5, 1.5],
+                _ => [rng.gen(), rng.gen()],
+            })
+            .collect();
+        for c in COMPONENTS {
+            let mut p = vec![0.0; n];
+            b.pdf_batch(&wi, &wo, c, Unit::Radiance, &mut p);
+            let mut s = vec![None; n];
+            b.sample_batch(&wo, &us, c, Unit::Radiance, &mut s);
+            for k in 0..n {
+                let one = b.pdf(wi[k], view, c, Unit::Radiance);
+                assert!(same(p[k], one), "{b}: pdf_batch of one view {view} {k} {c}");
+                let one = b.sample(view, us[k], c, Unit::Radiance);
+                let ok = match (s[k], one) {
+                    (None, None) => true,
+                    (Some(x), Some(y)) => {
+                        x.component == y.component
+                            && same(x.pdf, y.pdf)
+                            && (0..3).all(|j| same(x.direction[j], y.direction[j]))
+                    }
+                    _ => false,
+                };
+                assert!(ok, "{b}: sample_batch of one view {view} {k} {c}");
+            }
+        }
+    }
 }
 
 // Finiteness sweeps.

@@ -306,6 +306,21 @@ impl Ndf for Beckmann {
         density_or_zero(self.d_normalized(m) * self.g1_exact(wo) * wo.dot(m).max(0.0) / wo.z)
     }
 
+    /// The exact G1 of the view (an erfc and an exp) once for all the normals.
+    fn pdf_many(&self, wo: DVec3, m: &[DVec3], out: &mut [f64]) {
+        if wo.z <= 0.0 {
+            return out.fill(0.0);
+        }
+        let g1 = self.g1_exact(wo);
+        for (p, &m) in out.iter_mut().zip(m) {
+            *p = if m.z <= 0.0 {
+                0.0
+            } else {
+                density_or_zero(self.d_normalized(m) * g1 * wo.dot(m).max(0.0) / wo.z)
+            };
+        }
+    }
+
     /// Only the normalised distribution (Cook & Torrance's unnormalised form is not a
     /// distribution of normals).
     fn roughness(&self) -> Option<[f64; 2]> {

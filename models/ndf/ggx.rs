@@ -37,6 +37,64 @@ impl Ggx {
     }
 }
 
+/// The view-dependent part of Heitz 2018's sampler (the stretched view and its frame), built
+/// once for many samples of one view.
+struct ViewFrame {
+    v: DVec3,
+    t1: DVec3,
+    t2: DVec3,
+    /// 1/(1 + v.z): the share of the half disk seen in full.
+    a: f64,
+}
+
+impl ViewFrame {
+    #[inline]
+    fn sample(&self, ggx: &Ggx, u: [f64; 2]) -> DVec3 {
+        let (v, t1, t2, a) = (self.v, self.t1, self.t2, self.a);
+        let r = u[0].sqrt();
+        let phi = if u[1] < a {
+            u[1] / a * PI
+        } else {
+            PI + (u[1] - a) / (1.0 - a) * PI
+        };
+        let p1 = r * phi.cos();
+        let p2 = r * phi.sin() * if u[1] < a { 1.0 } else { v.z };
+        let n = p1 * t1 + p2 * t2 + safe_sqrt(1.0 - p1 * p1 - p2 * p2) * v;
+        DVec3::new(n.x * ggx.alpha_x, n.y * ggx.alpha_y, n.z.max(0.0)).normalize()
+    }
+}
+
+impl Ggx {
+    /// Heitz 2018: stretch the view (then sample the projected hemisphere, unstretch).
+    #[inline]
+    fn view_frame(&self, wo: DVec3) -> ViewFrame {
+        let v = DVec3::new(wo.x * self.alpha_x, wo.y * self.alpha_y, wo.z).normalize();
+        let t1 = if v.z < 1.0 - EPS {
+            DVec3::new(v.y, -v.x, 0.0).normalize()
+        } else {
+            DVec3::X
+        };
+        ViewFrame {
+            v,
+            t1,
+            t2: t1.cross(v),
+            a: 1.0 / (1.0 + v.z),
+        }
+    }
+
+    /// [`Ndf::pdf`] for m.z, wo.z > 0 given G1(wo) for a normal that faces wo.
+    #[inline]
+    fn pdf_with_g1(&self, wo: DVec3, m: DVec3, g1_facing: f64) -> f64 {
+        let g1 = if wo.dot(m) <= 0.0 { 0.0 } else { g1_facing };
+        let p = self.d(m) * g1 * wo.dot(m).abs() / wo.z;
+        if p > 0.0 {
+            p
+        } else {
+            0.0
+        }
+    }
+}
+
 impl Ndf for Ggx {
     fn d(&self, m: DVec3) -> f64 {
         if m.z <= 0.0 {
@@ -55,36 +113,34 @@ impl Ndf for Ggx {
     }
 
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
-        // Heitz 2018: stretch the view, sample the projected hemisphere, unstretch.
-        let v = DVec3::new(wo.x * self.alpha_x, wo.y * self.alpha_y, wo.z).normalize();
-        let t1 = if v.z < 1.0 - EPS {
-            DVec3::new(v.y, -v.x, 0.0).normalize()
-        } else {
-            DVec3::X
-        };
-        let t2 = t1.cross(v);
-        let a = 1.0 / (1.0 + v.z);
-        let r = u[0].sqrt();
-        let phi = if u[1] < a {
-            u[1] / a * PI
-        } else {
-            PI + (u[1] - a) / (1.0 - a) * PI
-        };
-        let p1 = r * phi.cos();
-        let p2 = r * phi.sin() * if u[1] < a { 1.0 } else { v.z };
-        let n = p1 * t1 + p2 * t2 + safe_sqrt(1.0 - p1 * p1 - p2 * p2) * v;
-        DVec3::new(n.x * self.alpha_x, n.y * self.alpha_y, n.z.max(0.0)).normalize()
+        self.view_frame(wo).sample(self, u)
+    }
+
+    fn sample_many(&self, wo: DVec3, u: &[[f64; 2]], out: &mut [DVec3]) {
+        let frame = self.view_frame(wo);
+        for (m, &u) in out.iter_mut().zip(u) {
+            *m = frame.sample(self, u);
+        }
     }
 
     fn pdf(&self, wo: DVec3, m: DVec3) -> f64 {
         if m.z <= 0.0 || wo.z <= 0.0 {
             return 0.0;
         }
-        let p = self.d(m) * self.g1(wo, m) * wo.dot(m).abs() / wo.z;
-        if p > 0.0 {
-            p
-        } else {
-            0.0
+        self.pdf_with_g1(wo, m, 1.0 / (1.0 + self.lambda(wo)))
+    }
+
+    fn pdf_many(&self, wo: DVec3, m: &[DVec3], out: &mut [f64]) {
+        if wo.z <= 0.0 {
+            return out.fill(0.0);
+        }
+        let g1 = 1.0 / (1.0 + self.lambda(wo));
+        for (p, &m) in out.iter_mut().zip(m) {
+            *p = if m.z <= 0.0 {
+                0.0
+            } else {
+                self.pdf_with_g1(wo, m, g1)
+            };
         }
     }
 

@@ -22,6 +22,19 @@ pub trait Ndf: Send + Sync + std::fmt::Debug + Clone {
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3;
     /// The density of [`Ndf::sample`] at m (solid angle over m).
     fn pdf(&self, wo: DVec3, m: DVec3) -> f64;
+    /// [`Ndf::sample`] for many u at one view, bit for bit: `out[k] = sample(wo, u[k])`. An
+    /// NDF whose sampler does work per view overrides it to do that work once.
+    fn sample_many(&self, wo: DVec3, u: &[[f64; 2]], out: &mut [DVec3]) {
+        for (m, &u) in out.iter_mut().zip(u) {
+            *m = self.sample(wo, u);
+        }
+    }
+    /// [`Ndf::pdf`] for many normals at one view, bit for bit: `out[k] = pdf(wo, m[k])`.
+    fn pdf_many(&self, wo: DVec3, m: &[DVec3], out: &mut [f64]) {
+        for (p, &m) in out.iter_mut().zip(m) {
+            *p = self.pdf(wo, m);
+        }
+    }
     /// The roughness (αx, αy) of a distribution whose shape the roughness alone sets (GGX,
     /// normalised Beckmann), so that [`Ndf::with_roughness`] spans its family; `None` for
     /// the others. The energy-compensation tables (models/albedotable.rs) rely on it.

@@ -32,7 +32,7 @@ use crate::tools::Context;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::PathBuf;
 
 /// What to plot.
@@ -333,6 +333,9 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
                     sc.s.clear();
                     sc.s.resize(n, None);
                     bsdf.sample_batch(&sc.wo, &sc.u, Component::ALL, Unit::Radiance, &mut sc.s);
+                    // The bins first, then the counts in a loop of their own: the counter
+                    // array is larger than L2, and its misses overlap there.
+                    sc.idx.clear();
                     for s in sc.s.iter().flatten() {
                         let masked = o.mask_zero
                             && (s.pdf.partial_cmp(&EPS) != Some(std::cmp::Ordering::Greater)
@@ -340,8 +343,11 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
                         if masked || !s.direction.is_finite() {
                             continue;
                         }
-                        let (x, y) = pixel_of(s.direction, w, h);
-                        hist[y * w + x] += 1;
+                        let (x, y) = pixel_of_fast(s.direction, w, h);
+                        sc.idx.push(y * w + x);
+                    }
+                    for &k in &sc.idx {
+                        hist[k] += 1;
                     }
                 });
                 progress.inc(1);
@@ -371,6 +377,76 @@ pub fn pixel_of(d: DVec3, w: usize, h: usize) -> (usize, usize) {
     let x = ((phi / (2.0 * PI) * w as f64) as usize).min(w - 1);
     let y = ((theta / PI * h as f64) as usize).min(h - 1);
     (x, y)
+}
+
+/// atan(t) for t ∈ [0, 1] to 1.6e-9 absolute: t·P(t²) with P the degree-9 Chebyshev fit of
+/// atan(√s)/√s on [0, 1] (error 2.8e-9 relative).
+#[inline]
+fn atan_approx(t: f64) -> f64 {
+    const C: [f64; 10] = [
+        -1.701_170_064_068_597_2e-3,
+        1.048_764_925_494_930_6e-2,
+        -3.035_186_478_578_117_1e-2,
+        5.708_955_593_030_619e-2,
+        -8.349_724_968_301_601_7e-2,
+        1.093_234_150_130_309_3e-1,
+        -1.426_001_608_282_090_5e-1,
+        1.999_807_528_114_871_4e-1,
+        -3.333_327_629_198_255_1e-1,
+        9.999_999_971_605_454_6e-1,
+    ];
+    let s = t * t;
+    t * C.iter().fold(0.0, |p, &c| p * s + c)
+}
+
+/// The angle of (x, y) in [0, 2π) to ~2e-9 (NaN for the origin).
+#[inline]
+fn atan2_approx(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let a = if ay <= ax {
+        atan_approx(ay / ax)
+    } else {
+        FRAC_PI_2 - atan_approx(ax / ay)
+    };
+    let a = if x < 0.0 { PI - a } else { a };
+    if y < 0.0 {
+        2.0 * PI - a
+    } else {
+        a
+    }
+}
+
+/// How far (radians) a guessed angle must be from a bin edge for its bin to be
+/// [`pixel_of`]'s: 50 times the guess's error, and far above pixel_of's rounding.
+const BIN_GUARD: f64 = 1e-7;
+
+/// The bin of an angle guess `a` among `n` bins of `per_radian` bins a radian, or `None`
+/// within [`BIN_GUARD`] of an edge (or NaN).
+#[inline]
+fn bin_away_from_edges(a: f64, per_radian: f64, n: usize) -> Option<usize> {
+    let p = a * per_radian;
+    // A saturating cast, not floor (a libm call without SSE4.1): a negative p (or NaN) gets
+    // i = 0 and a fraction outside the guard.
+    let i = p as usize;
+    let (f, g) = (p - i as f64, BIN_GUARD * per_radian);
+    (f > g && f < 1.0 - g && i < n).then_some(i)
+}
+
+/// [`pixel_of`] without atan2 and asin: the bins of polynomial guesses of φ and θ, which are
+/// pixel_of's wherever the guesses lie farther from a bin edge than their error; near an edge
+/// (a fraction 2e-7/(bin width) of the directions), and for a vector that is not of unit
+/// length, pixel_of itself.
+#[inline]
+pub fn pixel_of_fast(d: DVec3, w: usize, h: usize) -> (usize, usize) {
+    let rho2 = d.x * d.x + d.y * d.y;
+    if (rho2 + d.z * d.z - 1.0).abs() <= 1e-12 {
+        let x = bin_away_from_edges(atan2_approx(d.y, d.x), w as f64 / (2.0 * PI), w);
+        let y = bin_away_from_edges(atan2_approx(rho2.sqrt(), d.z), h as f64 / PI, h);
+        if let (Some(x), Some(y)) = (x, y) {
+            return (x, y);
+        }
+    }
+    pixel_of(d, w, h)
 }
 
 /// Run `plot`: load the BSDF, plot, write the image.
@@ -415,6 +491,56 @@ pub fn run(cfg: &PlotConfig, ctx: &Context) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// pixel_of_fast bins every direction as pixel_of does: random ones, ones at and next to
+    /// the bin edges (in φ and θ, a few ulps and a guard band away), the poles, the lower
+    /// hemisphere, non-unit vectors; and the guess is as accurate as its guard assumes.
+    #[test]
+    fn fast_pixel_of_equals_pixel_of() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut dirs = vec![
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+        ];
+        dirs.extend([DVec3::new(1.0, 1e-300, 1e-300), DVec3::new(0.3, 0.2, 2.0)]);
+        let (w, h) = (512, 256);
+        for _ in 0..200_000 {
+            let u: [f64; 2] = [rng.gen(), rng.gen()];
+            dirs.push(crate::math::warp::uniform_sphere(u));
+        }
+        for k in 0..=w {
+            for t in [0.5f64, 7.25, 90.0, 179.5] {
+                let phi = 2.0 * PI * k as f64 / w as f64;
+                for e in [0.0, 1e-15, -1e-15, 1e-12, -1e-12, 3e-8, -3e-8, 1e-7, -1e-7] {
+                    dirs.push(spherical::from_angles(phi + e, t.to_radians()));
+                }
+            }
+        }
+        for k in 0..=h {
+            let theta = PI * k as f64 / h as f64;
+            for e in [0.0, 2e-16, -2e-16, 1e-12, -1e-12, 3e-8, -3e-8, 1e-7, -1e-7] {
+                dirs.push(spherical::from_angles(1.0 + k as f64, theta + e));
+            }
+        }
+        for d in dirs {
+            assert_eq!(pixel_of_fast(d, w, h), pixel_of(d, w, h), "{d}");
+            assert_eq!(pixel_of_fast(d, 7, 3), pixel_of(d, 7, 3), "{d}");
+        }
+        let mut worst = 0.0f64;
+        for k in 0..=100_000 {
+            let t = k as f64 / 100_000.0;
+            worst = worst.max((atan_approx(t) - t.atan()).abs());
+            let a = 7.0 * t;
+            let want = a.sin().atan2(a.cos()).rem_euclid(2.0 * PI);
+            let d = (atan2_approx(a.sin(), a.cos()) - want).abs();
+            worst = worst.max(d.min(2.0 * PI - d));
+        }
+        assert!(worst < BIN_GUARD / 20.0, "{worst:e}");
+    }
 
     /// A plot does not depend on what the thread's scratch vectors held before (here a
     /// render's leftovers): the same bits as on a fresh thread.
