@@ -511,12 +511,25 @@ impl Bsdf for Aggregate {
     fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
         self.models.iter().map(|m| m.reflectance(wo, c, unit)).sum()
     }
+    /// The first child answers into `out` itself (no zeroing pass), the others through the
+    /// thread's buffer; the sums are eval's, (0 + f₁) + f₂ + ..., signed zeros included.
     fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
-        out.fill(Spectrum::ZERO);
+        let Some((first, rest)) = self.models.split_first() else {
+            return out.fill(Spectrum::ZERO);
+        };
+        first.eval_batch(wi, wo, c, u, out);
+        if rest.is_empty() {
+            return out.iter_mut().for_each(|o| *o = Spectrum::ZERO + *o);
+        }
         with_part(out.len(), |part| {
-            for m in &self.models {
+            for (j, m) in rest.iter().enumerate() {
                 m.eval_batch(wi, wo, c, u, part);
-                out.iter_mut().zip(&*part).for_each(|(o, p)| *o += *p);
+                let parts = out.iter_mut().zip(&*part);
+                if j == 0 {
+                    parts.for_each(|(o, p)| *o = (Spectrum::ZERO + *o) + *p);
+                } else {
+                    parts.for_each(|(o, p)| *o += *p);
+                }
             }
         });
     }

@@ -12,17 +12,28 @@ pub const SMALL_ANGLE: f64 = 0.1;
 /// Largest absolute error of [`AngleBase::sin_cos_plus`] for |δ| ≤ [`SMALL_ANGLE`].
 pub const SMALL_ANGLE_MAX_ERROR: f64 = 4.0 * f64::EPSILON;
 
-/// (sin δ, cos δ) for |δ| ≤ [`SMALL_ANGLE`].
+/// (sin δ, cos δ) for |δ| ≤ [`SMALL_ANGLE`]: Horner's rule in δ² with the reciprocal
+/// factorials as constants (multiplications, where nested divisions by 6, 20, 42, ... cost
+/// ten divisions per call, a third of an eval plot's time).
 #[inline]
 pub fn sin_cos_small(d: f64) -> (f64, f64) {
+    const S: [f64; 5] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+    ];
+    const C: [f64; 5] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+    ];
     let d2 = d * d;
-    let s = d
-        * (1.0
-            - d2 / 6.0
-                * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
-    let c = 1.0
-        - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
-    (s, c)
+    let poly = |k: &[f64; 5]| k.iter().rev().fold(0.0, |p, &c| (p + c) * d2);
+    (d + d * poly(&S), 1.0 + poly(&C))
 }
 
 /// A fixed angle a, by its sine and cosine.
