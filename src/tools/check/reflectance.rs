@@ -135,8 +135,9 @@ impl Domain {
 }
 
 /// A cosine-weighted direction by Malley's method: a point uniform in the unit disk (by
-/// rejection from the square, no trigonometry) lifted to the hemisphere.
-#[inline]
+/// rejection from the square, no trigonometry) lifted to the hemisphere. The reference of
+/// [`cosine_directions`], which the check uses.
+#[cfg(test)]
 fn cosine_direction(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> DVec3 {
     loop {
         let [a, b] = u2(rng);
@@ -145,6 +146,26 @@ fn cosine_direction(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> DVec3 {
         if r2 < 1.0 {
             return DVec3::new(x, y, (1.0 - r2).sqrt());
         }
+    }
+}
+
+/// `n` directions of [`cosine_direction`] from `rng` into `out`, the same ones: every
+/// candidate of the rejection is written and the index advances past the accepted ones (no
+/// branch to mispredict on a 79% acceptance), then a second pass lifts them to the
+/// hemisphere (one the compiler vectorises).
+fn cosine_directions(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, n: usize, out: &mut Vec<DVec3>) {
+    out.clear();
+    out.resize(n, DVec3::ZERO);
+    let mut k = 0;
+    while k < n {
+        let [a, b] = u2(rng);
+        let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
+        let r2 = x * x + y * y;
+        out[k] = DVec3::new(x, y, r2);
+        k += usize::from(r2 < 1.0);
+    }
+    for d in out.iter_mut() {
+        d.z = (1.0 - d.z).sqrt();
     }
 }
 
@@ -159,8 +180,7 @@ fn cosine_unit(
     s: &mut Scratch,
     dom: Domain,
 ) -> (MeanVar3, MeanVar3) {
-    s.wi.clear();
-    s.wi.extend((0..n).map(|_| cosine_direction(rng)));
+    cosine_directions(rng, n, &mut s.wi);
     if !dom.sphere {
         s.same_wo(out, n);
         eval_into(b, &s.wi, &s.wo, dom.unit, &mut s.f);
@@ -808,6 +828,20 @@ mod tests {
         }
         assert_eq!(q_bin(DVec3::new(0.0, 0.0, -1.0), false), None);
         assert_eq!(q_bin(DVec3::Z, false), Some(0));
+    }
+
+    #[test]
+    fn cosine_directions_are_those_of_cosine_direction() {
+        use rand::SeedableRng;
+        let mut a = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut b = a.clone();
+        let mut batch = vec![];
+        for n in [0, 1, 17, 5000] {
+            cosine_directions(&mut a, n, &mut batch);
+            let one: Vec<DVec3> = (0..n).map(|_| cosine_direction(&mut b)).collect();
+            assert_eq!(batch, one);
+        }
+        assert_eq!(a, b, "the same numbers drawn");
     }
 
     #[test]
