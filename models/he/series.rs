@@ -82,22 +82,30 @@ const TABLE_LEN: usize = 2048;
 struct Tables {
     ln: Vec<f64>,
     ln_fact: Vec<f64>,
-    /// Per m: [m/(m + 1)², (m + 1)²/m, 1/(m(m + 1))], one row per index (one load site) in a
-    /// power-of-two array (masked indices need no bounds check).
-    ratio: Box<[[f64; 3]; TABLE_LEN]>,
+    /// m/(m + 1)², (m + 1)²/m and 1/(m(m + 1)) at [`PAD`] + m, so that four consecutive
+    /// indices are one vector load; the [`PAD`] entries before m = 1 are 0 (a ratio of 0 ends
+    /// a walk, and those lanes are never used).
+    up: Vec<f64>,
+    down: Vec<f64>,
+    exponent: Vec<f64>,
 }
+
+/// Entries before m = 1 in the ratio tables: a block of a downward walk may reach below 1.
+const PAD: usize = FIRST;
 
 static TABLES: std::sync::LazyLock<Tables> = std::sync::LazyLock::new(|| {
     let col = |f: fn(f64) -> f64| (0..TABLE_LEN).map(|m| f(m as f64)).collect();
-    let mut ratio = Box::new([[0.0; 3]; TABLE_LEN]);
-    for (m, row) in ratio.iter_mut().enumerate() {
-        let m = m as f64;
-        *row = [ratio_up(m), ratio_down(m), ratio_exponent(m)];
-    }
+    let padded = |f: fn(f64) -> f64| {
+        let mut v = vec![0.0; PAD + 1];
+        v.extend((1..TABLE_LEN).map(|m| f(m as f64)));
+        v
+    };
     Tables {
         ln: col(f64::ln),
         ln_fact: col(|m| ln_gamma(m + 1.0)),
-        ratio,
+        up: padded(ratio_up),
+        down: padded(ratio_down),
+        exponent: padded(ratio_exponent),
     }
 });
 
@@ -139,63 +147,63 @@ impl Tables {
         mf * ln_g - g - self.ln_fact(m) - self.ln(m) - e / mf
     }
 
-    /// Fills `out` with the ratios r_m for m = first, first + 1, … (`up`) or with
-    /// 1/r_m for m = first, first − 1, … (indices below 1 are computed as 1 and must not be
-    /// used). The exponentials are independent: four at a time in vector registers, and the
-    /// blocks overlap in the processor. With AVX2 where the processor has it (the same bits).
+    /// Fills `out` with the ratios r_m (`up`) or 1/r_m for m = lo, lo + 1, …, lo + BATCH − 1
+    /// (indices below 1 give 0 and must not be used). The exponentials are independent: four
+    /// at a time in vector registers, with AVX2 where the processor has it (the same bits).
     #[inline(always)]
-    fn ratios(&self, out: &mut [f64; BATCH], first: usize, up: bool, (g, e): (f64, f64)) {
+    fn ratios(&self, out: &mut [f64], lo: isize, up: bool, (g, e): (f64, f64)) {
+        let n = out.len(); // a multiple of 4, at most PAD
+        let (scale, sign_e) = if up { (g, e) } else { (1.0 / g, -e) };
+        if lo + n as isize > TABLE_LEN as isize {
+            return Self::ratios_computed(out, lo, up, scale, sign_e);
+        }
+        let base = (PAD as isize + lo) as usize; // ≥ 0: lo ≥ −PAD
+        let alg = if up { &self.up } else { &self.down };
+        let (alg, exponent) = (&alg[base..base + n], &self.exponent[base..base + n]);
         #[cfg(target_arch = "x86_64")]
         if exp4::has_avx2() {
             // SAFETY: the processor has AVX2.
-            unsafe { self.ratios_avx2(out, first, up, (g, e)) };
+            unsafe { ratios_avx2(out, alg, exponent, scale, sign_e) };
             return;
         }
-        self.ratios_with(out, first, up, (g, e), exp4::exp4);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn ratios_avx2(&self, out: &mut [f64; BATCH], first: usize, up: bool, ge: (f64, f64)) {
-        // SAFETY (of the closure): this function only runs where AVX2 is available.
-        self.ratios_with(out, first, up, ge, |x| unsafe { exp4::avx2::exp4(x) });
-    }
-
-    #[inline(always)]
-    fn ratios_with(
-        &self,
-        out: &mut [f64; BATCH],
-        first: usize,
-        up: bool,
-        (g, e): (f64, f64),
-        exp4: impl Fn([f64; 4]) -> [f64; 4],
-    ) {
-        let (scale, sign) = if up { (g, 1.0) } else { (1.0 / g, -1.0) };
-        let side = if up { 0 } else { 1 };
-        let in_table = first + BATCH <= TABLE_LEN;
         for (b, chunk) in out.chunks_exact_mut(4).enumerate() {
-            let (mut alg, mut arg) = ([0.0; 4], [0.0; 4]);
+            let arg: [f64; 4] = std::array::from_fn(|l| sign_e * exponent[4 * b + l]);
+            let x = exp4::exp4(arg);
             for l in 0..4 {
-                let k = 4 * b + l;
-                let m = if up {
-                    first + k
-                } else {
-                    first.saturating_sub(k).max(1)
-                };
-                if in_table {
-                    let row = self.ratio[m & (TABLE_LEN - 1)]; // m < TABLE_LEN here
-                    alg[l] = row[side];
-                    arg[l] = sign * e * row[2];
-                } else {
-                    let mf = m as f64;
-                    alg[l] = if up { ratio_up(mf) } else { ratio_down(mf) };
-                    arg[l] = sign * e * ratio_exponent(mf);
-                }
+                chunk[l] = scale * alg[4 * b + l] * x[l];
             }
-            let x = exp4(arg);
+        }
+    }
+
+    /// [`Tables::ratios`] beyond the tables (g in the thousands), term by term.
+    #[cold]
+    fn ratios_computed(out: &mut [f64], lo: isize, up: bool, scale: f64, sign_e: f64) {
+        for (b, chunk) in out.chunks_exact_mut(4).enumerate() {
+            let m: [f64; 4] = std::array::from_fn(|l| (lo + (4 * b + l) as isize).max(1) as f64);
+            let x = exp4::exp4(m.map(|m| sign_e * ratio_exponent(m)));
             for l in 0..4 {
-                chunk[l] = scale * alg[l] * x[l];
+                let alg = if up { ratio_up(m[l]) } else { ratio_down(m[l]) };
+                chunk[l] = scale * alg * x[l];
             }
+        }
+    }
+}
+
+/// [`Tables::ratios`] on AVX2: two loads, the exponential and two products per four ratios.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn ratios_avx2(out: &mut [f64], alg: &[f64], exponent: &[f64], scale: f64, sign_e: f64) {
+    use std::arch::x86_64::*;
+    let n = out.len();
+    assert!(alg.len() == n && exponent.len() == n && n % 4 == 0);
+    for b in 0..n / 4 {
+        // SAFETY: 4b + 3 < n, the length of all three slices.
+        unsafe {
+            let a = _mm256_loadu_pd(alg.as_ptr().add(4 * b));
+            let x = _mm256_loadu_pd(exponent.as_ptr().add(4 * b));
+            let ex = exp4::avx2::exp_v(_mm256_mul_pd(_mm256_set1_pd(sign_e), x));
+            let r = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(scale), a), ex);
+            _mm256_storeu_pd(out.as_mut_ptr().add(4 * b), r);
         }
     }
 }
@@ -203,6 +211,11 @@ impl Tables {
 /// Ratios computed per sweep: two vectors' worth, a fraction of the 10 to 20 terms one side of
 /// a sum takes at the He models' roughness (so that little is computed past the stop).
 const BATCH: usize = 8;
+
+/// Ratios computed for each side before either walk starts: both sides' exponentials are
+/// independent of each other, so computing them together keeps the vector units busy while
+/// the first results are still on their way (most sides need no more).
+const FIRST: usize = 16;
 
 /// ln t_m, computed directly (for the tests).
 #[cfg(test)]
@@ -280,20 +293,22 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
     }
     // The absolute tolerance in units of the start term, halved per side.
     let half_abs = 0.5 * abs * (ln_scale - ln_t0).exp();
-    let mut ratios = [0.0; BATCH];
+    let (mut first_up, mut first_down) = ([0.0; FIRST], [0.0; FIRST]);
+    tables.ratios(&mut first_up, m0 as isize, true, (g, e));
+    tables.ratios(&mut first_down, m0 as isize - FIRST as isize, false, (g, e));
     let start = Walk {
         total: 1.0,
         terms: 1,
         max: 1.0,
         max_at: m0,
     };
-    let up = walk_up(tables, &mut ratios, m0, (g, e), half_abs, start);
+    let up = walk_up(tables, &first_up, m0, (g, e), half_abs, start);
     let total = Walk {
         max: 1.0,
         max_at: m0,
         ..up
     };
-    let down = walk_down(tables, &mut ratios, m0, (g, e), half_abs, total);
+    let down = walk_down(tables, &first_down, m0, (g, e), half_abs, total);
     let (max, peak) = if up.max >= down.max {
         (up.max, up.max_at)
     } else {
@@ -315,7 +330,7 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
 /// left after t is at most t·r/(1 − r): stop once that is within the allowed error.
 fn walk_up(
     tables: &Tables,
-    ratios: &mut [f64; BATCH],
+    first: &[f64; FIRST],
     m0: usize,
     (g, e): (f64, f64),
     half_abs: f64,
@@ -323,9 +338,10 @@ fn walk_up(
 ) -> Walk {
     let half = 0.5 * TOLERANCE;
     let (mut m, mut t) = (m0, 1.0);
+    let mut refill = [0.0; BATCH];
+    let mut block: &[f64] = first;
     'walk: while w.terms < MAX_TERMS {
-        tables.ratios(ratios, m, true, (g, e));
-        for &r in ratios.iter() {
+        for &r in block {
             let x = (half * w.total).max(half_abs);
             if w.terms >= MAX_TERMS || (r < 1.0 && t * r <= x * (1.0 - r)) {
                 break 'walk;
@@ -339,6 +355,8 @@ fn walk_up(
                 w.max_at = m;
             }
         }
+        tables.ratios(&mut refill, m as isize, true, (g, e));
+        block = &refill;
     }
     w
 }
@@ -347,7 +365,7 @@ fn walk_up(
 /// further down, and what is left is at most min((m − 1)·t·q, t·q/(1 − q)).
 fn walk_down(
     tables: &Tables,
-    ratios: &mut [f64; BATCH],
+    first: &[f64; FIRST],
     m0: usize,
     (g, e): (f64, f64),
     half_abs: f64,
@@ -355,9 +373,11 @@ fn walk_down(
 ) -> Walk {
     let half = 0.5 * TOLERANCE;
     let (mut m, mut t) = (m0, 1.0);
+    // q for m − 1, m − 2, …: each block ends at m − 1 and is read backwards.
+    let mut refill = [0.0; BATCH];
+    let mut block: &[f64] = first;
     'walk: while m > 1 && w.terms < MAX_TERMS {
-        tables.ratios(ratios, m - 1, false, (g, e));
-        for &q in ratios.iter() {
+        for &q in block.iter().rev() {
             let next = t * q;
             let x = (half * w.total).max(half_abs);
             let small = (m - 1) as f64 * next <= x || next <= x * (1.0 - q);
@@ -373,6 +393,8 @@ fn walk_down(
                 w.max_at = m;
             }
         }
+        tables.ratios(&mut refill, m as isize - BATCH as isize, false, (g, e));
+        block = &refill;
     }
     w
 }

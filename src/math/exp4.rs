@@ -157,9 +157,24 @@ pub mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     pub unsafe fn exp4(x: [f64; 4]) -> [f64; 4] {
+        // SAFETY: `x` and `out` hold four f64 each, read and written unaligned; AVX2 is the
+        // caller's promise.
+        unsafe {
+            let y = exp_v(_mm256_loadu_pd(x.as_ptr()));
+            let mut out = [0.0; 4];
+            _mm256_storeu_pd(out.as_mut_ptr(), y);
+            out
+        }
+    }
+
+    /// [`exp4`] on a register.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 ([`has_avx2`]).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn exp_v(xv: __m256d) -> __m256d {
         let splat = |v: f64| _mm256_set1_pd(v);
-        // SAFETY: `x` and `out` hold four f64 each, read and written unaligned.
-        let xv = unsafe { _mm256_loadu_pd(x.as_ptr()) };
         let xc = _mm256_min_pd(_mm256_max_pd(xv, splat(MIN)), splat(MAX));
         let k = _mm256_add_pd(_mm256_mul_pd(xc, splat(LOG2_E)), splat(SHIFT));
         let n = _mm256_sub_pd(k, splat(SHIFT));
@@ -178,10 +193,7 @@ pub mod avx2 {
             _mm256_set1_epi64x(1022i64.wrapping_sub(SHIFT.to_bits() as i64)),
         );
         let scale = _mm256_castsi256_pd(_mm256_slli_epi64::<52>(bits));
-        let y = _mm256_mul_pd(_mm256_mul_pd(p, scale), splat(2.0));
-        let mut out = [0.0; 4];
-        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), y) };
-        out
+        _mm256_mul_pd(_mm256_mul_pd(p, scale), splat(2.0))
     }
 }
 
