@@ -229,6 +229,15 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         &[]
     }
 
+    /// Queries per batch call where a tool may choose (the eval and pdf plots): a few
+    /// thousand keep a native model's buffers in cache and fault in few pages; a model whose
+    /// every call has a fixed cost (one defined in Python) asks for more. A composite asks
+    /// for what its most demanding child asks.
+    fn preferred_batch(&self) -> usize {
+        let children = self.children().iter().map(|c| c.preferred_batch());
+        children.max().unwrap_or(1 << 12)
+    }
+
     /// Write the model in BBM's string form; the default prints `Name(p = v, ...)` from the
     /// registered parameter table.
     fn write_string(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

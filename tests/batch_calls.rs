@@ -49,6 +49,10 @@ impl Bsdf for Counting {
     fn name(&self) -> &'static str {
         self.inner.name()
     }
+    /// As a Python-defined model asks: the budgets below are for models whose calls cost.
+    fn preferred_batch(&self) -> usize {
+        1 << 16
+    }
     fn param_values(&self) -> Vec<ParamValue> {
         self.inner.param_values()
     }

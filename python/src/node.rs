@@ -112,6 +112,9 @@ impl Bsdf for Shared {
     fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
         self.0.reflectance(wo, c, u)
     }
+    fn preferred_batch(&self) -> usize {
+        self.0.preferred_batch()
+    }
     fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
         self.0.eval_batch(wi, wo, c, u, out)
     }

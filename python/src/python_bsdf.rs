@@ -280,6 +280,10 @@ impl Bsdf for PythonBsdf {
     fn name(&self) -> &'static str {
         "Python"
     }
+    /// Each call crosses into Python and numpy: as few as the tools allow.
+    fn preferred_batch(&self) -> usize {
+        1 << 16
+    }
     fn param_values(&self) -> Vec<ParamValue> {
         vec![]
     }

@@ -152,7 +152,8 @@ fn total_draws(o: &PlotOptions) -> u64 {
         .saturating_mul(o.height as u64)
 }
 
-/// Queries per batch call of the eval and pdf plots (a unit of rows asks in batches of this).
+/// Queries per work unit of the eval and pdf plots and the largest batch call (a unit of rows
+/// asks in batches of [`Bsdf::preferred_batch`]).
 pub const UNIT_QUERIES: usize = 1 << 16;
 
 fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
@@ -179,6 +180,8 @@ struct Batch<'a> {
     s: &'a mut Scratch,
     /// The unit's pixels, summed into (zero at the start).
     sums: &'a mut [[f64; 3]],
+    /// Queries per batch call: what the model prefers, at most [`UNIT_QUERIES`].
+    size: usize,
 }
 
 impl Batch<'_> {
@@ -186,7 +189,7 @@ impl Batch<'_> {
         self.s.idx.push(pixel);
         self.s.wi.push(dir);
         self.s.p2.push(sin_theta);
-        if self.s.idx.len() == UNIT_QUERIES {
+        if self.s.idx.len() >= self.size {
             self.flush();
         }
     }
@@ -281,6 +284,10 @@ impl PixelAngles {
 
 /// Plot the rows from `y0` on into `block` (whole rows), each row with its own stream.
 fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]) {
+    // The image is fresh zeroed memory: writing it before the sums read it faults its pages
+    // in once, as writable; a first read would map the shared zero page and the first write
+    // then replace it, flushing every other core's TLB (a fifth of a short plot's time).
+    block.fill([0.0; 3]);
     let angles = PixelAngles::new(o.width, o.height);
     with_scratch(|s| {
         // The scratch holds whatever its last user left.
@@ -292,6 +299,7 @@ fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]
             o,
             s,
             sums: block,
+            size: bsdf.preferred_batch().clamp(64, UNIT_QUERIES),
         };
         for row in 0..batch.sums.len() / o.width {
             let y = y0 + row;
@@ -315,6 +323,15 @@ fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]
     }
 }
 
+/// n zeros written to fresh memory. `vec![0; n]` maps the zero page lazily, so the
+/// histogram's first increment of each page faults twice and flushes every other core's TLB
+/// (a fifth of the sample plot's time); written zeros fault once, as writable pages.
+fn written_zeros(n: usize) -> Vec<u64> {
+    let mut v = vec![1; n]; // not calloc'd
+    v.fill(0);
+    v
+}
+
 fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
     let (w, h) = (o.width, o.height);
     let total = total_draws(o);
@@ -322,7 +339,7 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
     let counts = (0..chunks)
         .into_par_iter()
         .fold(
-            || vec![0u64; w * h],
+            || written_zeros(w * h),
             |mut hist, chunk| {
                 let mut rng = rng_stream(o.seed, STREAM_PLOT_SAMPLES, chunk);
                 let start = chunk * SAMPLE_CHUNK;
@@ -355,7 +372,7 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
             },
         )
         .reduce(
-            || vec![0u64; w * h],
+            || written_zeros(w * h),
             |mut a, b| {
                 for (x, y) in a.iter_mut().zip(b) {
                     *x += y;
