@@ -315,7 +315,7 @@ impl<F: Fresnel> HeBase<F> {
                 if with_t {
                     sum[c] = s.value();
                 }
-                sum_q[c] = s.scaled(ln_vz2);
+                sum_q[c] = s.q;
             }
         }
         let mut t = [0.0; 3];

@@ -38,13 +38,16 @@ pub const MAX_TERMS: usize = 8192;
 /// Largest peak index searched (far beyond any g the He models sum the series for).
 const PEAK_LIMIT: f64 = 1e15;
 
-/// A summed series: T = e^{ln_peak} · relative.
+/// A summed series: T = e^{ln_start} · relative.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sum {
-    /// ln t*, the logarithm of the largest term (−∞ when the sum is 0).
-    pub ln_peak: f64,
-    /// T/t* (≥ 1).
+    /// ln t_{m0}, the logarithm of the term the walk started at, near the largest (−∞ when
+    /// the sum is 0).
+    pub ln_start: f64,
+    /// T/t_{m0}.
     pub relative: f64,
+    /// T·e^{−ln_scale} for the `ln_scale` the sum was asked for (what the He models need).
+    pub q: f64,
     /// The index m* of the largest term.
     pub peak: f64,
     /// Terms summed.
@@ -53,21 +56,22 @@ pub struct Sum {
 
 impl Sum {
     const ZERO: Sum = Sum {
-        ln_peak: f64::NEG_INFINITY,
+        ln_start: f64::NEG_INFINITY,
         relative: 0.0,
+        q: 0.0,
         peak: 1.0,
         terms: 0,
     };
 
     /// T.
     pub fn value(&self) -> f64 {
-        self.ln_peak.exp() * self.relative
+        self.ln_start.exp() * self.relative
     }
 
     /// T·e^{−ln_scale} (e.g. T/v_z² with ln_scale = ln v_z²), without overflow or underflow of
     /// T itself.
     pub fn scaled(&self, ln_scale: f64) -> f64 {
-        (self.ln_peak - ln_scale).exp() * self.relative
+        (self.ln_start - ln_scale).exp() * self.relative
     }
 }
 
@@ -259,7 +263,7 @@ struct Walk {
 /// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
 /// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
 /// truncated at [`MAX_TERMS`] terms around the peak). `abs` = 0 asks for the relative accuracy
-/// alone; Q below ~1e-348 is returned as 0.
+/// alone; a Q that underflows (t_{m0}·e^{−ln_scale} below ~1e-323) is returned as 0.
 ///
 /// The walk starts at a term m0 near the peak ([`start_index`]) and goes up and down from
 /// it. While the terms still rise (r ≥ 1 going up, 1/r ≥ 1 going down: m0 was on the other
@@ -291,8 +295,14 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
     if !(ln_t0 - ln_scale > -1000.0) {
         return Sum::ZERO; // the peak is within a few terms of m0: far below −800 too
     }
-    // The absolute tolerance in units of the start term, halved per side.
-    let half_abs = 0.5 * abs * (ln_scale - ln_t0).exp();
+    // t_{m0}·e^{−ln_scale}, and the absolute tolerance in units of the start term, halved
+    // per side. Where it underflows (Q below ~1e-323 even at the peak, a few terms away)
+    // the result is 0.
+    let scale = (ln_t0 - ln_scale).exp();
+    if scale == 0.0 {
+        return Sum::ZERO;
+    }
+    let half_abs = 0.5 * abs / scale;
     let (mut first_up, mut first_down) = ([0.0; FIRST], [0.0; FIRST]);
     tables.ratios(&mut first_up, m0 as isize, true, (g, e));
     tables.ratios(&mut first_down, m0 as isize - FIRST as isize, false, (g, e));
@@ -309,18 +319,15 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
         ..up
     };
     let down = walk_down(tables, &first_down, m0, (g, e), half_abs, total);
-    let (max, peak) = if up.max >= down.max {
-        (up.max, up.max_at)
+    let peak = if up.max >= down.max {
+        up.max_at
     } else {
-        (down.max, down.max_at)
+        down.max_at
     };
-    let ln_peak = if max == 1.0 { ln_t0 } else { ln_t0 + max.ln() };
-    if !(ln_peak - ln_scale > -800.0) {
-        return Sum::ZERO;
-    }
     Sum {
-        ln_peak,
-        relative: down.total / max,
+        ln_start: ln_t0,
+        relative: down.total,
+        q: scale * down.total,
         peak: peak as f64,
         terms: down.terms,
     }
