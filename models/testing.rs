@@ -474,20 +474,26 @@ pub fn assert_batches_match_single_queries(b: &dyn Bsdf) {
                 assert!(same(p[k], b.pdf(i, o, c, unit)), "{b}: pdf_batch {k} {c}");
                 assert!(same_s(r[k], b.reflectance(o, c, unit)), "{b}: refl {k} {c}");
                 let one = b.sample(o, us[k], c, unit);
-                let ok = match (s[k], one) {
-                    (None, None) => true,
-                    (Some(x), Some(y)) => {
-                        x.component == y.component
-                            && same(x.pdf, y.pdf)
-                            && (0..3).all(|j| same(x.direction[j], y.direction[j]))
-                    }
-                    _ => false,
-                };
+                let ok = same_sample(s[k], one);
                 assert!(ok, "{b}: sample_batch {k} {c}: {:?} vs {one:?}", s[k]);
             }
         }
     }
     assert_one_view_batches_match_single_queries(b, &mut rng);
+}
+
+/// Two draws are the same: both none, or the same component, pdf and direction bits.
+fn same_sample(a: Option<BsdfSample>, b: Option<BsdfSample>) -> bool {
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    match (a, b) {
+        (None, None) => true,
+        (Some(x), Some(y)) => {
+            x.component == y.component
+                && same(x.pdf, y.pdf)
+                && (0..3).all(|j| same(x.direction[j], y.direction[j]))
+        }
+        _ => false,
+    }
 }
 
 /// Batches of one view (as plots and checks ask; longer than the models' runs of one view,
@@ -518,15 +524,7 @@ fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro2
                 let one = b.pdf(wi[k], view, c, Unit::Radiance);
                 assert!(same(p[k], one), "{b}: pdf_batch of one view {view} {k} {c}");
                 let one = b.sample(view, us[k], c, Unit::Radiance);
-                let ok = match (s[k], one) {
-                    (None, None) => true,
-                    (Some(x), Some(y)) => {
-                        x.component == y.component
-                            && same(x.pdf, y.pdf)
-                            && (0..3).all(|j| same(x.direction[j], y.direction[j]))
-                    }
-                    _ => false,
-                };
+                let ok = same_sample(s[k], one);
                 assert!(ok, "{b}: sample_batch of one view {view} {k} {c}");
             }
         }

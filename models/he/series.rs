@@ -260,6 +260,26 @@ struct Walk {
     max_at: usize,
 }
 
+impl Walk {
+    /// The error a side may leave out: half the relative tolerance of the sum so far (a
+    /// partial sum, no larger than the final one, so the bound holds) or half the absolute.
+    #[inline(always)]
+    fn allowed(&self, half_abs: f64) -> f64 {
+        (0.5 * TOLERANCE * self.total).max(half_abs)
+    }
+
+    /// Take the term t = t_m/t_{m0}; a term still `rising` is the largest so far.
+    #[inline(always)]
+    fn take(&mut self, t: f64, m: usize, rising: bool) {
+        self.total += t;
+        self.terms += 1;
+        if rising {
+            self.max = t;
+            self.max_at = m;
+        }
+    }
+}
+
 /// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
 /// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
 /// truncated at [`MAX_TERMS`] terms around the peak). `abs` = 0 asks for the relative accuracy
@@ -343,24 +363,18 @@ fn walk_up(
     half_abs: f64,
     mut w: Walk,
 ) -> Walk {
-    let half = 0.5 * TOLERANCE;
     let (mut m, mut t) = (m0, 1.0);
     let mut refill = [0.0; BATCH];
     let mut block: &[f64] = first;
     'walk: while w.terms < MAX_TERMS {
         for &r in block {
-            let x = (half * w.total).max(half_abs);
+            let x = w.allowed(half_abs);
             if w.terms >= MAX_TERMS || (r < 1.0 && t * r <= x * (1.0 - r)) {
                 break 'walk;
             }
             t *= r;
             m += 1;
-            w.total += t;
-            w.terms += 1;
-            if r >= 1.0 {
-                w.max = t;
-                w.max_at = m;
-            }
+            w.take(t, m, r >= 1.0);
         }
         tables.ratios(&mut refill, m as isize, true, (g, e));
         block = &refill;
@@ -378,7 +392,6 @@ fn walk_down(
     half_abs: f64,
     mut w: Walk,
 ) -> Walk {
-    let half = 0.5 * TOLERANCE;
     let (mut m, mut t) = (m0, 1.0);
     // q for m − 1, m − 2, …: each block ends at m − 1 and is read backwards.
     let mut refill = [0.0; BATCH];
@@ -386,19 +399,14 @@ fn walk_down(
     'walk: while m > 1 && w.terms < MAX_TERMS {
         for &q in block.iter().rev() {
             let next = t * q;
-            let x = (half * w.total).max(half_abs);
+            let x = w.allowed(half_abs);
             let small = (m - 1) as f64 * next <= x || next <= x * (1.0 - q);
             if m <= 1 || w.terms >= MAX_TERMS || (q < 1.0 && small) {
                 break 'walk;
             }
             t = next;
             m -= 1;
-            w.total += t;
-            w.terms += 1;
-            if q >= 1.0 {
-                w.max = t;
-                w.max_at = m;
-            }
+            w.take(t, m, q >= 1.0);
         }
         tables.ratios(&mut refill, m as isize - BATCH as isize, false, (g, e));
         block = &refill;
