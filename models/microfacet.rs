@@ -98,11 +98,7 @@ pub fn reflected_pdf(wi: DVec3, wo: DVec3, normal_pdf: impl FnOnce(DVec3, DVec3)
         return 0.0;
     }
     let h = halfway(wi, wo);
-    let c = wo.dot(h).abs();
-    if c == 0.0 {
-        return 0.0;
-    }
-    saturate(normal_pdf(wo, h) / (4.0 * c))
+    reflected_pdf_of(wi, wo, h, normal_pdf(wo, h))
 }
 
 /// Sample `wi` by reflecting `wo` about the microfacet normal `sample_normal(wo, u)` (none
@@ -200,7 +196,7 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
 }
 
 /// [`reflected_pdf`] given the half vector h of (wi, wo) and the normal density p at h, for
-/// wo above the horizon.
+/// wo above the horizon (the batch paths compute p for many h at once).
 #[inline]
 fn reflected_pdf_of(wi: DVec3, wo: DVec3, h: DVec3, p: f64) -> f64 {
     if wi.z <= 0.0 {

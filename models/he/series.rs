@@ -9,8 +9,9 @@
 //!
 //! The ratio of consecutive terms, r_m = t_{m+1}/t_m = g·m/(m + 1)² · e^{E/(m(m+1))}, falls
 //! with m, so the terms rise to one peak t* at m* and fall on both sides of it. The sum
-//! starts at the peak (computed in log space, so it neither overflows for large g nor
-//! underflows for large E) and walks outwards; each side stops once the geometric bound on
+//! starts at a term t_{m0} near the peak (computed in log space, so it neither overflows for
+//! large g nor underflows for large E) and walks outwards, the ratios computed side by side
+//! in vector registers; past the peak each side stops once the geometric bound on
 //! what it leaves out (t·r/(1 − r) above the peak, with r the current ratio, which bounds
 //! every later ratio, and the same with 1/r below it, or the count of the terms left times the
 //! current term) is at most [`TOLERANCE`]/2 of the partial sum, or half the absolute
@@ -21,8 +22,8 @@
 //! channel), which leaves the channels with larger g short (by 7 % in blue in the default
 //! He's specular direction) and stops before the peak when the terms are below eps there.
 //!
-//! The result is returned as (ln t*, T/t*), so that callers can divide by v_z² (g ∝ v_z²)
-//! in log space near grazing angles where g underflows.
+//! The result is returned as (ln t_{m0}, T/t_{m0}) and as T·e^{−ln_scale}, so that callers
+//! can divide by v_z² (g ∝ v_z²) in log space near grazing angles where g underflows.
 
 use crate::math::exp4;
 use crate::math::special::ln_gamma;
@@ -35,7 +36,7 @@ pub const TOLERANCE: f64 = EPS;
 /// rough approximation long before: 11√g terms are needed, about 3500 at g = 10⁵).
 pub const MAX_TERMS: usize = 8192;
 
-/// Largest peak index searched (far beyond any g the He models sum the series for).
+/// Largest start index (far beyond any g the He models sum the series for).
 const PEAK_LIMIT: f64 = 1e15;
 
 /// A summed series: T = e^{ln_start} · relative.
@@ -80,8 +81,7 @@ impl Sum {
 const TABLE_LEN: usize = 2048;
 
 /// Per-index constants of the series, so that neither a logarithm nor a division is left in
-/// the summing loops: ln m and ln m! = ln Γ(m + 1) (the values the functions give, so the peak
-/// does not depend on whether a table was used), and for the ratio
+/// the summing loops: ln m and ln m! = ln Γ(m + 1) (for the start term), and for the ratio
 /// r_m = g·m/(m + 1)²·e^{E/(m(m+1))}: m/(m + 1)², (m + 1)²/m and 1/(m(m + 1)).
 struct Tables {
     ln: Vec<f64>,
@@ -232,13 +232,12 @@ fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
 /// towards the root), from the larger of the two regimes' roots, x = ln g (E small) and, for
 /// E e^{−2x} dominant, x = ½ ln(E/(x − ln g)). Within two terms of the peak at the He
 /// models' arguments; the sum does not depend on it being exact (see [`sum`]).
-const NEWTON_STEPS: usize = 1;
 fn start_index(ln_g: f64, e: f64) -> usize {
     let half_ln_e = 0.5 * e.max(1.0).ln();
     let mut x = ln_g
         .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
         .max(0.0);
-    for _ in 0..NEWTON_STEPS {
+    for _ in 0..START_NEWTON_STEPS {
         let w = e * (-2.0 * x).exp();
         let f = x - w - ln_g;
         if f >= 0.0 {
@@ -248,6 +247,10 @@ fn start_index(ln_g: f64, e: f64) -> usize {
     }
     x.exp().round().clamp(1.0, PEAK_LIMIT) as usize
 }
+
+/// Newton steps of [`start_index`]: one already lands within two terms of the peak (three
+/// were no closer), and the walk does not need the exact peak.
+const START_NEWTON_STEPS: usize = 1;
 
 /// The walk of one side of the sum from the start term (t = 1 relative to it).
 struct Walk {

@@ -120,6 +120,12 @@ impl Beckmann {
             0.0
         }
     }
+
+    /// The visible-normal density at m (m.z, wo.z > 0) given the view's exact G1.
+    #[inline]
+    fn pdf_with_g1(&self, wo: DVec3, m: DVec3, g1: f64) -> f64 {
+        density_or_zero(self.d_normalized(m) * g1 * wo.dot(m).max(0.0) / wo.z)
+    }
 }
 
 /// The rational fit of Walter et al. 2007 (eq. 27) for the Beckmann Smith G1, in terms of a.
@@ -303,7 +309,7 @@ impl Ndf for Beckmann {
         if m.z <= 0.0 || wo.z <= 0.0 {
             return 0.0;
         }
-        density_or_zero(self.d_normalized(m) * self.g1_exact(wo) * wo.dot(m).max(0.0) / wo.z)
+        self.pdf_with_g1(wo, m, self.g1_exact(wo))
     }
 
     /// The exact G1 of the view (an erfc and an exp) once for all the normals.
@@ -316,7 +322,7 @@ impl Ndf for Beckmann {
             *p = if m.z <= 0.0 {
                 0.0
             } else {
-                density_or_zero(self.d_normalized(m) * g1 * wo.dot(m).max(0.0) / wo.z)
+                self.pdf_with_g1(wo, m, g1)
             };
         }
     }

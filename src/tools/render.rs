@@ -211,8 +211,8 @@ mod tests {
         assert_eq!(sphere_normal(13, 2, 20, 4), None);
     }
 
-    /// The batched render (normals from per-column and per-row terms, `in` reused for the
-    /// default light) gives the bits of [`shade`] at [`sphere_normal`] pixel by pixel.
+    /// The batched render (normals from per-column and per-row terms) gives the bits of
+    /// [`shade`] at [`sphere_normal`] pixel by pixel.
     #[test]
     fn render_equals_shading_pixel_by_pixel() {
         let b = crate::parse_bsdf("CookTorrance(roughness = 0.3)").unwrap();
