@@ -49,8 +49,6 @@ pub struct Sum {
     pub relative: f64,
     /// T·e^{−ln_scale} for the `ln_scale` the sum was asked for (what the He models need).
     pub q: f64,
-    /// The index m* of the largest term.
-    pub peak: f64,
     /// Terms summed.
     pub terms: usize,
 }
@@ -60,7 +58,6 @@ impl Sum {
         ln_start: f64::NEG_INFINITY,
         relative: 0.0,
         q: 0.0,
-        peak: 1.0,
         terms: 0,
     };
 
@@ -76,150 +73,103 @@ impl Sum {
     }
 }
 
-/// Terms whose index is below this take their constants from [`Tables`]; beyond it (g in
-/// the thousands, only HeHolzschuch sums there) they are computed.
+/// Indices whose constants are tabulated (beyond, g in the thousands, only HeHolzschuch sums
+/// there, they are computed).
 const TABLE_LEN: usize = 2048;
 
-/// Per-index constants of the series, so that neither a logarithm nor a division is left in
-/// the summing loops: ln m and ln m! = ln Γ(m + 1) (for the start term), and for the ratio
-/// r_m = g·m/(m + 1)²·e^{E/(m(m+1))}: m/(m + 1)², (m + 1)²/m and 1/(m(m + 1)).
+/// Entries before m = 1 in the tables: a block of a downward walk may reach below 1.
+const PAD: usize = 8;
+
+/// Terms per block of a walk: one vector of exponentials.
+const BLOCK: usize = 4;
+
+/// Per-index constants of ln t_m = m ln g − g − ln(m!·m) − E/m, so that neither a logarithm
+/// nor a division is left in the summing loops; at [`PAD`] + m, so that four consecutive
+/// indices are one vector load (the entries before m = 1 are 0, and masked off).
 struct Tables {
-    ln: Vec<f64>,
-    ln_fact: Vec<f64>,
-    /// m/(m + 1)², (m + 1)²/m and 1/(m(m + 1)) at [`PAD`] + m, so that four consecutive
-    /// indices are one vector load; the [`PAD`] entries before m = 1 are 0 (a ratio of 0 ends
-    /// a walk, and those lanes are never used).
-    up: Vec<f64>,
-    down: Vec<f64>,
-    exponent: Vec<f64>,
+    /// ln(m!·m) = ln Γ(m + 1) + ln m.
+    ln_fact_m: Vec<f64>,
+    /// 1/m.
+    inv: Vec<f64>,
 }
 
-/// Entries before m = 1 in the ratio tables: a block of a downward walk may reach below 1.
-const PAD: usize = FIRST;
-
 static TABLES: std::sync::LazyLock<Tables> = std::sync::LazyLock::new(|| {
-    let col = |f: fn(f64) -> f64| (0..TABLE_LEN).map(|m| f(m as f64)).collect();
     let padded = |f: fn(f64) -> f64| {
         let mut v = vec![0.0; PAD + 1];
         v.extend((1..TABLE_LEN).map(|m| f(m as f64)));
         v
     };
     Tables {
-        ln: col(f64::ln),
-        ln_fact: col(|m| ln_gamma(m + 1.0)),
-        up: padded(ratio_up),
-        down: padded(ratio_down),
-        exponent: padded(ratio_exponent),
+        ln_fact_m: padded(ln_fact_m),
+        inv: padded(|m| 1.0 / m),
     }
 });
 
-/// m/(m + 1)², the algebraic part of r_m/g.
-fn ratio_up(m: f64) -> f64 {
-    m / ((m + 1.0) * (m + 1.0))
+/// ln(m!·m).
+fn ln_fact_m(m: f64) -> f64 {
+    ln_gamma(m + 1.0) + m.ln()
 }
-/// (m + 1)²/m = 1/[`ratio_up`].
-fn ratio_down(m: f64) -> f64 {
-    (m + 1.0) * (m + 1.0) / m
-}
-/// 1/(m(m + 1)), r_m's exponent per unit E.
-fn ratio_exponent(m: f64) -> f64 {
-    1.0 / (m * (m + 1.0))
+
+/// What the terms of one series relative to its start term need: ln t_m − ln t_{m0} =
+/// (m − m0) ln g − (ln(m!·m) − ln(m0!·m0)) − E (1/m − 1/m0), differences that stay exact
+/// where the terms themselves would overflow.
+#[derive(Clone, Copy)]
+struct Relative {
+    m0: usize,
+    ln_g: f64,
+    e: f64,
+    ln_fact_m0: f64,
+    inv_m0: f64,
 }
 
 impl Tables {
-    /// ln m for an integer m ≥ 1.
+    /// ln(m!·m) and 1/m for an integer m ≥ 1.
     #[inline(always)]
-    fn ln(&self, m: usize) -> f64 {
-        match self.ln.get(m) {
-            Some(&v) => v,
-            None => (m as f64).ln(),
-        }
-    }
-    /// ln m! for an integer m ≥ 1.
-    #[inline(always)]
-    fn ln_fact(&self, m: usize) -> f64 {
-        match self.ln_fact.get(m) {
-            Some(&v) => v,
-            None => ln_gamma(m as f64 + 1.0),
+    fn at(&self, m: usize) -> (f64, f64) {
+        match (self.ln_fact_m.get(PAD + m), self.inv.get(PAD + m)) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => (ln_fact_m(m as f64), 1.0 / m as f64),
         }
     }
 
     /// ln t_m.
     #[inline]
     fn ln_term(&self, m: usize, ln_g: f64, g: f64, e: f64) -> f64 {
-        let mf = m as f64;
-        mf * ln_g - g - self.ln_fact(m) - self.ln(m) - e / mf
+        let (lf, inv) = self.at(m);
+        m as f64 * ln_g - g - lf - e * inv
     }
 
-    /// Fills `out` with the ratios r_m (`up`) or 1/r_m for m = lo, lo + 1, …, lo + BATCH − 1
-    /// (indices below 1 give 0 and must not be used). The exponentials are independent: four
-    /// at a time in vector registers, with AVX2 where the processor has it (the same bits).
+    /// ln t_m − ln t_{m0} for m = lo, lo + 1, …, lo + 3 (lo ≥ 1 − PAD; lanes below 1 are
+    /// garbage, for the caller to mask).
     #[inline(always)]
-    fn ratios(&self, out: &mut [f64], lo: isize, up: bool, (g, e): (f64, f64)) {
-        let n = out.len(); // a multiple of 4, at most PAD
-        let (scale, sign_e) = if up { (g, e) } else { (1.0 / g, -e) };
-        if lo + n as isize > TABLE_LEN as isize {
-            return Self::ratios_computed(out, lo, up, scale, sign_e);
-        }
-        let base = (PAD as isize + lo) as usize; // ≥ 0: lo ≥ −PAD
-        let alg = if up { &self.up } else { &self.down };
-        let (alg, exponent) = (&alg[base..base + n], &self.exponent[base..base + n]);
-        #[cfg(target_arch = "x86_64")]
-        if exp4::has_avx2() {
-            // SAFETY: the processor has AVX2.
-            unsafe { ratios_avx2(out, alg, exponent, scale, sign_e) };
-            return;
-        }
-        for (b, chunk) in out.chunks_exact_mut(4).enumerate() {
-            let arg: [f64; 4] = std::array::from_fn(|l| sign_e * exponent[4 * b + l]);
-            let x = exp4::exp4(arg);
-            for l in 0..4 {
-                chunk[l] = scale * alg[4 * b + l] * x[l];
-            }
-        }
+    fn block(&self, s: &Relative, lo: isize) -> [f64; BLOCK] {
+        let d0 = (lo - s.m0 as isize) as f64;
+        let i = PAD as isize + lo; // ≥ 1: lo ≥ 1 − PAD
+        let (lf, inv) = match (
+            self.ln_fact_m.get(i as usize..i as usize + BLOCK),
+            self.inv.get(i as usize..i as usize + BLOCK),
+        ) {
+            (Some(lf), Some(inv)) => (
+                std::array::from_fn(|l| lf[l]),
+                std::array::from_fn(|l| inv[l]),
+            ),
+            _ => Self::computed(lo),
+        };
+        std::array::from_fn(|l| {
+            (d0 + l as f64) * s.ln_g - (lf[l] - s.ln_fact_m0) - s.e * (inv[l] - s.inv_m0)
+        })
     }
 
-    /// [`Tables::ratios`] beyond the tables (g in the thousands), term by term.
+    /// The constants of [`Tables::block`] beyond the tables.
     #[cold]
-    fn ratios_computed(out: &mut [f64], lo: isize, up: bool, scale: f64, sign_e: f64) {
-        for (b, chunk) in out.chunks_exact_mut(4).enumerate() {
-            let m: [f64; 4] = std::array::from_fn(|l| (lo + (4 * b + l) as isize).max(1) as f64);
-            let x = exp4::exp4(m.map(|m| sign_e * ratio_exponent(m)));
-            for l in 0..4 {
-                let alg = if up { ratio_up(m[l]) } else { ratio_down(m[l]) };
-                chunk[l] = scale * alg * x[l];
-            }
-        }
+    fn computed(lo: isize) -> ([f64; BLOCK], [f64; BLOCK]) {
+        let m = |l: usize| (lo + l as isize).max(1) as f64;
+        (
+            std::array::from_fn(|l| ln_fact_m(m(l))),
+            std::array::from_fn(|l| 1.0 / m(l)),
+        )
     }
 }
-
-/// [`Tables::ratios`] on AVX2: two loads, the exponential and two products per four ratios.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn ratios_avx2(out: &mut [f64], alg: &[f64], exponent: &[f64], scale: f64, sign_e: f64) {
-    use std::arch::x86_64::*;
-    let n = out.len();
-    assert!(alg.len() == n && exponent.len() == n && n % 4 == 0);
-    for b in 0..n / 4 {
-        // SAFETY: 4b + 3 < n, the length of all three slices.
-        unsafe {
-            let a = _mm256_loadu_pd(alg.as_ptr().add(4 * b));
-            let x = _mm256_loadu_pd(exponent.as_ptr().add(4 * b));
-            let ex = exp4::avx2::exp_v(_mm256_mul_pd(_mm256_set1_pd(sign_e), x));
-            let r = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(scale), a), ex);
-            _mm256_storeu_pd(out.as_mut_ptr().add(4 * b), r);
-        }
-    }
-}
-
-/// Ratios computed per sweep: two vectors' worth, a fraction of the 10 to 20 terms one side of
-/// a sum takes at the He models' roughness (so that little is computed past the stop).
-const BATCH: usize = 8;
-
-/// Ratios computed for each side before either walk starts: both sides' exponentials are
-/// independent of each other, so computing them together keeps the vector units busy while
-/// the first results are still on their way (most sides need no more).
-const FIRST: usize = 16;
 
 /// ln t_m, computed directly (for the tests).
 #[cfg(test)]
@@ -232,7 +182,16 @@ fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
 /// towards the root), from the larger of the two regimes' roots, x = ln g (E small) and, for
 /// E e^{−2x} dominant, x = ½ ln(E/(x − ln g)). Within two terms of the peak at the He
 /// models' arguments; the sum does not depend on it being exact (see [`sum`]).
-fn start_index(ln_g: f64, e: f64) -> usize {
+fn start_index(ln_g: f64, g: f64, e: f64) -> usize {
+    // E ≤ g² with g ≥ 1 (the He models' usual case): the start is x = ln g, where
+    // E e^{−2x} = E/g² = w needs no exponential, and the Newton step adds y = w/(1 + 2w) ≤ 1/3
+    // to x: e^y by its Taylor polynomial (relative error below 4e-5, far within a term).
+    if ln_g >= 0.0 && e <= g * g && START_NEWTON_STEPS == 1 {
+        let w = e / (g * g);
+        let y = w / (1.0 + 2.0 * w);
+        let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y / 24.0)));
+        return (g * e_y).round().clamp(1.0, PEAK_LIMIT) as usize;
+    }
     let half_ln_e = 0.5 * e.max(1.0).ln();
     let mut x = ln_g
         .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
@@ -252,47 +211,21 @@ fn start_index(ln_g: f64, e: f64) -> usize {
 /// were no closer), and the walk does not need the exact peak.
 const START_NEWTON_STEPS: usize = 1;
 
-/// The walk of one side of the sum from the start term (t = 1 relative to it).
-struct Walk {
-    /// Σ of the terms taken so far (both sides, the start term once).
-    total: f64,
-    /// Terms taken so far.
-    terms: usize,
-    /// The largest term this side met (relative to the start) and its index.
-    max: f64,
-    max_at: usize,
-}
-
-impl Walk {
-    /// The error a side may leave out: half the relative tolerance of the sum so far (a
-    /// partial sum, no larger than the final one, so the bound holds) or half the absolute.
-    #[inline(always)]
-    fn allowed(&self, half_abs: f64) -> f64 {
-        (0.5 * TOLERANCE * self.total).max(half_abs)
-    }
-
-    /// Take the term t = t_m/t_{m0}; a term still `rising` is the largest so far.
-    #[inline(always)]
-    fn take(&mut self, t: f64, m: usize, rising: bool) {
-        self.total += t;
-        self.terms += 1;
-        if rising {
-            self.max = t;
-            self.max_at = m;
-        }
-    }
-}
-
 /// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
 /// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
 /// truncated at [`MAX_TERMS`] terms around the peak). `abs` = 0 asks for the relative accuracy
 /// alone; a Q that underflows (t_{m0}·e^{−ln_scale} below ~1e-323) is returned as 0.
 ///
 /// The walk starts at a term m0 near the peak ([`start_index`]) and goes up and down from
-/// it. While the terms still rise (r ≥ 1 going up, 1/r ≥ 1 going down: m0 was on the other
-/// side of the peak) every term is taken; past the peak the ratios fall monotonically and the
-/// geometric bounds apply. So the terms taken, and the error bound, are those of a walk from
-/// the exact peak, without searching for it.
+/// it, [`BLOCK`] terms at a time, each term computed from its logarithm relative to t_{m0}
+/// (one vector of exponentials per block, no chain of products). While the terms still rise
+/// (the ratio r of a block's last two terms ≥ 1 going up, 1/r ≥ 1 going down: m0 was on the
+/// other side of the peak) the walk goes on; past the peak the ratios fall monotonically and
+/// each side stops once the geometric bound on what it leaves out (t·r/(1 − r) above the
+/// peak, with t the last term taken and r its ratio to the one before, which bounds every
+/// later ratio; below it the same with 1/r, or the count of the terms left times t/r) is at
+/// most [`TOLERANCE`]/2 of the partial sum, or half the absolute tolerance. So the terms
+/// taken include those of a walk from the exact peak, without searching for it.
 pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     sum_with_g(ln_g, ln_g.exp(), e, ln_scale, abs)
 }
@@ -306,7 +239,7 @@ pub fn sum_with_g(ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
     // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
     // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
-    let m0 = if g > 1e-300 { start_index(ln_g, e) } else { 1 };
+    let m0 = if g > 1e-300 { start_index(ln_g, g, e) } else { 1 };
     sum_from(m0, ln_g, g, e, ln_scale, abs)
 }
 
@@ -325,96 +258,104 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
     if scale == 0.0 {
         return Sum::ZERO;
     }
-    let half_abs = 0.5 * abs / scale;
-    let (mut first_up, mut first_down) = ([0.0; FIRST], [0.0; FIRST]);
-    tables.ratios(&mut first_up, m0 as isize, true, (g, e));
-    tables.ratios(&mut first_down, m0 as isize - FIRST as isize, false, (g, e));
-    let start = Walk {
-        total: 1.0,
-        terms: 1,
-        max: 1.0,
-        max_at: m0,
+    let (ln_fact_m0, inv_m0) = tables.at(m0);
+    let rel = Relative {
+        m0,
+        ln_g,
+        e,
+        ln_fact_m0,
+        inv_m0,
     };
-    let up = walk_up(tables, &first_up, m0, (g, e), half_abs, start);
-    let total = Walk {
-        max: 1.0,
-        max_at: m0,
-        ..up
-    };
-    let down = walk_down(tables, &first_down, m0, (g, e), half_abs, total);
-    let peak = if up.max >= down.max {
-        up.max_at
-    } else {
-        down.max_at
-    };
+    let (total, terms) = walk(tables, &rel, 0.5 * abs / scale);
     Sum {
         ln_start: ln_t0,
-        relative: down.total,
-        q: scale * down.total,
-        peak: peak as f64,
-        terms: down.terms,
+        relative: total,
+        q: scale * total,
+        terms,
     }
 }
 
-/// Terms above m0: while r ≥ 1 each is taken; then ratios below 1 and falling, so what is
-/// left after t is at most t·r/(1 − r): stop once that is within the allowed error.
-fn walk_up(
-    tables: &Tables,
-    first: &[f64; FIRST],
-    m0: usize,
-    (g, e): (f64, f64),
-    half_abs: f64,
-    mut w: Walk,
-) -> Walk {
-    let (mut m, mut t) = (m0, 1.0);
-    let mut refill = [0.0; BATCH];
-    let mut block: &[f64] = first;
-    'walk: while w.terms < MAX_TERMS {
-        for &r in block {
-            let x = w.allowed(half_abs);
-            if w.terms >= MAX_TERMS || (r < 1.0 && t * r <= x * (1.0 - r)) {
-                break 'walk;
-            }
-            t *= r;
-            m += 1;
-            w.take(t, m, r >= 1.0);
-        }
-        tables.ratios(&mut refill, m as isize, true, (g, e));
-        block = &refill;
+/// Both sides of the walk, with AVX2's exponential where the processor has it (the same
+/// bits): (Σ t_m/t_{m0}, terms taken).
+fn walk(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
+    #[cfg(target_arch = "x86_64")]
+    if exp4::has_avx2() {
+        // SAFETY: the processor has AVX2.
+        return unsafe { walk_avx2(tables, s, half_abs) };
     }
-    w
+    walk_with(tables, s, half_abs, exp4::exp4)
 }
 
-/// Terms below m0: while 1/r ≥ 1 each is taken; then q = 1/r_{m−1} below 1 and falling
-/// further down, and what is left is at most min((m − 1)·t·q, t·q/(1 − q)).
-fn walk_down(
-    tables: &Tables,
-    first: &[f64; FIRST],
-    m0: usize,
-    (g, e): (f64, f64),
-    half_abs: f64,
-    mut w: Walk,
-) -> Walk {
-    let (mut m, mut t) = (m0, 1.0);
-    // q for m − 1, m − 2, …: each block ends at m − 1 and is read backwards.
-    let mut refill = [0.0; BATCH];
-    let mut block: &[f64] = first;
-    'walk: while m > 1 && w.terms < MAX_TERMS {
-        for &q in block.iter().rev() {
-            let next = t * q;
-            let x = w.allowed(half_abs);
-            let small = (m - 1) as f64 * next <= x || next <= x * (1.0 - q);
-            if m <= 1 || w.terms >= MAX_TERMS || (q < 1.0 && small) {
-                break 'walk;
-            }
-            t = next;
-            m -= 1;
-            w.take(t, m, q >= 1.0);
-        }
-        tables.ratios(&mut refill, m as isize - BATCH as isize, false, (g, e));
-        block = &refill;
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn walk_avx2(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
+    // SAFETY: this function runs only where the processor has AVX2.
+    walk_with(tables, s, half_abs, |x| unsafe { exp4::avx2::exp4(x) })
+}
+
+/// The error a side may leave out: half the relative tolerance of the sum so far (a partial
+/// sum, no larger than the final one, so the bound holds) or half the absolute.
+#[inline(always)]
+fn allowed(total: f64, half_abs: f64) -> f64 {
+    (0.5 * TOLERANCE * total).max(half_abs)
+}
+
+/// The ratio t_b/t_a of two terms from their logarithms u (relative to t_{m0}) and values
+/// (the quotient of the values unless the exponential saturated).
+#[inline(always)]
+fn ratio(u_a: f64, u_b: f64, t_a: f64, t_b: f64) -> f64 {
+    if u_a > -700.0 {
+        t_b / t_a
+    } else {
+        (u_b - u_a).exp()
     }
-    w
+}
+
+#[inline(always)]
+fn walk_with(
+    tables: &Tables,
+    s: &Relative,
+    half_abs: f64,
+    exp: impl Fn([f64; BLOCK]) -> [f64; BLOCK],
+) -> (f64, usize) {
+    let (mut total, mut terms) = (1.0, 1);
+    // Up: blocks m + 1, …, m + 4 after the last term m taken.
+    let mut m = s.m0;
+    while terms < MAX_TERMS {
+        let u = tables.block(s, m as isize + 1);
+        let t = exp(u);
+        total += (t[0] + t[1]) + (t[2] + t[3]);
+        terms += BLOCK;
+        m += BLOCK;
+        let r = ratio(u[2], u[3], t[2], t[3]);
+        if r < 1.0 && t[3] * r <= allowed(total, half_abs) * (1.0 - r) {
+            break;
+        }
+    }
+    // Down: blocks m − 4, …, m − 1 below the last term m taken (lanes below 1 are not terms).
+    let mut m = s.m0;
+    while m > 1 && terms < MAX_TERMS {
+        let lo = m as isize - BLOCK as isize;
+        let u = tables.block(s, lo);
+        let t = exp(u);
+        let t: [f64; BLOCK] =
+            std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+        total += (t[3] + t[2]) + (t[1] + t[0]);
+        let low = lo.max(1) as usize;
+        terms += m - low;
+        m = low;
+        if m <= 1 || lo < 1 {
+            break;
+        }
+        // q = t_{m}/t_{m+1} ≥ every later ratio; at most m − 1 terms are left, each below t·q.
+        let q = ratio(u[1], u[0], t[1], t[0]);
+        let x = allowed(total, half_abs);
+        let next = t[0] * q;
+        if q < 1.0 && ((m - 1) as f64 * next <= x || next <= x * (1.0 - q)) {
+            break;
+        }
+    }
+    (total, terms)
 }
 
 #[cfg(test)]
@@ -472,12 +413,23 @@ mod tests {
         }
     }
 
+    /// The index of the largest term, by brute force.
+    fn peak(g: f64, e: f64) -> usize {
+        let last = (g + 60.0 * g.sqrt() + 400.0) as usize + (e.sqrt() as usize) * 4;
+        (1..=last)
+            .max_by(|&a, &b| {
+                let t = |m: usize| ln_term(m as f64, g.ln(), g, e);
+                t(a).total_cmp(&t(b))
+            })
+            .unwrap()
+    }
+
     #[test]
     fn the_sum_does_not_depend_on_where_the_walk_starts() {
         for (g, e) in [(20.0f64, 10.0), (5.0, 400.0), (300.0, 3000.0), (0.5, 2.0)] {
             let b = brute(g, e);
-            let at_peak = sum(g.ln(), e, 0.0, 0.0);
-            let m = at_peak.peak as usize;
+            let m = peak(g, e);
+            let at_peak = sum_from(m, g.ln(), g, e, 0.0, 0.0);
             for m0 in [
                 m.saturating_sub(12).max(1),
                 m.saturating_sub(3).max(1),
@@ -487,14 +439,28 @@ mod tests {
                 let s = sum_from(m0, g.ln(), g, e, 0.0, 0.0);
                 let rel = (s.value() / b - 1.0).abs();
                 assert!(rel <= TOLERANCE + 1e-12, "g {g} E {e} m0 {m0}: {rel:e}");
-                assert_eq!(s.peak, at_peak.peak, "g {g} E {e} m0 {m0}");
-                // The same stopping rules past the peak; a start in a tail judges that tail
-                // against a smaller partial sum, so it may take a few more of its terms.
+                // The same stopping rules past the peak, judged on whole blocks; a start in
+                // a tail judges that tail against a smaller partial sum, so it may take a few
+                // more of its terms.
                 let (t, t_peak) = (s.terms, at_peak.terms);
                 assert!(
-                    t + 2 >= t_peak && t <= t_peak + m.abs_diff(m0),
+                    t + 2 * BLOCK >= t_peak && t <= t_peak + m.abs_diff(m0) + 2 * BLOCK,
                     "{g} {e} {m0}: {t} {t_peak}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_start_without_exponentials_is_the_general_one() {
+        // The general path of start_index, with g given as e^{ln g} and E just above g²
+        // (which takes it), against the shortcut for E ≤ g².
+        let general = |g: f64, e: f64| start_index(g.ln(), f64::NAN, e);
+        for g in [1.0f64, 1.7, 5.0, 11.1, 23.4, 300.0, 1e4] {
+            for f in [0.0, 1e-3, 0.1, 0.5, 0.99, 1.0] {
+                let e = f * g * g;
+                let (fast, slow) = (start_index(g.ln(), g, e), general(g, e));
+                assert!(fast.abs_diff(slow) <= 1 + slow / 10_000, "g {g} E {e}: {fast} {slow}");
             }
         }
     }
@@ -505,12 +471,11 @@ mod tests {
         // short (each of them is needed anyway, but far starts would overflow t/t_{m0}).
         for g in [1e-3f64, 0.1, 1.0, 5.0, 18.0, 100.0, 1e3, 1e4] {
             for e in [0.0, 1.0, 30.0, 300.0, 3e3, 3e4, 3e5] {
-                let m0 = start_index(g.ln(), e) as f64;
-                let s = sum(g.ln(), e, 0.0, 0.0);
-                if s.terms == 0 {
-                    continue; // below 1e-348: no walk
+                let m0 = start_index(g.ln(), g, e) as f64;
+                if brute(g, e) < 1e-300 {
+                    continue; // below 1e-300: no walk
                 }
-                let peak = s.peak;
+                let peak = peak(g, e) as f64;
                 assert!(
                     (m0 - peak).abs() <= 3.0 + 0.05 * peak,
                     "g {g} E {e}: {m0} vs {peak}"
@@ -525,24 +490,6 @@ mod tests {
         let s = sum(20f64.ln(), 10.0, 0.0, 0.0);
         assert!(s.terms < 60, "{} terms", s.terms);
         assert!(s.terms > 20, "{} terms", s.terms);
-    }
-
-    #[test]
-    fn the_peak_is_the_largest_term() {
-        for (g, e) in [
-            (0.3, 0.0),
-            (5.0, 0.0),
-            (5.0, 400.0),
-            (30.0, 2.0),
-            (1e4, 1e5),
-        ] {
-            let m = sum(f64::ln(g), e, 0.0, 0.0).peak;
-            let at = |k: f64| ln_term(k, f64::ln(g), g, e);
-            assert!(at(m) >= at(m + 1.0), "g {g} E {e} m* {m}");
-            if m > 1.0 {
-                assert!(at(m) >= at(m - 1.0), "g {g} E {e} m* {m}");
-            }
-        }
     }
 
     #[test]
