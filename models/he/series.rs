@@ -239,7 +239,11 @@ pub fn sum_with_g(ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
     // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
     // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
-    let m0 = if g > 1e-300 { start_index(ln_g, g, e) } else { 1 };
+    let m0 = if g > 1e-300 {
+        start_index(ln_g, g, e)
+    } else {
+        1
+    };
     sum_from(m0, ln_g, g, e, ln_scale, abs)
 }
 
@@ -460,7 +464,10 @@ mod tests {
             for f in [0.0, 1e-3, 0.1, 0.5, 0.99, 1.0] {
                 let e = f * g * g;
                 let (fast, slow) = (start_index(g.ln(), g, e), general(g, e));
-                assert!(fast.abs_diff(slow) <= 1 + slow / 10_000, "g {g} E {e}: {fast} {slow}");
+                assert!(
+                    fast.abs_diff(slow) <= 1 + slow / 10_000,
+                    "g {g} E {e}: {fast} {slow}"
+                );
             }
         }
     }

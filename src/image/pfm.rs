@@ -20,29 +20,43 @@ const WRITE_BLOCK: usize = 1 << 16;
 /// memory).
 pub fn write(img: &Image, out: &mut impl std::io::Write) -> std::io::Result<()> {
     let (w, h) = (img.width(), img.height());
-    write!(out, "PF\n{w} {h}\n-1.000000\n")?;
+    write_header(w, h, out)?;
     if w == 0 || h == 0 {
         return Ok(());
     }
     let rows = (WRITE_BLOCK / (w * 12)).max(1);
-    let mut block = vec![0u8; rows * w * 12];
+    let mut bytes = Vec::with_capacity(rows * w * 12);
     let mut y = h;
     while y > 0 {
         let n = rows.min(y);
-        let bytes = &mut block[..n * w * 12];
-        // Rows from the bottom of the image up.
-        for (k, dst) in bytes.chunks_exact_mut(w * 12).enumerate() {
-            let row = &img.pixels()[(y - 1 - k) * w..(y - k) * w];
-            for (d, p) in dst.chunks_exact_mut(12).zip(row) {
-                d[0..4].copy_from_slice(&(p[0] as f32).to_le_bytes());
-                d[4..8].copy_from_slice(&(p[1] as f32).to_le_bytes());
-                d[8..12].copy_from_slice(&(p[2] as f32).to_le_bytes());
-            }
-        }
-        out.write_all(bytes)?;
+        encode_rows(&img.pixels()[(y - n) * w..y * w], w, &mut bytes);
+        out.write_all(&bytes)?;
         y -= n;
     }
     Ok(())
+}
+
+/// The header of an RGB PFM file of `w` x `h` pixels.
+pub fn write_header(w: usize, h: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
+    write!(out, "PF\n{w} {h}\n-1.000000\n")
+}
+
+/// The bytes of whole rows of `w` pixels (given from the top down) as the file stores them,
+/// from the bottom row up, into `bytes` (cleared first): files are written from the bottom
+/// of the image to the top, a block of rows at a time.
+pub fn encode_rows(rows: &[[f64; 3]], w: usize, bytes: &mut Vec<u8>) {
+    bytes.clear();
+    bytes.resize(rows.len() * 12, 0);
+    for (dst, row) in bytes
+        .chunks_exact_mut(w * 12)
+        .zip(rows.chunks_exact(w).rev())
+    {
+        for (d, p) in dst.chunks_exact_mut(12).zip(row) {
+            d[0..4].copy_from_slice(&(p[0] as f32).to_le_bytes());
+            d[4..8].copy_from_slice(&(p[1] as f32).to_le_bytes());
+            d[8..12].copy_from_slice(&(p[2] as f32).to_le_bytes());
+        }
+    }
 }
 
 /// Read a PFM file (RGB or grey, either byte order) into an image with row 0 at the top.

@@ -156,19 +156,92 @@ fn row_directions(nx: &[f64], ny: f64, light: DVec3, wi: &mut [DVec3], wo: &mut 
     }
 }
 
-/// Run `render-sphere`: load the BSDF, render, write the image.
+/// Pixels per work unit (whole rows, at least one) when rendering straight to a file.
+pub const STREAM_UNIT_PIXELS: usize = 1 << 12;
+
+/// Work units per block of rows shaded before they are written when rendering straight to a
+/// file: a block small enough to stay in cache (1024 rows of 1024 pixels would be 24 MB of
+/// fresh memory to fault in, then to read again to write it), with units enough to keep
+/// every thread busy until the block is done (rows differ in cost: the sphere's are longer
+/// in the middle). Measured on 2 cores, CookTorrance at 1024²: units of 4 rows in blocks of
+/// 64 were fastest; units of 32 rows left a thread idle at the end of each block.
+pub const STREAM_UNITS: usize = 16;
+
+/// Render the sphere straight into a PFM file, a block of rows at a time from the bottom up
+/// (the file's order): each block is shaded in parallel as [`render_sphere`] shades it, while
+/// the previous one is written, into two buffers reused throughout. The same bytes as
+/// writing [`render_sphere`]'s image.
+pub fn render_sphere_pfm(
+    bsdf: &dyn Bsdf,
+    opts: &RenderOptions,
+    progress: &Progress,
+    out: &mut (impl std::io::Write + Send),
+) -> std::io::Result<()> {
+    let (w, h) = (opts.width, opts.height);
+    crate::image::pfm::write_header(w, h, out)?;
+    if w == 0 || h == 0 {
+        return Ok(());
+    }
+    let unit = (STREAM_UNIT_PIXELS / w).max(1);
+    let block = STREAM_UNITS * unit;
+    let shade = |y0: usize, pixels: &mut Vec<[f64; 3]>| {
+        pixels.clear();
+        pixels.resize((h - y0).min(block) * w, [0.0; 3]);
+        pixels
+            .par_chunks_mut(w * unit)
+            .enumerate()
+            .for_each(|(u, rows)| {
+                shade_rows(bsdf, opts, y0 + u * unit, rows);
+                progress.inc((rows.len() / w) as u64);
+            });
+    };
+    // Blocks from the bottom: the last one starts at a multiple of `block`.
+    let mut starts = (0..h).step_by(block).rev();
+    let (mut now, mut next) = (Vec::new(), Vec::new());
+    let mut bytes = Vec::new();
+    let Some(first) = starts.next() else {
+        return Ok(());
+    };
+    shade(first, &mut now);
+    for y0 in starts.map(Some).chain([None]) {
+        crate::image::pfm::encode_rows(&now, w, &mut bytes);
+        let (written, ()) = rayon::join(
+            || out.write_all(&bytes),
+            || {
+                if let Some(y0) = y0 {
+                    shade(y0, &mut next)
+                }
+            },
+        );
+        written?;
+        std::mem::swap(&mut now, &mut next);
+    }
+    Ok(())
+}
+
+/// Run `render-sphere`: load the BSDF, render, write the image (a PFM file straight from the
+/// render, block by block).
 pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
     let imported = ctx.load_bsdf(&cfg.bsdf)?;
     let progress = Progress::new(cfg.options.height as u64, "render", ctx.quiet);
-    let img = render_sphere(imported.bsdf.as_ref(), &cfg.options, &progress);
-    progress.finish();
-    let shown = crate::image::write_output(
-        &cfg.output,
-        cfg.format,
-        &img,
-        &cfg.display,
-        crate::image::Layout::Picture,
-    )?;
+    let bsdf = imported.bsdf.as_ref();
+    let shown = if cfg.format == ImageFormat::Pfm {
+        crate::image::write_atomic(&cfg.output, |f| {
+            render_sphere_pfm(bsdf, &cfg.options, &progress, f)
+        })?;
+        progress.finish();
+        None
+    } else {
+        let img = render_sphere(bsdf, &cfg.options, &progress);
+        progress.finish();
+        crate::image::write_output(
+            &cfg.output,
+            cfg.format,
+            &img,
+            &cfg.display,
+            crate::image::Layout::Picture,
+        )?
+    };
     if !ctx.quiet {
         let l = cfg.options.light;
         crate::console::note(format_args!(
@@ -213,6 +286,61 @@ mod tests {
 
     /// The batched render (normals from per-column and per-row terms) gives the bits of
     /// [`shade`] at [`sphere_normal`] pixel by pixel.
+    #[test]
+    fn a_render_streamed_to_pfm_is_the_file_of_the_rendered_image() {
+        // Blocks of rows from the bottom up, a last (top) block shorter than the others, one
+        // block, one row, one column, empty images.
+        let b = crate::parse_bsdf("CookTorrance(roughness = 0.3)").unwrap();
+        let light = DVec3::new(0.3, 0.5, 0.8).normalize();
+        for (w, h) in [
+            (64, 1100),
+            (1024, 70),
+            (301, 253),
+            (7, 5),
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (0, 4),
+        ] {
+            let opts = RenderOptions {
+                width: w,
+                height: h,
+                light,
+            };
+            let want = crate::image::pfm::encode(&render_sphere(&*b, &opts, &Progress::hidden()));
+            let mut got = Vec::new();
+            render_sphere_pfm(&*b, &opts, &Progress::hidden(), &mut got).unwrap();
+            assert!(got == want, "{w} x {h}");
+        }
+    }
+
+    #[test]
+    fn a_failed_write_of_a_streamed_render_is_an_error() {
+        struct Full(usize);
+        impl std::io::Write for Full {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                if self.0 < b.len() {
+                    return Err(std::io::Error::other("disk full"));
+                }
+                self.0 -= b.len();
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let b = crate::parse_bsdf("Lambertian()").unwrap();
+        let opts = RenderOptions {
+            width: 200,
+            height: 300,
+            light: DVec3::Z,
+        };
+        for room in [0, 100, 200 * 12 * 50] {
+            let e = render_sphere_pfm(&*b, &opts, &Progress::hidden(), &mut Full(room));
+            assert_eq!(e.unwrap_err().to_string(), "disk full", "room {room}");
+        }
+    }
+
     #[test]
     fn render_equals_shading_pixel_by_pixel() {
         let b = crate::parse_bsdf("CookTorrance(roughness = 0.3)").unwrap();
