@@ -156,65 +156,94 @@ fn row_directions(nx: &[f64], ny: f64, light: DVec3, wi: &mut [DVec3], wo: &mut 
     }
 }
 
-/// Pixels per work unit (whole rows, at least one) when rendering straight to a file.
-pub const STREAM_UNIT_PIXELS: usize = 1 << 12;
+/// Pixels per block of rows (whole rows, at least one) when rendering straight to a file: a
+/// block is one work unit, small enough to stay in cache and for the threads to finish
+/// together.
+pub const STREAM_BLOCK_PIXELS: usize = 1 << 12;
 
-/// Work units per block of rows shaded before they are written when rendering straight to a
-/// file: a block small enough to stay in cache (1024 rows of 1024 pixels would be 24 MB of
-/// fresh memory to fault in, then to read again to write it), with units enough to keep
-/// every thread busy until the block is done (rows differ in cost: the sphere's are longer
-/// in the middle). Measured on 2 cores, CookTorrance at 1024²: units of 4 rows in blocks of
-/// 64 were fastest; units of 32 rows left a thread idle at the end of each block.
-pub const STREAM_UNITS: usize = 16;
-
-/// Render the sphere straight into a PFM file, a block of rows at a time from the bottom up
-/// (the file's order): each block is shaded in parallel as [`render_sphere`] shades it, while
-/// the previous one is written, into two buffers reused throughout. The same bytes as
-/// writing [`render_sphere`]'s image.
+/// Render the sphere straight into a PFM file, without the image in memory: blocks of rows
+/// from the bottom up (the file's order) go to the threads in that order, each shaded as
+/// [`render_sphere`] shades a unit into a buffer reused from written blocks, and one writer
+/// thread writes them in order as they are done, while the threads shade the next ones.
+/// Blocks finish about in order (each thread takes the next one), so few wait. No
+/// randomness: the same bytes as writing [`render_sphere`]'s image, for any thread count.
 pub fn render_sphere_pfm(
     bsdf: &dyn Bsdf,
     opts: &RenderOptions,
     progress: &Progress,
     out: &mut (impl std::io::Write + Send),
 ) -> std::io::Result<()> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let (w, h) = (opts.width, opts.height);
     crate::image::pfm::write_header(w, h, out)?;
     if w == 0 || h == 0 {
         return Ok(());
     }
-    let unit = (STREAM_UNIT_PIXELS / w).max(1);
-    let block = STREAM_UNITS * unit;
-    let shade = |y0: usize, pixels: &mut Vec<[f64; 3]>| {
-        pixels.clear();
-        pixels.resize((h - y0).min(block) * w, [0.0; 3]);
-        pixels
-            .par_chunks_mut(w * unit)
-            .enumerate()
-            .for_each(|(u, rows)| {
-                shade_rows(bsdf, opts, y0 + u * unit, rows);
-                progress.inc((rows.len() / w) as u64);
-            });
-    };
-    // Blocks from the bottom: the last one starts at a multiple of `block`.
-    let mut starts = (0..h).step_by(block).rev();
-    let (mut now, mut next) = (Vec::new(), Vec::new());
-    let mut bytes = Vec::new();
-    let Some(first) = starts.next() else {
-        return Ok(());
-    };
-    shade(first, &mut now);
-    for y0 in starts.map(Some).chain([None]) {
-        crate::image::pfm::encode_rows(&now, w, &mut bytes);
-        let (written, ()) = rayon::join(
-            || out.write_all(&bytes),
-            || {
-                if let Some(y0) = y0 {
-                    shade(y0, &mut next)
+    let rows = (STREAM_BLOCK_PIXELS / w).max(1);
+    let blocks = h.div_ceil(rows);
+    // Block k (from the bottom) holds the rows from `top(k)` to the bottom of the one before.
+    let top = |k: usize| h.saturating_sub((k + 1) * rows);
+    let spare = std::sync::Mutex::new(Vec::<Vec<[f64; 3]>>::new());
+    let (next, failed) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let (done, ready) = std::sync::mpsc::channel::<(usize, Vec<[f64; 3]>)>();
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(|| {
+            let result = write_in_order(ready, w, out, &spare);
+            failed.store(result.is_err(), Ordering::Relaxed);
+            result
+        });
+        rayon::broadcast(|_| {
+            let done = done.clone();
+            loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= blocks || failed.load(Ordering::Relaxed) {
+                    break;
                 }
-            },
-        );
-        written?;
-        std::mem::swap(&mut now, &mut next);
+                let y0 = top(k);
+                let n = h - k * rows - y0;
+                let mut pixels = spare
+                    .lock()
+                    .map(|mut s| s.pop())
+                    .ok()
+                    .flatten()
+                    .unwrap_or_default();
+                pixels.clear();
+                pixels.resize(n * w, [0.0; 3]);
+                shade_rows(bsdf, opts, y0, &mut pixels);
+                progress.inc(n as u64);
+                if done.send((k, pixels)).is_err() {
+                    break; // the writer failed
+                }
+            }
+        });
+        drop(done);
+        writer
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p))
+    })
+}
+
+/// The writer of [`render_sphere_pfm`]: blocks as they come, written in the order of their
+/// index, their buffers handed back for reuse.
+fn write_in_order(
+    ready: std::sync::mpsc::Receiver<(usize, Vec<[f64; 3]>)>,
+    w: usize,
+    out: &mut impl std::io::Write,
+    spare: &std::sync::Mutex<Vec<Vec<[f64; 3]>>>,
+) -> std::io::Result<()> {
+    let mut waiting = std::collections::BTreeMap::new();
+    let mut bytes = Vec::new();
+    let mut next = 0;
+    for (k, pixels) in ready {
+        waiting.insert(k, pixels);
+        while let Some(pixels) = waiting.remove(&next) {
+            crate::image::pfm::encode_rows(&pixels, w, &mut bytes);
+            out.write_all(&bytes)?;
+            if let Ok(mut s) = spare.lock() {
+                s.push(pixels);
+            }
+            next += 1;
+        }
     }
     Ok(())
 }
