@@ -183,28 +183,70 @@ fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
 /// E e^{−2x} dominant, x = ½ ln(E/(x − ln g)). Within two terms of the peak at the He
 /// models' arguments; the sum does not depend on it being exact (see [`sum`]).
 fn start_index(ln_g: f64, g: f64, e: f64) -> usize {
-    // E ≤ g² with g ≥ 1 (the He models' usual case): the start is x = ln g, where
-    // E e^{−2x} = E/g² = w needs no exponential, and the Newton step adds y = w/(1 + 2w) ≤ 1/3
-    // to x: e^y by its Taylor polynomial (relative error below 4e-5, far within a term).
+    // E ≤ g² with g ≥ 1 (the He models' usual case near the normal): the start is x = ln g,
+    // where E e^{−2x} = E/g² = w needs no exponential, and the Newton step adds
+    // y = w/(1 + 2w) ≤ 1/3 to x: e^y by its Taylor polynomial (relative error below 4e-5).
     if ln_g >= 0.0 && e <= g * g && START_NEWTON_STEPS == 1 {
         let w = e / (g * g);
         let y = w / (1.0 + 2.0 * w);
         let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y / 24.0)));
-        return (g * e_y).round().clamp(1.0, PEAK_LIMIT) as usize;
+        return nearest_index(g * e_y);
     }
-    let half_ln_e = 0.5 * e.max(1.0).ln();
+    // A start needs no more than a few digits: approximate logarithms and exponentials.
+    let half_ln_e = 0.5 * ln_approx(e.max(1.0));
     let mut x = ln_g
-        .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
+        .max(half_ln_e - 0.5 * ln_approx((half_ln_e - ln_g).max(1.0)))
         .max(0.0);
     for _ in 0..START_NEWTON_STEPS {
-        let w = e * (-2.0 * x).exp();
+        let w = e * exp_approx(-2.0 * x);
         let f = x - w - ln_g;
         if f >= 0.0 {
             break;
         }
         x -= f / (1.0 + 2.0 * w);
     }
-    x.exp().round().clamp(1.0, PEAK_LIMIT) as usize
+    nearest_index(exp_approx(x))
+}
+
+/// The integer nearest to v in [1, PEAK_LIMIT] (v ≥ 0 or NaN; no call to `round`, which
+/// x86-64 without SSE4.1 makes a library call).
+#[inline(always)]
+fn nearest_index(v: f64) -> usize {
+    (v.clamp(1.0, PEAK_LIMIT) + 0.5) as usize
+}
+
+/// ln x for x ≥ 1 (finite), within 1e-9 absolute: the exponent's share plus 2 atanh(s) of
+/// the mantissa f ∈ [√½, √2), s = (f − 1)/(f + 1) ∈ (−0.172, 0.172), to s⁹ (what is left
+/// is below 2|s|¹¹/11 < 7e-10).
+#[inline(always)]
+fn ln_approx(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let mut k = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut f = f64::from_bits((bits & ((1 << 52) - 1)) | (1023 << 52));
+    if f > std::f64::consts::SQRT_2 {
+        f *= 0.5;
+        k += 1;
+    }
+    let s = (f - 1.0) / (f + 1.0);
+    let s2 = s * s;
+    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 / 9.0)));
+    k as f64 * std::f64::consts::LN_2 + 2.0 * s * series
+}
+
+/// e^x for x in [−700, 700] (clamped there), within 1e-8 relative: 2^k·e^r with
+/// |r| ≤ ln 2/2, e^r to r⁷ (what is left is below 0.35⁸/8! < 6e-9).
+#[inline(always)]
+fn exp_approx(x: f64) -> f64 {
+    const SHIFT: f64 = 6755399441055744.0; // 1.5·2⁵²: adding it rounds to an integer
+    let x = x.clamp(-700.0, 700.0);
+    let k = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = x - k * std::f64::consts::LN_2;
+    let p = 1.0
+        + r * (1.0
+            + r * (0.5
+                + r * (1.0 / 6.0
+                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r / 5040.0))))));
+    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
 }
 
 /// Newton steps of [`start_index`]: one already lands within two terms of the peak (three
@@ -453,6 +495,27 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_approximate_logarithm_and_exponential_meet_their_bounds() {
+        let mut x = 1.0f64;
+        while x < 1e300 {
+            for y in [x, x * 1.414, x * 1.4143, x * 1.9999] {
+                assert!((ln_approx(y) - y.ln()).abs() <= 1e-9, "ln {y}");
+            }
+            x *= 1.37;
+        }
+        let mut x = -700.0f64;
+        while x <= 700.0 {
+            assert!((exp_approx(x) / x.exp() - 1.0).abs() <= 1e-8, "exp {x}");
+            x += 0.173;
+        }
+        assert_eq!(exp_approx(-2000.0), exp_approx(-700.0));
+        assert_eq!(nearest_index(2.5), 3);
+        assert_eq!(nearest_index(2.49), 2);
+        assert_eq!(nearest_index(0.2), 1);
+        assert_eq!(nearest_index(f64::INFINITY), PEAK_LIMIT as usize);
     }
 
     #[test]
