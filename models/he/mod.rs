@@ -310,12 +310,20 @@ impl<F: Fresnel> HeBase<F> {
         let mut sum = [0.0; 3];
         let mut sum_q = [0.0; 3];
         if !(gmin - 1.0 > thr) {
+            let sums: [series::Sum; 3] = series::sum_many(
+                std::array::from_fn(|c| series::Terms {
+                    ln_g: ln_g[c],
+                    g: g[c],
+                    e: eb[c],
+                    abs: abs[c],
+                }),
+                ln_vz2,
+            );
             for c in 0..3 {
-                let s = series::sum_with_g(ln_g[c], g[c], eb[c], ln_vz2, abs[c]);
                 if with_t {
-                    sum[c] = s.value();
+                    sum[c] = sums[c].value();
                 }
-                sum_q[c] = s.q;
+                sum_q[c] = sums[c].q;
             }
         }
         let mut t = [0.0; 3];

@@ -80,8 +80,10 @@ const TABLE_LEN: usize = 2048;
 /// Entries before m = 1 in the tables: a block of a downward walk may reach below 1.
 const PAD: usize = 8;
 
-/// Terms per block of a walk: one vector of exponentials.
-const BLOCK: usize = 4;
+/// Terms per block of a walk: two vectors of exponentials (the bookkeeping of a block, its
+/// sum, ratio and stop test, costs as much as the exponentials of four terms; a block of 4 took
+/// 8% more instructions for the He sphere, the few more terms a block of 8 takes included).
+const BLOCK: usize = 8;
 
 /// Per-index constants of ln t_m = m ln g − g − ln(m!·m) − E/m, so that neither a logarithm
 /// nor a division is left in the summing loops; at [`PAD`] + m, so that four consecutive
@@ -189,7 +191,7 @@ fn start_index(ln_g: f64, g: f64, e: f64) -> usize {
     if ln_g >= 0.0 && e <= g * g && START_NEWTON_STEPS == 1 {
         let w = e / (g * g);
         let y = w / (1.0 + 2.0 * w);
-        let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y / 24.0)));
+        let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0))));
         return nearest_index(g * e_y);
     }
     // A start needs no more than a few digits: approximate logarithms and exponentials.
@@ -221,15 +223,15 @@ fn nearest_index(v: f64) -> usize {
 #[inline(always)]
 fn ln_approx(x: f64) -> f64 {
     let bits = x.to_bits();
-    let mut k = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let mut f = f64::from_bits((bits & ((1 << 52) - 1)) | (1023 << 52));
-    if f > std::f64::consts::SQRT_2 {
-        f *= 0.5;
-        k += 1;
-    }
+    let f = f64::from_bits((bits & ((1 << 52) - 1)) | (1023 << 52));
+    // f/2 and one more in the exponent above √2, without a branch (it would be taken at
+    // random: a misprediction per call cost more than glibc's logarithm).
+    let high = u64::from(f > std::f64::consts::SQRT_2);
+    let f = f64::from_bits(f.to_bits() - (high << 52));
+    let k = ((bits >> 52) & 0x7ff) as i64 - 1023 + high as i64;
     let s = (f - 1.0) / (f + 1.0);
     let s2 = s * s;
-    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 / 9.0)));
+    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
     k as f64 * std::f64::consts::LN_2 + 2.0 * s * series
 }
 
@@ -245,7 +247,8 @@ fn exp_approx(x: f64) -> f64 {
         + r * (1.0
             + r * (0.5
                 + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r / 5040.0))))));
+                    + r * (1.0 / 24.0
+                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
     p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
 }
 
@@ -275,18 +278,45 @@ pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
 /// [`sum`] for a caller that has g = e^{ln g} at hand (g may underflow to 0 where ln g is
 /// finite: the sum is then 0 or, scaled, carried by ln g).
 pub fn sum_with_g(ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
-    if !(ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()) {
-        return Sum::ZERO;
-    }
+    sum_many([Terms { ln_g, g, e, abs }], ln_scale)[0]
+}
+
+/// The arguments of one series of [`sum_many`]: g = e^{ln_g} (g may underflow to 0 where
+/// ln g is finite), E, and the absolute tolerance of the scaled sum T·e^{−ln_scale}.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terms {
+    pub ln_g: f64,
+    pub g: f64,
+    pub e: f64,
+    pub abs: f64,
+}
+
+/// [`sum_with_g`] of several series (the He models' three channels), all scaled by
+/// e^{−ln_scale}, each as it would be alone. Every start is found before any walk: the
+/// starts are chains of dependent operations (logarithm, exponential, Newton step), which the
+/// processor overlaps when they are side by side but not across a walk.
+pub fn sum_many<const N: usize>(series: [Terms; N], ln_scale: f64) -> [Sum; N] {
+    let valid = series
+        .map(|s| s.ln_g > f64::NEG_INFINITY && s.ln_g.is_finite() && s.e >= 0.0 && s.e.is_finite());
     // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
     // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
     // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
-    let m0 = if g > 1e-300 {
-        start_index(ln_g, g, e)
-    } else {
-        1
-    };
-    sum_from(m0, ln_g, g, e, ln_scale, abs)
+    let m0: [usize; N] = std::array::from_fn(|c| {
+        let s = &series[c];
+        if valid[c] && s.g > 1e-300 {
+            start_index(s.ln_g, s.g, s.e)
+        } else {
+            1
+        }
+    });
+    std::array::from_fn(|c| {
+        let s = &series[c];
+        if valid[c] {
+            sum_from(m0[c], s.ln_g, s.g, s.e, ln_scale, s.abs)
+        } else {
+            Sum::ZERO
+        }
+    })
 }
 
 /// [`sum`] walking from the term m0 (any index not far from the peak: the terms between it
@@ -357,28 +387,42 @@ fn ratio(u_a: f64, u_b: f64, t_a: f64, t_b: f64) -> f64 {
     }
 }
 
+/// The sum of a block's terms, pairwise.
+#[inline(always)]
+fn block_sum(t: &[f64; BLOCK]) -> f64 {
+    ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
+}
+
 #[inline(always)]
 fn walk_with(
     tables: &Tables,
     s: &Relative,
     half_abs: f64,
-    exp: impl Fn([f64; BLOCK]) -> [f64; BLOCK],
+    exp4: impl Fn([f64; 4]) -> [f64; 4],
 ) -> (f64, usize) {
+    let exp = |u: [f64; BLOCK]| -> [f64; BLOCK] {
+        let (lo, hi) = (
+            exp4([u[0], u[1], u[2], u[3]]),
+            exp4([u[4], u[5], u[6], u[7]]),
+        );
+        [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+    };
     let (mut total, mut terms) = (1.0, 1);
-    // Up: blocks m + 1, …, m + 4 after the last term m taken.
+    // Up: blocks m + 1, …, m + BLOCK after the last term m taken.
     let mut m = s.m0;
     while terms < MAX_TERMS {
         let u = tables.block(s, m as isize + 1);
         let t = exp(u);
-        total += (t[0] + t[1]) + (t[2] + t[3]);
+        total += block_sum(&t);
         terms += BLOCK;
         m += BLOCK;
-        let r = ratio(u[2], u[3], t[2], t[3]);
-        if r < 1.0 && t[3] * r <= allowed(total, half_abs) * (1.0 - r) {
+        let r = ratio(u[BLOCK - 2], u[BLOCK - 1], t[BLOCK - 2], t[BLOCK - 1]);
+        if r < 1.0 && t[BLOCK - 1] * r <= allowed(total, half_abs) * (1.0 - r) {
             break;
         }
     }
-    // Down: blocks m − 4, …, m − 1 below the last term m taken (lanes below 1 are not terms).
+    // Down: blocks m − BLOCK, …, m − 1 below the last term m taken (lanes below 1 are not
+    // terms).
     let mut m = s.m0;
     while m > 1 && terms < MAX_TERMS {
         let lo = m as isize - BLOCK as isize;
@@ -386,7 +430,7 @@ fn walk_with(
         let t = exp(u);
         let t: [f64; BLOCK] =
             std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
-        total += (t[3] + t[2]) + (t[1] + t[0]);
+        total += block_sum(&t);
         let low = lo.max(1) as usize;
         terms += m - low;
         m = low;
