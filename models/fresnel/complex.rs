@@ -41,6 +41,11 @@ impl Complex {
 
 impl Fresnel for Complex {
     fn eval(&self, c: f64) -> Spectrum {
+        // One index for every channel (the He models' default): one channel's work, the
+        // same bits.
+        if self.n.0.iter().all(|&n| n == self.n[0]) && self.k.0.iter().all(|&k| k == self.k[0]) {
+            return Spectrum::splat(Self::channel(self.n[0], self.k[0], c));
+        }
         Spectrum::new(
             Self::channel(self.n[0], self.k[0], c),
             Self::channel(self.n[1], self.k[1], c),
@@ -60,6 +65,20 @@ mod tests {
             let a = Complex::channel(1.5, 0.0, c);
             let b = Cook { eta: 1.5 }.scalar(c);
             assert!((a - b).abs() < 1e-12, "{c}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn one_index_for_every_channel_is_each_channels_value() {
+        let grey = Complex::scalar(0.2, 3.0);
+        let mut tinted = grey;
+        tinted.k.0[2] = 3.0 + 1e-9;
+        for c in [0.05, 0.3, 0.7, 1.0] {
+            let g = grey.eval(c);
+            assert_eq!(g, Spectrum::splat(Complex::channel(0.2, 3.0, c)));
+            let t = tinted.eval(c);
+            assert_eq!((t[0], t[1]), (g[0], g[1]));
+            assert_eq!(t[2], Complex::channel(0.2, 3.0 + 1e-9, c));
         }
     }
 

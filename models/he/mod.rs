@@ -158,9 +158,18 @@ struct Side {
     k: f64,
 }
 
-/// erfc, also for +∞ (and exactly 0 beyond the range of f64).
+/// Beyond this x = τ cot θ/(2σ0), erfc(x) < 2.2e-17 and e^{−x²} < 2.4e-16 are negligible
+/// wherever a direction uses them, and are taken as 0 (two library exponentials and a
+/// rational approximation saved for most of a sphere's pixels): in S1 (eqs. 24–25), 1 − ½erfc
+/// is 1 in f64 and e^{−x²} adds below 1.1e-17 relative to (1 − ½erfc)·v.z; in σ (eq. 80),
+/// K = tan θ·erfc(x) = τ/(2σ0 x)·erfc(x) < 1.8e-18·τ/σ0 changes f0 = (K_i + K_o)/√(8π) by
+/// less than that, and σ by about as much relative (below 1e-14 for τ/σ0 up to 10⁴; T by
+/// g times that, far below the series' tolerance).
+const NEGLIGIBLE_X: f64 = 6.0;
+
+/// erfc for x ≥ 0 as [`HeBase::side`] needs it: 0 beyond [`NEGLIGIBLE_X`] (also for +∞).
 fn erfc(x: f64) -> f64 {
-    if x > 27.0 {
+    if x > NEGLIGIBLE_X {
         0.0
     } else {
         special::erfc(x)
@@ -214,10 +223,12 @@ impl<F: Fresnel> HeBase<F> {
         let x = tau * v.z / (2.0 * s0 * s); // τ cot θ/(2σ0); +∞ at the normal
         let erfc_x = erfc(x);
         let e_half = 0.5 * erfc_x;
-        let e = if self.variant.eq25_exp {
-            (-x * x).exp()
-        } else {
+        let e = if !self.variant.eq25_exp {
             1.0
+        } else if x > NEGLIGIBLE_X {
+            0.0
+        } else {
+            (-x * x).exp()
         };
         let first = s0 * s * e / (PI.sqrt() * tau); // z/(2√π x)·e
         let r = (1.0 - e_half) / (first + (1.0 - e_half) * v.z);
