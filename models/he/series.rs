@@ -217,9 +217,10 @@ fn nearest_index(v: f64) -> usize {
     (v.clamp(1.0, PEAK_LIMIT) + 0.5) as usize
 }
 
-/// ln x for x ≥ 1 (finite), within 1e-9 absolute: the exponent's share plus 2 atanh(s) of
-/// the mantissa f ∈ [√½, √2), s = (f − 1)/(f + 1) ∈ (−0.172, 0.172), to s⁹ (what is left
-/// is below 2|s|¹¹/11 < 7e-10).
+/// ln x for x ≥ 1 (finite), within 3e-8 absolute: the exponent's share plus 2 atanh(s) of
+/// the mantissa f ∈ [√½, √2), s = (f − 1)/(f + 1) ∈ (−0.172, 0.172), to s⁷ (what is left
+/// is below 2|s|⁹/9 < 3e-8), the polynomial in Estrin's form (a start is a chain of dependent
+/// operations: its length is its cost).
 #[inline(always)]
 fn ln_approx(x: f64) -> f64 {
     let bits = x.to_bits();
@@ -231,24 +232,22 @@ fn ln_approx(x: f64) -> f64 {
     let k = ((bits >> 52) & 0x7ff) as i64 - 1023 + high as i64;
     let s = (f - 1.0) / (f + 1.0);
     let s2 = s * s;
-    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
+    let series = (1.0 + s2 * (1.0 / 3.0)) + (s2 * s2) * (1.0 / 5.0 + s2 * (1.0 / 7.0));
     k as f64 * std::f64::consts::LN_2 + 2.0 * s * series
 }
 
-/// e^x for x in [−700, 700] (clamped there), within 1e-8 relative: 2^k·e^r with
-/// |r| ≤ ln 2/2, e^r to r⁷ (what is left is below 0.35⁸/8! < 6e-9).
+/// e^x for x in [−700, 700] (clamped there), within 2e-7 relative: 2^k·e^r with
+/// |r| ≤ ln 2/2, e^r to r⁶ (what is left is below 0.35⁷/7! < 1.3e-7) in Estrin's form.
 #[inline(always)]
 fn exp_approx(x: f64) -> f64 {
     const SHIFT: f64 = 6755399441055744.0; // 1.5·2⁵²: adding it rounds to an integer
     let x = x.clamp(-700.0, 700.0);
     let k = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
     let r = x - k * std::f64::consts::LN_2;
-    let p = 1.0
-        + r * (1.0
-            + r * (0.5
-                + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0
-                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    let r2 = r * r;
+    let p = (1.0 + r)
+        + r2 * ((0.5 + r * (1.0 / 6.0))
+            + r2 * ((1.0 / 24.0 + r * (1.0 / 120.0)) + r2 * (1.0 / 720.0)));
     p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
 }
 
@@ -546,13 +545,13 @@ mod tests {
         let mut x = 1.0f64;
         while x < 1e300 {
             for y in [x, x * 1.414, x * 1.4143, x * 1.9999] {
-                assert!((ln_approx(y) - y.ln()).abs() <= 1e-9, "ln {y}");
+                assert!((ln_approx(y) - y.ln()).abs() <= 3e-8, "ln {y}");
             }
             x *= 1.37;
         }
         let mut x = -700.0f64;
         while x <= 700.0 {
-            assert!((exp_approx(x) / x.exp() - 1.0).abs() <= 1e-8, "exp {x}");
+            assert!((exp_approx(x) / x.exp() - 1.0).abs() <= 2e-7, "exp {x}");
             x += 0.173;
         }
         assert_eq!(exp_approx(-2000.0), exp_approx(-700.0));
