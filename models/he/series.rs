@@ -358,21 +358,26 @@ fn walk(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
         // SAFETY: the processor has AVX2.
         return unsafe { walk_avx2(tables, s, half_abs) };
     }
-    walk_with(tables, s, half_abs, exp4::exp4)
+    walk_with(tables, s, half_abs, exp4::exp4_deg9)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn walk_avx2(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
     // SAFETY: this function runs only where the processor has AVX2.
-    walk_with(tables, s, half_abs, |x| unsafe { exp4::avx2::exp4(x) })
+    walk_with(tables, s, half_abs, |x| unsafe { exp4::avx2::exp4_deg9(x) })
 }
 
-/// The error a side may leave out: half the relative tolerance of the sum so far (a partial
-/// sum, no larger than the final one, so the bound holds) or half the absolute.
+/// Relative error of each term: its exponential's ([`exp4::exp4_deg9`]), so at most that of
+/// the sum of the terms, and set aside from [`TOLERANCE`].
+const TERM_ERROR: f64 = 1e-11;
+
+/// The error a side may leave out: half the relative tolerance, less the terms' own error, of
+/// the sum so far (a partial sum, no larger than the final one, so the bound holds) or half
+/// the absolute.
 #[inline(always)]
 fn allowed(total: f64, half_abs: f64) -> f64 {
-    (0.5 * TOLERANCE * total).max(half_abs)
+    (0.5 * (TOLERANCE - TERM_ERROR) * total).max(half_abs)
 }
 
 /// The ratio t_b/t_a of two terms from their logarithms u (relative to t_{m0}) and values

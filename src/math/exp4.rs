@@ -47,7 +47,7 @@ const TAYLOR: [f64; 14] = {
 /// a dependency chain of 5 multiply-adds instead of Horner's 13. Generic over the scalar
 /// and the vector types.
 #[inline(always)]
-fn estrin<T: Copy>(
+fn estrin<T: Copy, const D: usize>(
     r: T,
     add: impl Fn(T, T) -> T,
     mul: impl Fn(T, T) -> T,
@@ -60,8 +60,11 @@ fn estrin<T: Copy>(
     let r8 = mul(r4, r4);
     let q0 = add(pair(0), mul(pair(2), r2));
     let q1 = add(pair(4), mul(pair(6), r2));
-    let q2 = add(pair(8), mul(pair(10), r2));
     let o0 = add(q0, mul(q1, r4));
+    if D == 9 {
+        return add(o0, mul(pair(8), r8));
+    }
+    let q2 = add(pair(8), mul(pair(10), r2));
     let o1 = add(q2, mul(pair(12), r4));
     add(o0, mul(o1, r8))
 }
@@ -69,27 +72,51 @@ fn estrin<T: Copy>(
 /// e^{clamp(x, MIN, MAX)} for each lane (SSE2 on x86-64).
 #[inline(always)]
 pub fn exp4(x: [f64; 4]) -> [f64; 4] {
+    exp4_d::<13>(x)
+}
+
+/// [`exp4`] with the polynomial of degree 9: within 1e-11 relative (the truncation, relative
+/// to e^r, is below (ln2/2)¹⁰/10!·e^{ln2/2} < 9.8e-12 at r = −ln2/2), with 8 fewer
+/// operations of 30, for sums of many positive terms whose tolerance is far above that.
+#[inline(always)]
+pub fn exp4_deg9(x: [f64; 4]) -> [f64; 4] {
+    exp4_d::<9>(x)
+}
+
+#[inline(always)]
+fn exp4_d<const D: usize>(x: [f64; 4]) -> [f64; 4] {
     #[cfg(target_arch = "x86_64")]
     {
-        let lo = sse2::exp2([x[0], x[1]]);
-        let hi = sse2::exp2([x[2], x[3]]);
+        let lo = sse2::exp2::<D>([x[0], x[1]]);
+        let hi = sse2::exp2::<D>([x[2], x[3]]);
         [lo[0], lo[1], hi[0], hi[1]]
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        x.map(exp_scalar)
+        x.map(exp_scalar_d::<D>)
     }
 }
 
 /// One lane of [`exp4`], operation for operation.
 #[inline(always)]
-#[allow(clippy::manual_clamp)] // max then min, as the vector paths (clamp would keep a NaN)
 pub fn exp_scalar(x: f64) -> f64 {
+    exp_scalar_d::<13>(x)
+}
+
+/// One lane of [`exp4_deg9`], operation for operation.
+#[inline(always)]
+pub fn exp_scalar_deg9(x: f64) -> f64 {
+    exp_scalar_d::<9>(x)
+}
+
+#[inline(always)]
+#[allow(clippy::manual_clamp)] // max then min, as the vector paths (clamp would keep a NaN)
+fn exp_scalar_d<const D: usize>(x: f64) -> f64 {
     let xc = x.max(MIN).min(MAX);
     let k = xc * LOG2_E + SHIFT;
     let n = k - SHIFT;
     let r = (xc - n * LN2_HI) - n * LN2_LO;
-    let p = estrin(r, |a, b| a + b, |a, b| a * b, |c| c);
+    let p = estrin::<_, D>(r, |a, b| a + b, |a, b| a * b, |c| c);
     // 2ⁿ⁻¹ from the integer n in k's low bits (biased by 1022: n − 1 + 1023 is in [1, 2046]
     // for x in [MIN, MAX]), and e^x = e^r·2ⁿ⁻¹·2 so that n = 1024 (x near MAX) needs no
     // exponent beyond 1023.
@@ -117,7 +144,7 @@ mod sse2 {
 
     /// [`exp_scalar`] on two lanes.
     #[inline(always)]
-    pub fn exp2(x: [f64; 2]) -> [f64; 2] {
+    pub fn exp2<const D: usize>(x: [f64; 2]) -> [f64; 2] {
         // SAFETY: SSE2 is part of every x86-64 target, so its intrinsics are always
         // available; the one store writes the two f64 of `out`.
         unsafe {
@@ -130,7 +157,7 @@ mod sse2 {
                 _mm_sub_pd(xc, _mm_mul_pd(n, splat(LN2_HI))),
                 _mm_mul_pd(n, splat(LN2_LO)),
             );
-            let p = estrin(r, |a, b| _mm_add_pd(a, b), |a, b| _mm_mul_pd(a, b), splat);
+            let p = estrin::<_, D>(r, |a, b| _mm_add_pd(a, b), |a, b| _mm_mul_pd(a, b), splat);
             let bits = _mm_add_epi64(
                 _mm_castpd_si128(k),
                 _mm_set1_epi64x(1022i64.wrapping_sub(SHIFT.to_bits() as i64)),
@@ -157,10 +184,28 @@ pub mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     pub unsafe fn exp4(x: [f64; 4]) -> [f64; 4] {
+        // SAFETY: AVX2 is the caller's promise.
+        unsafe { exp4_d::<13>(x) }
+    }
+
+    /// [`super::exp_scalar_deg9`] on four lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 ([`has_avx2`]).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn exp4_deg9(x: [f64; 4]) -> [f64; 4] {
+        // SAFETY: AVX2 is the caller's promise.
+        unsafe { exp4_d::<9>(x) }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn exp4_d<const D: usize>(x: [f64; 4]) -> [f64; 4] {
         // SAFETY: `x` and `out` hold four f64 each, read and written unaligned; AVX2 is the
         // caller's promise.
         unsafe {
-            let y = exp_v(_mm256_loadu_pd(x.as_ptr()));
+            let y = exp_v_d::<D>(_mm256_loadu_pd(x.as_ptr()));
             let mut out = [0.0; 4];
             _mm256_storeu_pd(out.as_mut_ptr(), y);
             out
@@ -174,6 +219,12 @@ pub mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     pub unsafe fn exp_v(xv: __m256d) -> __m256d {
+        exp_v_d::<13>(xv)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn exp_v_d<const D: usize>(xv: __m256d) -> __m256d {
         let splat = |v: f64| _mm256_set1_pd(v);
         let xc = _mm256_min_pd(_mm256_max_pd(xv, splat(MIN)), splat(MAX));
         let k = _mm256_add_pd(_mm256_mul_pd(xc, splat(LOG2_E)), splat(SHIFT));
@@ -182,7 +233,7 @@ pub mod avx2 {
             _mm256_sub_pd(xc, _mm256_mul_pd(n, splat(LN2_HI))),
             _mm256_mul_pd(n, splat(LN2_LO)),
         );
-        let p = estrin(
+        let p = estrin::<_, D>(
             r,
             |a, b| _mm256_add_pd(a, b),
             |a, b| _mm256_mul_pd(a, b),
@@ -250,13 +301,31 @@ mod tests {
         for x in cases {
             let scalar = x.map(|v| exp_scalar(v).to_bits());
             assert_eq!(exp4(x).map(f64::to_bits), scalar, "{x:?}");
+            let scalar9 = x.map(|v| exp_scalar_deg9(v).to_bits());
+            assert_eq!(exp4_deg9(x).map(f64::to_bits), scalar9, "{x:?}");
             #[cfg(target_arch = "x86_64")]
             if has_avx2() {
                 // SAFETY: checked just above.
-                let v = unsafe { avx2::exp4(x) };
+                let (v, v9) = unsafe { (avx2::exp4(x), avx2::exp4_deg9(x)) };
                 assert_eq!(v.map(f64::to_bits), scalar, "{x:?}");
+                assert_eq!(v9.map(f64::to_bits), scalar9, "{x:?}");
             }
         }
+    }
+
+    #[test]
+    fn degree_nine_is_within_1e_11_relative_and_no_closer_than_it_needs() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut worst = 0.0f64;
+        for _ in 0..400_000 {
+            let x = rng.gen_range(MIN..MAX);
+            for v in [x, x / 64.0, x * 1e-9] {
+                worst = worst.max((exp_scalar_deg9(v) / v.exp() - 1.0).abs());
+            }
+        }
+        assert!(worst <= 1e-11, "{worst:e}");
+        // The bound is the truncation's, not slack: the error at r = ±ln2/2 is near it.
+        assert!(worst > 5e-12, "{worst:e}");
     }
 
     #[test]
