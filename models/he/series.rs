@@ -179,35 +179,45 @@ fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
     m * ln_g - g - ln_gamma(m + 1.0) - m.ln() - e / m
 }
 
-/// A start near the largest term: for large m, ln r_m ≈ ln g − ln m + E/m², so a few Newton
-/// steps on x = ln m for x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise
+/// A start near the largest term: for large m, ln r_m ≈ ln g − ln m + E/m², so one Newton
+/// step on x = ln m for x − E e^{−2x} = ln g (concave and increasing in x: the iterates rise
 /// towards the root), from the larger of the two regimes' roots, x = ln g (E small) and, for
 /// E e^{−2x} dominant, x = ½ ln(E/(x − ln g)). Within two terms of the peak at the He
-/// models' arguments; the sum does not depend on it being exact (see [`sum`]).
+/// models' arguments (three steps were no closer); the sum does not depend on it being exact
+/// (see [`sum`]).
 fn start_index(ln_g: f64, g: f64, e: f64) -> usize {
     // E ≤ g² with g ≥ 1 (the He models' usual case near the normal): the start is x = ln g,
     // where E e^{−2x} = E/g² = w needs no exponential, and the Newton step adds
     // y = w/(1 + 2w) ≤ 1/3 to x: e^y by its Taylor polynomial (relative error below 4e-5).
-    if ln_g >= 0.0 && e <= g * g && START_NEWTON_STEPS == 1 {
+    if ln_g >= 0.0 && e <= g * g {
         let w = e / (g * g);
         let y = w / (1.0 + 2.0 * w);
         let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0))));
         return nearest_index(g * e_y);
     }
-    // A start needs no more than a few digits: approximate logarithms and exponentials.
+    start_general(ln_g, g, e)
+}
+
+/// [`start_index`] of any arguments. A start needs no more than a few digits: approximate
+/// logarithms, and no exponential:
+/// e^{x0} and w = E e^{−2x0} are known in closed form at each candidate x0, and the Newton
+/// step δ = −f/(1 + 2w) is in [0, ½) (f = −w at ln g, −½ ln a at the E root, −E − ln g at
+/// 0), so e^{x0 + δ} = e^{x0}·e^δ with e^δ to δ⁵ (relative error below 4e-5).
+fn start_general(ln_g: f64, g: f64, e: f64) -> usize {
     let half_ln_e = 0.5 * ln_approx(e.max(1.0));
-    let mut x = ln_g
-        .max(half_ln_e - 0.5 * ln_approx((half_ln_e - ln_g).max(1.0)))
-        .max(0.0);
-    for _ in 0..START_NEWTON_STEPS {
-        let w = e * exp_approx(-2.0 * x);
-        let f = x - w - ln_g;
-        if f >= 0.0 {
-            break;
-        }
-        x -= f / (1.0 + 2.0 * w);
-    }
-    nearest_index(exp_approx(x))
+    let a = (half_ln_e - ln_g).max(1.0);
+    let root_e = half_ln_e - 0.5 * ln_approx(a);
+    let (x, e_x, w) = if ln_g >= root_e && ln_g >= 0.0 {
+        (ln_g, g, e / (g * g))
+    } else if root_e >= 0.0 && e >= 1.0 {
+        (root_e, (e / a).sqrt(), a) // e^{2x0} = E/a
+    } else {
+        (0.0, 1.0, e)
+    };
+    let f = x - w - ln_g;
+    let d = if f < 0.0 { -f / (1.0 + 2.0 * w) } else { 0.0 };
+    let e_d = 1.0 + d * (1.0 + d * (0.5 + d * (1.0 / 6.0 + d * (1.0 / 24.0 + d * (1.0 / 120.0)))));
+    nearest_index(e_x * e_d)
 }
 
 /// The integer nearest to v in [1, PEAK_LIMIT] (v ≥ 0 or NaN; no call to `round`, which
@@ -235,25 +245,6 @@ fn ln_approx(x: f64) -> f64 {
     let series = (1.0 + s2 * (1.0 / 3.0)) + (s2 * s2) * (1.0 / 5.0 + s2 * (1.0 / 7.0));
     k as f64 * std::f64::consts::LN_2 + 2.0 * s * series
 }
-
-/// e^x for x in [−700, 700] (clamped there), within 2e-7 relative: 2^k·e^r with
-/// |r| ≤ ln 2/2, e^r to r⁶ (what is left is below 0.35⁷/7! < 1.3e-7) in Estrin's form.
-#[inline(always)]
-fn exp_approx(x: f64) -> f64 {
-    const SHIFT: f64 = 6755399441055744.0; // 1.5·2⁵²: adding it rounds to an integer
-    let x = x.clamp(-700.0, 700.0);
-    let k = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
-    let r = x - k * std::f64::consts::LN_2;
-    let r2 = r * r;
-    let p = (1.0 + r)
-        + r2 * ((0.5 + r * (1.0 / 6.0))
-            + r2 * ((1.0 / 24.0 + r * (1.0 / 120.0)) + r2 * (1.0 / 720.0)));
-    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
-}
-
-/// Newton steps of [`start_index`]: one already lands within two terms of the peak (three
-/// were no closer), and the walk does not need the exact peak.
-const START_NEWTON_STEPS: usize = 1;
 
 /// T = Σ_{m≥1} gᵐ/(m!·m)·e^{−g−E/m} for g = e^{ln_g}, such that the quantity the caller
 /// needs, Q = T·e^{−ln_scale}, is within max([`TOLERANCE`]·Q, `abs`) of the full series (or
@@ -546,7 +537,7 @@ mod tests {
     }
 
     #[test]
-    fn the_approximate_logarithm_and_exponential_meet_their_bounds() {
+    fn the_approximate_logarithm_meets_its_bound() {
         let mut x = 1.0f64;
         while x < 1e300 {
             for y in [x, x * 1.414, x * 1.4143, x * 1.9999] {
@@ -554,12 +545,6 @@ mod tests {
             }
             x *= 1.37;
         }
-        let mut x = -700.0f64;
-        while x <= 700.0 {
-            assert!((exp_approx(x) / x.exp() - 1.0).abs() <= 2e-7, "exp {x}");
-            x += 0.173;
-        }
-        assert_eq!(exp_approx(-2000.0), exp_approx(-700.0));
         assert_eq!(nearest_index(2.5), 3);
         assert_eq!(nearest_index(2.49), 2);
         assert_eq!(nearest_index(0.2), 1);
@@ -567,10 +552,36 @@ mod tests {
     }
 
     #[test]
+    fn the_start_in_closed_form_is_one_newton_step_from_the_larger_root() {
+        // The start as its doc describes it, with libm's logarithms and exponentials, over
+        // each of its cases: the root ln g, the E root (also with E − g² small and a = 1),
+        // and 0 (g and E below 1, and g far below 1 with large E).
+        let newton = |ln_g: f64, e: f64| {
+            let half_ln_e = 0.5 * e.max(1.0).ln();
+            let x = ln_g
+                .max(half_ln_e - 0.5 * (half_ln_e - ln_g).max(1.0).ln())
+                .max(0.0);
+            let w = e * (-2.0 * x).exp();
+            let f = x - w - ln_g;
+            let x = if f < 0.0 { x - f / (1.0 + 2.0 * w) } else { x };
+            x.exp()
+        };
+        for g in [1e-6f64, 0.01, 0.3, 0.9, 1.0, 2.0, 11.1, 40.0, 1e3, 1e5] {
+            for e in [0.0, 0.2, 0.99, 1.0, 3.0, 30.0, 1e3, 1e5, 1e8] {
+                let want = newton(g.ln(), e);
+                let got = start_general(g.ln(), g, e) as f64;
+                assert!(
+                    (got - want.clamp(1.0, PEAK_LIMIT)).abs() <= 0.5 + 4e-5 * want,
+                    "g {g} E {e}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn the_start_without_exponentials_is_the_general_one() {
-        // The general path of start_index, with g given as e^{ln g} and E just above g²
-        // (which takes it), against the shortcut for E ≤ g².
-        let general = |g: f64, e: f64| start_index(g.ln(), f64::NAN, e);
+        // The general path against the shortcut for E ≤ g².
+        let general = |g: f64, e: f64| start_general(g.ln(), g, e);
         for g in [1.0f64, 1.7, 5.0, 11.1, 23.4, 300.0, 1e4] {
             for f in [0.0, 1e-3, 0.1, 0.5, 0.99, 1.0] {
                 let e = f * g * g;
