@@ -398,8 +398,11 @@ impl<F: Fresnel> HeBase<F> {
         let unit_g = bbm_retro_rule && (1.0 - k * k).powi(2) <= EPS;
         let v = i + o;
         let v4 = v.length_squared().powi(2);
-        let f = fresnel_at(&self.fresnel, safe_sqrt((1.0 + k) / 2.0));
         let (side_i, side_o) = (self.side(i), self.side(o));
+        // σ first: its Newton steps are a chain of dependent exponentials, which the Fresnel
+        // factor and the scales below, independent of it, fill.
+        let sigma = self.sigma_from(side_i.k, side_o.k);
+        let f = fresnel_at(&self.fresnel, safe_sqrt((1.0 + k) / 2.0));
         let s = side_i.s1_over_cos * side_o.s1_over_cos / PI;
         let nrm: [f64; 3] =
             std::array::from_fn(|c| PI * PI * tau2 / (4.0 * WAVELENGTH[c] * WAVELENGTH[c]));
@@ -415,7 +418,7 @@ impl<F: Fresnel> HeBase<F> {
                 f64::INFINITY
             }
         });
-        let (_, tq) = series(i, o, self.sigma_from(side_i.k, side_o.k), abs);
+        let (_, tq) = series(i, o, sigma, abs);
         let out = Spectrum(std::array::from_fn(|c| scale[c] * tq[c]));
         if out.is_finite() {
             out
