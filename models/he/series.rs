@@ -9,18 +9,21 @@
 //!
 //! The ratio of consecutive terms, r_m = t_{m+1}/t_m = g·m/(m + 1)² · e^{E/(m(m+1))}, falls
 //! with m, so the terms rise to one peak t* at m* and fall on both sides of it. The sum
-//! starts at a term t_{m0} near the peak (computed in log space, so it neither overflows for
-//! large g nor underflows for large E) and walks outwards, the ratios computed side by side
-//! in vector registers; past the peak each side stops once the geometric bound on
-//! what it leaves out (t·r/(1 − r) above the peak, with r the current ratio, which bounds
-//! every later ratio, and the same with 1/r below it, or the count of the terms left times the
-//! current term) is at most [`TOLERANCE`]/2 of the partial sum, or half the absolute
-//! tolerance the caller gives (the He models ask for f within 1e-30, so that the many terms of
-//! a negligible value are not summed). So every channel's sum has a relative error of at most
-//! [`TOLERANCE`] (or is within the absolute one), whatever g and E are, unlike BBM's rule (stop
-//! after the first term below eps that is smaller than its predecessor, judged on the smallest
-//! channel), which leaves the channels with larger g short (by 7 % in blue in the default
-//! He's specular direction) and stops before the peak when the terms are below eps there.
+//! starts at a term t_{m0} near the peak (a closed-form Newton step, no exponential) and walks
+//! outwards in blocks of terms, each term computed from its logarithm relative to t_{m0} (so
+//! it neither overflows for large g nor underflows for large E), a block's exponentials side
+//! by side in vector registers. Past the peak each side stops once the geometric bound on
+//! what it leaves out (t·r/(1 − r) above the peak, with t the block's last term and r its
+//! ratio to the one before, which bounds every later ratio, and the same with 1/r below it,
+//! or the count of the terms left times the next term) is at most half of [`TOLERANCE`] less
+//! the terms' own error (their exponential's, within 1e-11, and their logarithms'
+//! rounding) of the partial sum, or half the absolute tolerance the caller gives (the He
+//! models ask for f within 1e-30, so that the many terms of a negligible value are not
+//! summed). So every channel's sum has a relative error of at most [`TOLERANCE`] (or is
+//! within the absolute one), whatever g and E are, unlike BBM's rule (stop after the first
+//! term below eps that is smaller than its predecessor, judged on the smallest channel),
+//! which leaves the channels with larger g short (by 7 % in blue in the default He's
+//! specular direction) and stops before the peak when the terms are below eps there.
 //!
 //! The result is returned as (ln t_{m0}, T/t_{m0}) and as T·e^{−ln_scale}, so that callers
 //! can divide by v_z² (g ∝ v_z²) in log space near grazing angles where g underflows.
@@ -359,9 +362,11 @@ unsafe fn walk_avx2(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize
     walk_with(tables, s, half_abs, |x| unsafe { exp4::avx2::exp4_deg9(x) })
 }
 
-/// Relative error of each term: its exponential's ([`exp4::exp4_deg9`]), so at most that of
-/// the sum of the terms, and set aside from [`TOLERANCE`].
-const TERM_ERROR: f64 = 1e-11;
+/// Relative error of each term, so at most that of the sum of the terms, set aside from
+/// [`TOLERANCE`]: its exponential's ([`exp4::exp4_deg9`], below 1e-11) and its logarithm's
+/// rounding (the tabulated ln(m!·m) are below 1.4e4 for m < [`TABLE_LEN`], a few ulp of which
+/// is below 1e-11).
+const TERM_ERROR: f64 = 2e-11;
 
 /// The error a side may leave out: half the relative tolerance, less the terms' own error, of
 /// the sum so far (a partial sum, no larger than the final one, so the bound holds) or half
