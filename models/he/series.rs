@@ -427,9 +427,11 @@ fn walk_with(
     while m > 1 && terms < MAX_TERMS {
         let lo = m as isize - BLOCK as isize;
         let u = tables.block(s, lo);
-        let t = exp(u);
-        let t: [f64; BLOCK] =
-            std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+        let mut t = exp(u);
+        if lo < 1 {
+            // The last block: lanes below m = 1 are not terms.
+            t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+        }
         total += block_sum(&t);
         let low = lo.max(1) as usize;
         terms += m - low;
