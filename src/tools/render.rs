@@ -187,11 +187,13 @@ pub fn render_sphere_pfm(
     let (next, failed) = (AtomicUsize::new(0), AtomicBool::new(false));
     let (done, ready) = std::sync::mpsc::channel::<(usize, Vec<[f64; 3]>)>();
     std::thread::scope(|scope| {
-        let writer = scope.spawn(|| {
-            let result = write_in_order(ready, w, out, &spare);
-            failed.store(result.is_err(), Ordering::Relaxed);
-            result
-        });
+        let writer = std::thread::Builder::new()
+            .name("bbm-writer".into())
+            .spawn_scoped(scope, || {
+                let result = write_in_order(ready, w, out, &spare);
+                failed.store(result.is_err(), Ordering::Relaxed);
+                result
+            })?;
         rayon::broadcast(|_| {
             let done = done.clone();
             loop {
