@@ -83,7 +83,7 @@ const TABLE_LEN: usize = 2048;
 /// Entries before m = 1 in the tables: a block of a downward walk may reach below 1.
 const PAD: usize = 8;
 
-/// Terms per block of a walk: two vectors of exponentials (the bookkeeping of a block, its
+/// Terms per block of a walk (but where 4 will do): two vectors of exponentials (the bookkeeping of a block, its
 /// sum, ratio and stop test, costs as much as the exponentials of four terms; a block of 4 took
 /// 8% more instructions for the He sphere, the few more terms a block of 8 takes included).
 const BLOCK: usize = 8;
@@ -144,15 +144,15 @@ impl Tables {
         m as f64 * ln_g - g - lf - e * inv
     }
 
-    /// ln t_m − ln t_{m0} for m = lo, lo + 1, …, lo + 3 (lo ≥ 1 − PAD; lanes below 1 are
-    /// garbage, for the caller to mask).
+    /// ln t_m − ln t_{m0} for m = lo, lo + 1, …, lo + B − 1 (lo ≥ 1 − PAD; lanes below 1
+    /// are garbage, for the caller to mask).
     #[inline(always)]
-    fn block(&self, s: &Relative, lo: isize) -> [f64; BLOCK] {
+    fn block<const B: usize>(&self, s: &Relative, lo: isize) -> [f64; B] {
         let d0 = (lo - s.m0 as isize) as f64;
         let i = PAD as isize + lo; // ≥ 1: lo ≥ 1 − PAD
-        let (lf, inv) = match (
-            self.ln_fact_m.get(i as usize..i as usize + BLOCK),
-            self.inv.get(i as usize..i as usize + BLOCK),
+        let (lf, inv): ([f64; B], [f64; B]) = match (
+            self.ln_fact_m.get(i as usize..i as usize + B),
+            self.inv.get(i as usize..i as usize + B),
         ) {
             (Some(lf), Some(inv)) => (
                 std::array::from_fn(|l| lf[l]),
@@ -167,7 +167,7 @@ impl Tables {
 
     /// The constants of [`Tables::block`] beyond the tables.
     #[cold]
-    fn computed(lo: isize) -> ([f64; BLOCK], [f64; BLOCK]) {
+    fn computed<const B: usize>(lo: isize) -> ([f64; B], [f64; B]) {
         let m = |l: usize| (lo + l as isize).max(1) as f64;
         (
             std::array::from_fn(|l| ln_fact_m(m(l))),
@@ -387,12 +387,67 @@ fn ratio(u_a: f64, u_b: f64, t_a: f64, t_b: f64) -> f64 {
     }
 }
 
-/// The sum of a block's terms, pairwise.
+/// e^u of a block, four lanes at a time.
 #[inline(always)]
-fn block_sum(t: &[f64; BLOCK]) -> f64 {
-    ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]))
+fn exp_block<const B: usize>(u: [f64; B], exp4: &impl Fn([f64; 4]) -> [f64; 4]) -> [f64; B] {
+    let mut t = [0.0; B];
+    for (t, u) in t.chunks_exact_mut(4).zip(u.chunks_exact(4)) {
+        t.copy_from_slice(&exp4([u[0], u[1], u[2], u[3]]));
+    }
+    t
 }
 
+/// The sum of a block's terms, pairwise in fours.
+#[inline(always)]
+fn block_sum<const B: usize>(t: &[f64; B]) -> f64 {
+    t.chunks_exact(4)
+        .map(|t| (t[0] + t[1]) + (t[2] + t[3]))
+        .fold(0.0, |a, b| a + b)
+}
+
+/// The last term (relative to t_{m0}) and the ratio of the last two of an upward block of B
+/// after the term m, added to the sum.
+#[inline(always)]
+fn up_block<const B: usize>(
+    tables: &Tables,
+    s: &Relative,
+    m: &mut usize,
+    total: &mut f64,
+    exp4: &impl Fn([f64; 4]) -> [f64; 4],
+) -> (f64, f64) {
+    let u = tables.block::<B>(s, *m as isize + 1);
+    let t = exp_block(u, exp4);
+    *total += block_sum(&t);
+    *m += B;
+    (t[B - 1], ratio(u[B - 2], u[B - 1], t[B - 2], t[B - 1]))
+}
+
+/// The same going down from the term m, to B terms or m = 1 (lanes below 1 are not terms):
+/// the last term and q = its ratio to the one above.
+#[inline(always)]
+fn down_block<const B: usize>(
+    tables: &Tables,
+    s: &Relative,
+    m: &mut usize,
+    total: &mut f64,
+    exp4: &impl Fn([f64; 4]) -> [f64; 4],
+) -> (f64, f64) {
+    let lo = *m as isize - B as isize;
+    let u = tables.block::<B>(s, lo);
+    let mut t = exp_block(u, exp4);
+    if lo < 1 {
+        // The last block: lanes below m = 1 are not terms.
+        t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+    }
+    *total += block_sum(&t);
+    *m = lo.max(1) as usize;
+    (t[0], ratio(u[1], u[0], t[1], t[0]))
+}
+
+/// Blocks of [`BLOCK`] terms, and of 4 where 4 are likely to do: where the bound says so
+/// (past the peak every later ratio is at most the last one, r: after 4 more terms what is
+/// left is at most t·r⁵/(1 − r)), and first where the start term itself is below the absolute
+/// tolerance (the value is negligible: most of an eval plot away from the lobe).
 #[inline(always)]
 fn walk_with(
     tables: &Tables,
@@ -400,52 +455,45 @@ fn walk_with(
     half_abs: f64,
     exp4: impl Fn([f64; 4]) -> [f64; 4],
 ) -> (f64, usize) {
-    let exp = |u: [f64; BLOCK]| -> [f64; BLOCK] {
-        let (lo, hi) = (
-            exp4([u[0], u[1], u[2], u[3]]),
-            exp4([u[4], u[5], u[6], u[7]]),
-        );
-        [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
-    };
-    let (mut total, mut terms) = (1.0, 1);
-    // Up: blocks m + 1, …, m + BLOCK after the last term m taken.
-    let mut m = s.m0;
-    while terms < MAX_TERMS {
-        let u = tables.block(s, m as isize + 1);
-        let t = exp(u);
-        total += block_sum(&t);
-        terms += BLOCK;
-        m += BLOCK;
-        let r = ratio(u[BLOCK - 2], u[BLOCK - 1], t[BLOCK - 2], t[BLOCK - 1]);
-        if r < 1.0 && t[BLOCK - 1] * r <= allowed(total, half_abs) * (1.0 - r) {
-            break;
-        }
-    }
-    // Down: blocks m − BLOCK, …, m − 1 below the last term m taken (lanes below 1 are not
-    // terms).
-    let mut m = s.m0;
-    while m > 1 && terms < MAX_TERMS {
-        let lo = m as isize - BLOCK as isize;
-        let u = tables.block(s, lo);
-        let mut t = exp(u);
-        if lo < 1 {
-            // The last block: lanes below m = 1 are not terms.
-            t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
-        }
-        total += block_sum(&t);
-        let low = lo.max(1) as usize;
-        terms += m - low;
-        m = low;
-        if m <= 1 || lo < 1 {
-            break;
-        }
-        // q = t_{m}/t_{m+1} ≥ every later ratio; at most m − 1 terms are left, each below t·q.
-        let q = ratio(u[1], u[0], t[1], t[0]);
+    let mut total = 1.0;
+    // Up: blocks m + 1, m + 2, … after the last term m taken.
+    let negligible = half_abs >= 1.0;
+    let (mut m, mut short) = (s.m0, negligible);
+    while m - s.m0 < MAX_TERMS {
+        let (t, r) = if short {
+            up_block::<4>(tables, s, &mut m, &mut total, &exp4)
+        } else {
+            up_block::<BLOCK>(tables, s, &mut m, &mut total, &exp4)
+        };
         let x = allowed(total, half_abs);
-        let next = t[0] * q;
+        if r < 1.0 && t * r <= x * (1.0 - r) {
+            break;
+        }
+        short = r < 1.0 && t * (r * r) * (r * r) * r <= x * (1.0 - r);
+    }
+    let mut terms = m - s.m0 + 1;
+    // Down: blocks m − 1, m − 2, … below the last term m taken; q = t_m/t_{m+1} bounds every
+    // later ratio, and at most m − 1 terms are left, each below t·q.
+    let (mut m, mut short) = (s.m0, negligible);
+    while m > 1 && terms < MAX_TERMS {
+        let before = m;
+        let (t, q) = if short {
+            down_block::<4>(tables, s, &mut m, &mut total, &exp4)
+        } else {
+            down_block::<BLOCK>(tables, s, &mut m, &mut total, &exp4)
+        };
+        terms += before - m;
+        if m <= 1 {
+            break;
+        }
+        let x = allowed(total, half_abs);
+        let next = t * q;
         if q < 1.0 && ((m - 1) as f64 * next <= x || next <= x * (1.0 - q)) {
             break;
         }
+        let after_four = next * (q * q) * (q * q);
+        short = m <= 5
+            || (q < 1.0 && ((m - 5) as f64 * after_four <= x || after_four <= x * (1.0 - q)));
     }
     (total, terms)
 }
