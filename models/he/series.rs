@@ -387,16 +387,6 @@ fn ratio(u_a: f64, u_b: f64, t_a: f64, t_b: f64) -> f64 {
     }
 }
 
-/// e^u of a block, four lanes at a time.
-#[inline(always)]
-fn exp_block<const B: usize>(u: [f64; B], exp4: &impl Fn([f64; 4]) -> [f64; 4]) -> [f64; B] {
-    let mut t = [0.0; B];
-    for (t, u) in t.chunks_exact_mut(4).zip(u.chunks_exact(4)) {
-        t.copy_from_slice(&exp4([u[0], u[1], u[2], u[3]]));
-    }
-    t
-}
-
 /// The sum of a block's terms, pairwise in fours.
 #[inline(always)]
 fn block_sum<const B: usize>(t: &[f64; B]) -> f64 {
@@ -405,43 +395,48 @@ fn block_sum<const B: usize>(t: &[f64; B]) -> f64 {
         .fold(0.0, |a, b| a + b)
 }
 
-/// The last term (relative to t_{m0}) and the ratio of the last two of an upward block of B
-/// after the term m, added to the sum.
-#[inline(always)]
-fn up_block<const B: usize>(
-    tables: &Tables,
-    s: &Relative,
-    m: &mut usize,
-    total: &mut f64,
-    exp4: &impl Fn([f64; 4]) -> [f64; 4],
-) -> (f64, f64) {
-    let u = tables.block::<B>(s, *m as isize + 1);
-    let t = exp_block(u, exp4);
-    *total += block_sum(&t);
-    *m += B;
-    (t[B - 1], ratio(u[B - 2], u[B - 1], t[B - 2], t[B - 1]))
+/// What the blocks of a walk read: the tables, the series and the vector exponential.
+struct Blocks<'a, E> {
+    tables: &'a Tables,
+    s: &'a Relative,
+    exp4: E,
 }
 
-/// The same going down from the term m, to B terms or m = 1 (lanes below 1 are not terms):
-/// the last term and q = its ratio to the one above.
-#[inline(always)]
-fn down_block<const B: usize>(
-    tables: &Tables,
-    s: &Relative,
-    m: &mut usize,
-    total: &mut f64,
-    exp4: &impl Fn([f64; 4]) -> [f64; 4],
-) -> (f64, f64) {
-    let lo = *m as isize - B as isize;
-    let u = tables.block::<B>(s, lo);
-    let mut t = exp_block(u, exp4);
-    if lo < 1 {
-        // The last block: lanes below m = 1 are not terms.
-        t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+impl<E: Fn([f64; 4]) -> [f64; 4]> Blocks<'_, E> {
+    /// The terms t_m/t_{m0} for m = lo, …, lo + B − 1 and their logarithms.
+    #[inline(always)]
+    fn terms<const B: usize>(&self, lo: isize) -> ([f64; B], [f64; B]) {
+        let u = self.tables.block::<B>(self.s, lo);
+        let mut t = [0.0; B];
+        for (t, u) in t.chunks_exact_mut(4).zip(u.chunks_exact(4)) {
+            t.copy_from_slice(&(self.exp4)([u[0], u[1], u[2], u[3]]));
+        }
+        (t, u)
     }
-    *total += block_sum(&t);
-    *m = lo.max(1) as usize;
-    (t[0], ratio(u[1], u[0], t[1], t[0]))
+
+    /// The block of B after the term m, added to the sum: its last term and the ratio of its
+    /// last two.
+    #[inline(always)]
+    fn up<const B: usize>(&self, m: &mut usize, total: &mut f64) -> (f64, f64) {
+        let (t, u) = self.terms::<B>(*m as isize + 1);
+        *total += block_sum(&t);
+        *m += B;
+        (t[B - 1], ratio(u[B - 2], u[B - 1], t[B - 2], t[B - 1]))
+    }
+
+    /// The block of B below the term m, or down to m = 1 (lanes below 1 are not terms),
+    /// added to the sum: its last term and q = its ratio to the one above.
+    #[inline(always)]
+    fn down<const B: usize>(&self, m: &mut usize, total: &mut f64) -> (f64, f64) {
+        let lo = *m as isize - B as isize;
+        let (mut t, u) = self.terms::<B>(lo);
+        if lo < 1 {
+            t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+        }
+        *total += block_sum(&t);
+        *m = lo.max(1) as usize;
+        (t[0], ratio(u[1], u[0], t[1], t[0]))
+    }
 }
 
 /// Blocks of [`BLOCK`] terms, and of 4 where 4 are likely to do: where the bound says so
@@ -455,15 +450,16 @@ fn walk_with(
     half_abs: f64,
     exp4: impl Fn([f64; 4]) -> [f64; 4],
 ) -> (f64, usize) {
+    let blocks = Blocks { tables, s, exp4 };
     let mut total = 1.0;
     // Up: blocks m + 1, m + 2, … after the last term m taken.
     let negligible = half_abs >= 1.0;
     let (mut m, mut short) = (s.m0, negligible);
     while m - s.m0 < MAX_TERMS {
         let (t, r) = if short {
-            up_block::<4>(tables, s, &mut m, &mut total, &exp4)
+            blocks.up::<4>(&mut m, &mut total)
         } else {
-            up_block::<BLOCK>(tables, s, &mut m, &mut total, &exp4)
+            blocks.up::<BLOCK>(&mut m, &mut total)
         };
         let x = allowed(total, half_abs);
         if r < 1.0 && t * r <= x * (1.0 - r) {
@@ -478,9 +474,9 @@ fn walk_with(
     while m > 1 && terms < MAX_TERMS {
         let before = m;
         let (t, q) = if short {
-            down_block::<4>(tables, s, &mut m, &mut total, &exp4)
+            blocks.down::<4>(&mut m, &mut total)
         } else {
-            down_block::<BLOCK>(tables, s, &mut m, &mut total, &exp4)
+            blocks.down::<BLOCK>(&mut m, &mut total)
         };
         terms += before - m;
         if m <= 1 {
