@@ -83,9 +83,10 @@ const TABLE_LEN: usize = 2048;
 /// Entries before m = 1 in the tables: a block of a downward walk may reach below 1.
 const PAD: usize = 8;
 
-/// Terms per block of a walk (but where 4 will do): two vectors of exponentials (the bookkeeping of a block, its
-/// sum, ratio and stop test, costs as much as the exponentials of four terms; a block of 4 took
-/// 8% more instructions for the He sphere, the few more terms a block of 8 takes included).
+/// Terms per block of a walk, but where 4 will do: two vectors of exponentials (the
+/// bookkeeping of a block, its sum, ratio and stop test, costs as much as the exponentials of
+/// four terms; blocks of 4 alone took 8% more instructions for the He sphere, the few more
+/// terms a block of 8 takes included).
 const BLOCK: usize = 8;
 
 /// Per-index constants of ln t_m = m ln g − g − ln(m!·m) − E/m, so that neither a logarithm
@@ -189,38 +190,39 @@ fn ln_term(m: f64, ln_g: f64, g: f64, e: f64) -> f64 {
 /// models' arguments (three steps were no closer); the sum does not depend on it being exact
 /// (see [`sum`]).
 fn start_index(ln_g: f64, g: f64, e: f64) -> usize {
-    // E ≤ g² with g ≥ 1 (the He models' usual case near the normal): the start is x = ln g,
-    // where E e^{−2x} = E/g² = w needs no exponential, and the Newton step adds
-    // y = w/(1 + 2w) ≤ 1/3 to x: e^y by its Taylor polynomial (relative error below 4e-5).
+    // E ≤ g² with g ≥ 1 (the He models' usual case near the normal): the larger root is
+    // ln g, with no logarithm to take.
     if ln_g >= 0.0 && e <= g * g {
-        let w = e / (g * g);
-        let y = w / (1.0 + 2.0 * w);
-        let e_y = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0))));
-        return nearest_index(g * e_y);
+        return newton_start(ln_g, g, e / (g * g), ln_g);
     }
     start_general(ln_g, g, e)
 }
 
 /// [`start_index`] of any arguments. A start needs no more than a few digits: approximate
-/// logarithms, and no exponential:
-/// e^{x0} and w = E e^{−2x0} are known in closed form at each candidate x0, and the Newton
-/// step δ = −f/(1 + 2w) is in [0, ½) (f = −w at ln g, −½ ln a at the E root, −E − ln g at
-/// 0), so e^{x0 + δ} = e^{x0}·e^δ with e^δ to δ⁵ (relative error below 4e-5).
+/// logarithms, and no exponential (see [`newton_start`]).
 fn start_general(ln_g: f64, g: f64, e: f64) -> usize {
     let half_ln_e = 0.5 * ln_approx(e.max(1.0));
     let a = (half_ln_e - ln_g).max(1.0);
     let root_e = half_ln_e - 0.5 * ln_approx(a);
-    let (x, e_x, w) = if ln_g >= root_e && ln_g >= 0.0 {
-        (ln_g, g, e / (g * g))
+    if ln_g >= root_e && ln_g >= 0.0 {
+        newton_start(ln_g, g, e / (g * g), ln_g)
     } else if root_e >= 0.0 && e >= 1.0 {
-        (root_e, (e / a).sqrt(), a) // e^{2x0} = E/a
+        newton_start(root_e, (e / a).sqrt(), a, ln_g) // e^{2x0} = E/a
     } else {
-        (0.0, 1.0, e)
-    };
-    let f = x - w - ln_g;
+        newton_start(0.0, 1.0, e, ln_g)
+    }
+}
+
+/// The index e^{x0 + δ} after one Newton step δ from x0, given e^{x0} and w = E e^{−2x0},
+/// both known in closed form at each candidate x0: the step δ = −f/(1 + 2w) is in [0, ½)
+/// (f = x0 − w − ln g is −w at ln g, −½ ln a at the E root, −E − ln g at 0), so
+/// e^{x0 + δ} = e^{x0}·e^δ with e^δ to δ⁵ (relative error below 4e-5).
+#[inline(always)]
+fn newton_start(x0: f64, e_x0: f64, w: f64, ln_g: f64) -> usize {
+    let f = x0 - w - ln_g;
     let d = if f < 0.0 { -f / (1.0 + 2.0 * w) } else { 0.0 };
     let e_d = 1.0 + d * (1.0 + d * (0.5 + d * (1.0 / 6.0 + d * (1.0 / 24.0 + d * (1.0 / 120.0)))));
-    nearest_index(e_x * e_d)
+    nearest_index(e_x0 * e_d)
 }
 
 /// The integer nearest to v in [1, PEAK_LIMIT] (v ≥ 0 or NaN; no call to `round`, which
@@ -255,14 +257,15 @@ fn ln_approx(x: f64) -> f64 {
 /// alone; a Q that underflows (t_{m0}·e^{−ln_scale} below ~1e-323) is returned as 0.
 ///
 /// The walk starts at a term m0 near the peak ([`start_index`]) and goes up and down from
-/// it, [`BLOCK`] terms at a time, each term computed from its logarithm relative to t_{m0}
-/// (one vector of exponentials per block, no chain of products). While the terms still rise
+/// it in blocks of terms ([`walk_with`]), each term computed from its logarithm relative to
+/// t_{m0} (vectors of exponentials, no chain of products). While the terms still rise
 /// (the ratio r of a block's last two terms ≥ 1 going up, 1/r ≥ 1 going down: m0 was on the
 /// other side of the peak) the walk goes on; past the peak the ratios fall monotonically and
 /// each side stops once the geometric bound on what it leaves out (t·r/(1 − r) above the
 /// peak, with t the last term taken and r its ratio to the one before, which bounds every
 /// later ratio; below it the same with 1/r, or the count of the terms left times t/r) is at
-/// most [`TOLERANCE`]/2 of the partial sum, or half the absolute tolerance. So the terms
+/// most half of [`TOLERANCE`], less the terms' own error, of the partial sum, or half the
+/// absolute tolerance. So the terms
 /// taken include those of a walk from the exact peak, without searching for it.
 pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
     sum_with_g(ln_g, ln_g.exp(), e, ln_scale, abs)
@@ -286,8 +289,8 @@ pub struct Terms {
 
 /// [`sum_with_g`] of several series (the He models' three channels), all scaled by
 /// e^{−ln_scale}, each as it would be alone. Every start is found before any walk: the
-/// starts are chains of dependent operations (logarithm, exponential, Newton step), which the
-/// processor overlaps when they are side by side but not across a walk.
+/// starts are chains of dependent operations (logarithms, divisions, the Newton step), which
+/// the processor overlaps when they are side by side but not across a walk.
 pub fn sum_many<const N: usize>(series: [Terms; N], ln_scale: f64) -> [Sum; N] {
     let valid = series
         .map(|s| s.ln_g > f64::NEG_INFINITY && s.ln_g.is_finite() && s.e >= 0.0 && s.e.is_finite());
