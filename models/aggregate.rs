@@ -38,7 +38,7 @@ impl Aggregate {
     }
 
     /// The mixture pdf Σ wᵢ pdfᵢ / Σ wᵢ, in one pass (no allocation per call).
-    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         let (mut num, mut total) = (0.0, 0.0);
         for m in &self.models {
             let w = weight(m.as_ref(), wo, c, unit);
@@ -57,7 +57,7 @@ impl Aggregate {
 
 impl Aggregate {
     /// Every child's mixture weight for every `wo`: `weights[i * wo.len() + k]`.
-    fn weights_batch(&self, wo: &[DVec3], c: Component, unit: Unit) -> Vec<f64> {
+    fn weights_batch(&self, wo: &[DVec3], c: Component, unit: TransportMode) -> Vec<f64> {
         let n = wo.len();
         let mut weights = vec![0.0; n * self.models.len()];
         let mut refl = vec![Spectrum::ZERO; n];
@@ -77,7 +77,7 @@ impl Aggregate {
         wi: &[DVec3],
         wo: &[DVec3],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [f64],
     ) {
         let n = wo.len();
@@ -130,7 +130,7 @@ fn choose_child(count: usize, weight: impl Fn(usize) -> f64, u0: f64) -> Option<
 /// A child's mixture weight: the sum over RGB of its approximate reflectance (0 if negative
 /// or NaN).
 #[inline]
-fn weight(m: &dyn Bsdf, wo: DVec3, c: Component, unit: Unit) -> f64 {
+fn weight(m: &dyn Bsdf, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
     m.reflectance(wo, c, unit).sum().max(0.0)
 }
 
@@ -141,7 +141,7 @@ fn sample_groups<'a>(
     groups: &[Vec<(usize, [f64; 2])>],
     wo: &[DVec3],
     c: Component,
-    unit: Unit,
+    unit: TransportMode,
     out: &mut [Option<BsdfSample>],
 ) {
     for (m, group) in models.zip(groups) {
@@ -257,7 +257,7 @@ impl<'a> Tree<'a> {
     }
 
     /// The reflectance of every node (a mixture's is the sum of its children's, in order).
-    fn reflectances(&self, wo: DVec3, c: Component, unit: Unit) -> Vec<Spectrum> {
+    fn reflectances(&self, wo: DVec3, c: Component, unit: TransportMode) -> Vec<Spectrum> {
         let mut r = vec![Spectrum::ZERO; self.nodes.len()];
         for i in (0..self.nodes.len()).rev() {
             r[i] = match self.nodes[i].mixture {
@@ -292,7 +292,14 @@ impl<'a> Tree<'a> {
     }
 
     /// The mixture pdf of `wi`, given [`Tree::reflectances`] of `wo`.
-    fn pdf(&self, refl: &[Spectrum], wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(
+        &self,
+        refl: &[Spectrum],
+        wi: DVec3,
+        wo: DVec3,
+        c: Component,
+        unit: TransportMode,
+    ) -> f64 {
         let mut p = vec![0.0; self.nodes.len()];
         let w = |j: usize| weight_of(refl[j]);
         for i in (0..self.nodes.len()).rev() {
@@ -322,7 +329,13 @@ impl<'a> Tree<'a> {
         }
     }
 
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         let refl = self.reflectances(wo, c, unit);
         let (leaf, u0) = self.choose_leaf(|j| weight_of(refl[j]), u[0])?;
         let smp = self.nodes[leaf].model.sample(wo, [u0, u[1]], c, unit)?;
@@ -336,7 +349,7 @@ impl<'a> Tree<'a> {
     }
 
     /// [`Tree::reflectances`] for many `wo`: node `i`'s for query `k` at `i * n + k`.
-    fn reflectances_batch(&self, wo: &[DVec3], c: Component, unit: Unit) -> Vec<Spectrum> {
+    fn reflectances_batch(&self, wo: &[DVec3], c: Component, unit: TransportMode) -> Vec<Spectrum> {
         let n = wo.len();
         let mut r = vec![Spectrum::ZERO; self.nodes.len() * n];
         for i in (0..self.nodes.len()).rev() {
@@ -361,7 +374,7 @@ impl<'a> Tree<'a> {
         wi: &[DVec3],
         wo: &[DVec3],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [f64],
     ) {
         let n = wo.len();
@@ -389,7 +402,14 @@ impl<'a> Tree<'a> {
         }
     }
 
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, unit: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        unit: TransportMode,
+        out: &mut [f64],
+    ) {
         let part = self.part();
         for ((wi, wo), out) in wi
             .chunks(part)
@@ -406,7 +426,7 @@ impl<'a> Tree<'a> {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         let part = self.part();
@@ -424,7 +444,7 @@ impl<'a> Tree<'a> {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         let n = wo.len();
@@ -484,10 +504,16 @@ impl Bsdf for Aggregate {
             .find(|&eta| eta != 1.0)
             .unwrap_or(1.0)
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         self.models.iter().map(|m| m.eval(wi, wo, c, unit)).sum()
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !valid_u(u) {
             return None;
         }
@@ -501,19 +527,26 @@ impl Bsdf for Aggregate {
         let pdf = self.mixture_pdf(smp.direction, wo, c, unit);
         Some(BsdfSample { pdf, ..smp })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         if self.nested {
             let tree = Tree::new(&self.models);
             return tree.pdf(&tree.reflectances(wo, c, unit), wi, wo, c, unit);
         }
         self.mixture_pdf(wi, wo, c, unit)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         self.models.iter().map(|m| m.reflectance(wo, c, unit)).sum()
     }
     /// The first child answers into `out` itself (no zeroing pass), the others through the
     /// thread's buffer; the sums are eval's, (0 + f₁) + f₂ + ..., signed zeros included.
-    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         let Some((first, rest)) = self.models.split_first() else {
             return out.fill(Spectrum::ZERO);
         };
@@ -533,7 +566,13 @@ impl Bsdf for Aggregate {
             }
         });
     }
-    fn reflectance_batch(&self, wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn reflectance_batch(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         out.fill(Spectrum::ZERO);
         with_part(out.len(), |part| {
             for m in &self.models {
@@ -542,7 +581,14 @@ impl Bsdf for Aggregate {
             }
         });
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
         if self.nested {
             return Tree::new(&self.models).pdf_batch(wi, wo, c, u, out);
         }
@@ -554,7 +600,7 @@ impl Bsdf for Aggregate {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         if self.nested {
@@ -622,13 +668,15 @@ mod tests {
         // BBM 0.5.1 (spec §7): Aggregate(Lambertian(), GGX()) at the reference directions.
         let m = model("Aggregate(Lambertian(), GGX())");
         let (i, o) = spec_directions();
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 0.191754, 1e-5), "{f}");
-        let p = m.pdf(i, o, Component::ALL, Unit::Radiance);
+        let p = m.pdf(i, o, Component::ALL, TransportMode::Radiance);
         assert!(rel_close(p, 0.358193, 1e-5), "{p}");
-        let d = m.pdf(i, o, Component::DIFFUSE, Unit::Radiance);
+        let d = m.pdf(i, o, Component::DIFFUSE, TransportMode::Radiance);
         assert!(rel_close(d, 0.301557, 1e-5), "{d}");
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.508816, 1e-5), "{r}");
         check_sample_pdf_consistency(m.as_ref());
         assert_bsdf_chi2_passes(m.as_ref(), 7);
@@ -646,11 +694,13 @@ mod tests {
         let o = DVec3::new(0.3, 0.0, 0.95).normalize();
         for k in 0..100 {
             let u = [k as f64 / 99.0, 0.37];
-            let s = m.sample(o, u, Component::ALL, Unit::Radiance).unwrap();
+            let s = m
+                .sample(o, u, Component::ALL, TransportMode::Radiance)
+                .unwrap();
             assert_eq!(s.component, Component::SPECULAR);
         }
         assert!(m
-            .sample(o, [0.5, 0.5], Component::DIFFUSE, Unit::Radiance)
+            .sample(o, [0.5, 0.5], Component::DIFFUSE, TransportMode::Radiance)
             .is_none());
     }
 
@@ -692,20 +742,20 @@ mod tests {
             for c in [Component::ALL, Component::DIFFUSE, Component::SPECULAR] {
                 let (t, r) = (tree.as_ref(), reference.as_ref());
                 assert!(same(
-                    t.pdf(wi, wo, c, Unit::Radiance),
-                    r.pdf(wi, wo, c, Unit::Radiance)
+                    t.pdf(wi, wo, c, TransportMode::Radiance),
+                    r.pdf(wi, wo, c, TransportMode::Radiance)
                 ));
                 assert_eq!(
-                    t.eval(wi, wo, c, Unit::Radiance),
-                    r.eval(wi, wo, c, Unit::Radiance)
+                    t.eval(wi, wo, c, TransportMode::Radiance),
+                    r.eval(wi, wo, c, TransportMode::Radiance)
                 );
                 assert_eq!(
-                    t.reflectance(wo, c, Unit::Radiance),
-                    r.reflectance(wo, c, Unit::Radiance)
+                    t.reflectance(wo, c, TransportMode::Radiance),
+                    r.reflectance(wo, c, TransportMode::Radiance)
                 );
                 let (a, b) = (
-                    t.sample(wo, u, c, Unit::Radiance),
-                    r.sample(wo, u, c, Unit::Radiance),
+                    t.sample(wo, u, c, TransportMode::Radiance),
+                    r.sample(wo, u, c, TransportMode::Radiance),
                 );
                 match (a, b) {
                     (Some(a), Some(b)) => {
@@ -729,19 +779,25 @@ mod tests {
         fn param_values(&self) -> Vec<ParamValue> {
             self.0.param_values()
         }
-        fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+        fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
             self.1.fetch_add(1, Ordering::Relaxed);
             self.0.eval(wi, wo, c, u)
         }
-        fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+        fn sample(
+            &self,
+            wo: DVec3,
+            u: [f64; 2],
+            c: Component,
+            unit: TransportMode,
+        ) -> Option<BsdfSample> {
             self.1.fetch_add(1, Ordering::Relaxed);
             self.0.sample(wo, u, c, unit)
         }
-        fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+        fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
             self.1.fetch_add(1, Ordering::Relaxed);
             self.0.pdf(wi, wo, c, u)
         }
-        fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+        fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
             self.1.fetch_add(1, Ordering::Relaxed);
             self.0.reflectance(wo, c, u)
         }
@@ -765,13 +821,23 @@ mod tests {
         let all = Component::ALL;
         // reflectance once, sample once, reflectance and pdf again for the drawn direction
         // at most; level by level it was 500³/6 calls
-        let n = count(&mut || assert!(m.sample(wo, [0.3, 0.6], all, Unit::Radiance).is_some()));
+        let n = count(&mut || {
+            assert!(m
+                .sample(wo, [0.3, 0.6], all, TransportMode::Radiance)
+                .is_some())
+        });
         assert!(n <= 4, "{n} leaf calls per sample");
-        let n = count(&mut || assert!(m.pdf(wo, wo, all, Unit::Radiance) > 0.0));
+        let n = count(&mut || assert!(m.pdf(wo, wo, all, TransportMode::Radiance) > 0.0));
         assert!(n <= 2, "{n} leaf calls per pdf");
         let mut out = vec![None; 64];
         let n = count(&mut || {
-            m.sample_batch(&[wo; 64], &[[0.5, 0.5]; 64], all, Unit::Radiance, &mut out)
+            m.sample_batch(
+                &[wo; 64],
+                &[[0.5, 0.5]; 64],
+                all,
+                TransportMode::Radiance,
+                &mut out,
+            )
         });
         assert!(n <= 4 * 64, "{n} leaf calls for a batch of 64 samples");
         assert!(out.iter().all(Option::is_some));

@@ -199,13 +199,13 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
         self.lobe.eval(wi, wo)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) {
             return None;
         }
@@ -216,13 +216,13 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
             component: Component::SPECULAR,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
             return 0.0;
         }
         self.lobe.pdf(wi, wo)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
@@ -271,27 +271,29 @@ pub(crate) mod tests {
         let f_s = 0.1 + 0.9 * (1.0 - hi).powi(5);
         let expect =
             (11.0f64 * 101.0).sqrt() / (8.0 * PI) * h.z.powf(e) * f_s / (hi * i.z.max(o.z));
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, expect, 1e-12), "{f} vs {expect}");
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(f, 0.141038, 1e-5), "{f}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.33612,
             1e-5
         ));
         let d = as_model(32.0, 32.0);
         assert!(rel_close(
-            d.eval(i, o, Component::ALL, Unit::Radiance).r(),
+            d.eval(i, o, Component::ALL, TransportMode::Radiance).r(),
             0.136944,
             1e-5
         ));
         assert!(rel_close(
-            d.pdf(i, o, Component::ALL, Unit::Radiance),
+            d.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.29733,
             1e-5
         ));
-        let r = d.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = d
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.100015, 1e-5), "{r}");
     }
 

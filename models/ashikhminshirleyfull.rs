@@ -88,7 +88,7 @@ impl Bsdf for AshikhminShirleyFull {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         let mut f = Spectrum::ZERO;
         if c.has_specular() {
             f += self.lobe.eval(wi, wo);
@@ -98,7 +98,13 @@ impl Bsdf for AshikhminShirleyFull {
         }
         f
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !valid_u(u) {
             return None;
         }
@@ -130,7 +136,7 @@ impl Bsdf for AshikhminShirleyFull {
             }
         }
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         match (c.has_diffuse(), c.has_specular()) {
             (false, false) => 0.0,
             (true, false) => pdf_cosine(wi, wo),
@@ -145,7 +151,7 @@ impl Bsdf for AshikhminShirleyFull {
             }
         }
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -185,7 +191,9 @@ mod tests {
     fn eval_matches_the_formula_and_bbm_reference_values() {
         let (i, o) = spec_directions();
         let m = full(0.5, 0.1, 32.0, 32.0);
-        let d = m.eval(i, o, Component::DIFFUSE, Unit::Radiance).r();
+        let d = m
+            .eval(i, o, Component::DIFFUSE, TransportMode::Radiance)
+            .r();
         let g = |z: f64| 1.0 - (1.0 - 0.5 * z).powi(5);
         assert!(rel_close(
             d,
@@ -194,11 +202,13 @@ mod tests {
         ));
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(d, 0.15848, 1e-5), "{d}");
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 0.295425, 1e-5), "{f}");
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.550015, 1e-5), "{r}");
-        let f = full(0.5, 0.1, 10.0, 100.0).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = full(0.5, 0.1, 10.0, 100.0).eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!(rel_close(f.r(), 0.299519, 1e-5), "{f:?}");
     }
 
@@ -210,9 +220,12 @@ mod tests {
         let m = full(0.5, 0.1, 32.0, 32.0);
         let (_, o) = spec_directions();
         let s = m
-            .sample(o, [0.3, 0.7], Component::ALL, Unit::Radiance)
+            .sample(o, [0.3, 0.7], Component::ALL, TransportMode::Radiance)
             .unwrap();
-        assert_eq!(s.pdf, m.pdf(s.direction, o, Component::ALL, Unit::Radiance));
+        assert_eq!(
+            s.pdf,
+            m.pdf(s.direction, o, Component::ALL, TransportMode::Radiance)
+        );
         // ps = 0.3/(0.3 + 1.35): the mixture of the two densities of this direction.
         let ps = 0.3 / 1.65;
         let e = ps * m.lobe.pdf(s.direction, o) + (1.0 - ps) * s.direction.z / PI;

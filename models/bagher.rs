@@ -92,7 +92,7 @@ impl Bsdf for Bagher {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wi.z <= 0.0 || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -110,7 +110,7 @@ impl Bsdf for Bagher {
         // grazing angles.
         (self.albedo * d * g * f / PI).map(|v| saturate(div_by_product(v, wi.z, wo.z)))
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
             return None;
         }
@@ -121,13 +121,13 @@ impl Bsdf for Bagher {
             |wi| self.pdf_specular(wi, wo),
         )
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
             return 0.0;
         }
         self.pdf_specular(wi, wo)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -187,7 +187,7 @@ mod tests {
         let o = DVec3::new(-0.4, 0.1, 0.8).normalize();
         let i = DVec3::new(0.3, -0.05, 0.9).normalize();
         let h = halfway(i, o);
-        let v = b.eval(i, o, Component::ALL, Unit::Radiance);
+        let v = b.eval(i, o, Component::ALL, TransportMode::Radiance);
         let (kk, lam, c, t0, k, al, p) = (
             [50.0, 20.0, 5.0],
             [2.0, 3.0, 4.0],
@@ -250,7 +250,11 @@ mod tests {
 
     /// An upper bound of the directional albedo (all channels).
     fn max_albedo(b: &dyn Bsdf, o: DVec3) -> f64 {
-        checks::max_albedo(|i, o| b.eval(i, o, Component::ALL, Unit::Radiance), o).0
+        checks::max_albedo(
+            |i, o| b.eval(i, o, Component::ALL, TransportMode::Radiance),
+            o,
+        )
+        .0
     }
 
     #[test]
@@ -302,8 +306,8 @@ mod tests {
         assert_eq!(checks::model(&s).to_string(), s);
         let (i, o) = checks::spec_directions();
         assert_eq!(
-            checks::model(&s).eval(i, o, Component::ALL, Unit::Radiance),
-            b.eval(i, o, Component::ALL, Unit::Radiance)
+            checks::model(&s).eval(i, o, Component::ALL, TransportMode::Radiance),
+            b.eval(i, o, Component::ALL, TransportMode::Radiance)
         );
         // K alone: the given K with Smith's masking.
         let k = checks::model("Bagher(alpha = 0.4, K = 3)");

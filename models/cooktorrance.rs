@@ -121,7 +121,7 @@ impl CookTorrance {
     }
 
     #[inline]
-    fn eval_all(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval_all(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         match self.fast_value(wi, wo) {
             Some(f) if c.has_specular() => (self.base.albedo * f).map(saturate),
             _ => self.base.eval(wi, wo, c, u),
@@ -136,19 +136,32 @@ impl Bsdf for CookTorrance {
     fn param_values(&self) -> Vec<ParamValue> {
         self.base.param_values()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.eval_all(wi, wo, c, u)
     }
-    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
         for ((r, &i), &o) in out.iter_mut().zip(wi).zip(wo) {
             *r = self.eval_all(i, o, c, u);
         }
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         self.base.sample(wo, u, c, unit)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
         self.base.pdf(wi, wo, c, u)
     }
     fn sample_batch(
@@ -156,15 +169,22 @@ impl Bsdf for CookTorrance {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         self.base.sample_batch(wo, u, c, unit, out)
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
         self.base.pdf_batch(wi, wo, c, u, out)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.base.reflectance(wo, c, u)
     }
     fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
@@ -228,12 +248,20 @@ mod tests {
                     spherical::from_angles(phi, z.acos())
                 };
                 let (wi, wo) = (dir(), dir());
-                let want = ct.base.eval(wi, wo, Component::ALL, Unit::Radiance);
-                let got = ct.eval(wi, wo, Component::ALL, Unit::Radiance);
-                assert_eq!(got, ct.eval(wo, wi, Component::ALL, Unit::Radiance));
-                assert_eq!(got, ct.eval(wi, wo, Component::SPECULAR, Unit::Radiance));
+                let want = ct
+                    .base
+                    .eval(wi, wo, Component::ALL, TransportMode::Radiance);
+                let got = ct.eval(wi, wo, Component::ALL, TransportMode::Radiance);
+                assert_eq!(
+                    got,
+                    ct.eval(wo, wi, Component::ALL, TransportMode::Radiance)
+                );
+                assert_eq!(
+                    got,
+                    ct.eval(wi, wo, Component::SPECULAR, TransportMode::Radiance)
+                );
                 assert!(ct
-                    .eval(wi, wo, Component::DIFFUSE, Unit::Radiance)
+                    .eval(wi, wo, Component::DIFFUSE, TransportMode::Radiance)
                     .is_zero());
                 fast_used += usize::from(ct.fast_value(wi, wo).is_some());
                 let h = halfway(wi, wo);
@@ -280,11 +308,13 @@ mod tests {
             ),
         ] {
             let b = crate::parse_bsdf(s).unwrap();
-            let ev = b.eval(i, o, Component::ALL, Unit::Radiance)[0];
+            let ev = b.eval(i, o, Component::ALL, TransportMode::Radiance)[0];
             assert!((ev - e).abs() <= 1e-4 * e, "{s}: eval {ev} vs {e}");
-            let rf = b.reflectance(o, Component::ALL, Unit::Radiance)[0];
+            let rf = b.reflectance(o, Component::ALL, TransportMode::Radiance)[0];
             assert!((rf - r).abs() <= 1e-4 * r, "{s}: reflectance {rf} vs {r}");
-            assert!(b.eval(i, o, Component::DIFFUSE, Unit::Radiance).is_zero());
+            assert!(b
+                .eval(i, o, Component::DIFFUSE, TransportMode::Radiance)
+                .is_zero());
         }
     }
 }

@@ -243,7 +243,7 @@ impl Bsdf for DisneyPrincipled {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -259,7 +259,13 @@ impl Bsdf for DisneyPrincipled {
         }
         f.map(saturate)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !valid_u(u) || wo.z <= 0.0 {
             return None;
         }
@@ -286,14 +292,14 @@ impl Bsdf for DisneyPrincipled {
             },
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         let p = self.probabilities(c);
         (0..3)
             .filter(|&k| p[k] > 0.0)
             .map(|k| p[k] * self.lobe_pdf(k, wi, wo))
             .sum()
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -376,13 +382,13 @@ mod tests {
             let fsheen = fh * sheen * lerp(1.0, tint, sheen_tint);
             let diffuse = (lerp(fd, ss, subsurface) * base / PI + fsheen) * (1.0 - metallic);
             let spec = gs * fs * ds + 0.25 * cc * gr * fr * dr;
-            let f = b.eval(i, o, Component::ALL, Unit::Radiance).0[ch];
+            let f = b.eval(i, o, Component::ALL, TransportMode::Radiance).0[ch];
             assert!(
                 rel_close(f, diffuse + spec, 1e-12),
                 "{ch}: {f} vs {}",
                 diffuse + spec
             );
-            let d = b.eval(i, o, Component::DIFFUSE, Unit::Radiance).0[ch];
+            let d = b.eval(i, o, Component::DIFFUSE, TransportMode::Radiance).0[ch];
             assert!(rel_close(d, diffuse, 1e-12), "{ch}: {d} vs {diffuse}");
         }
     }
@@ -424,7 +430,7 @@ mod tests {
     #[test]
     fn energy_stays_below_one_except_burleys_rough_white_diffuse() {
         let albedo = |b: &dyn Bsdf, z: f64| {
-            let f = |i, o| b.eval(i, o, Component::ALL, Unit::Radiance);
+            let f = |i, o| b.eval(i, o, Component::ALL, TransportMode::Radiance);
             max_albedo(f, out_direction(z, 0.4))
         };
         for s in [FULL, "metallic = 1, baseColor = 1, roughness = 0.2"] {
@@ -450,12 +456,21 @@ mod tests {
     fn metallic_one_is_a_pure_specular_lobe() {
         let b = disney("metallic = 1, sheen = 1, subsurface = 1");
         let (i, o) = spec_directions();
-        assert!(b.eval(i, o, Component::DIFFUSE, Unit::Radiance).is_zero());
-        // Nothing to sample in the diffuse component: no diffuse draws, no density.
-        assert_eq!(b.pdf(i, o, Component::DIFFUSE, Unit::Radiance), 0.0);
         assert!(b
-            .sample(o, [0.3, 0.6], Component::DIFFUSE, Unit::Radiance)
+            .eval(i, o, Component::DIFFUSE, TransportMode::Radiance)
+            .is_zero());
+        // Nothing to sample in the diffuse component: no diffuse draws, no density.
+        assert_eq!(
+            b.pdf(i, o, Component::DIFFUSE, TransportMode::Radiance),
+            0.0
+        );
+        assert!(b
+            .sample(o, [0.3, 0.6], Component::DIFFUSE, TransportMode::Radiance)
             .is_none());
-        assert!(b.eval(i, o, Component::SPECULAR, Unit::Radiance).r() > 0.0);
+        assert!(
+            b.eval(i, o, Component::SPECULAR, TransportMode::Radiance)
+                .r()
+                > 0.0
+        );
     }
 }

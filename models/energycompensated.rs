@@ -115,7 +115,7 @@ impl EnergyCompensated {
     }
 
     /// The inner lobe's value (white in the furnace).
-    fn single(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn single(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         if !self.furnace {
             return self.inner.eval(wi, wo, c, unit);
         }
@@ -145,7 +145,7 @@ impl EnergyCompensated {
         }
     }
 
-    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit, p: f64) -> f64 {
+    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode, p: f64) -> f64 {
         let inner = if p < 1.0 {
             self.inner.pdf(wi, wo, c, unit)
         } else {
@@ -173,14 +173,20 @@ impl Bsdf for EnergyCompensated {
     fn children(&self) -> &[Box<dyn Bsdf>] {
         std::slice::from_ref(&self.inner)
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         let single = self.single(wi, wo, c, unit);
         if !c.has_specular() {
             return single;
         }
         (single + self.tint * self.multiple(wi, wo)).map(saturate)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) || wo.z <= 0.0 {
             return None;
         }
@@ -200,13 +206,13 @@ impl Bsdf for EnergyCompensated {
             ..s
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         if !c.has_specular() || wo.z <= 0.0 {
             return 0.0;
         }
         self.mixture_pdf(wi, wo, c, unit, self.multiple_probability(wo))
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -245,8 +251,10 @@ mod tests {
     /// ∫ f(wi, wo) wi.z dωi by the check engine's adaptive cubature over the half vector
     /// (the definition, not the tables' cubature); the channels are equal in these tests.
     fn albedo(b: &dyn Bsdf, wo: DVec3) -> f64 {
-        let (a, err) =
-            checks::max_albedo(|wi, wo| b.eval(wi, wo, Component::ALL, Unit::Radiance), wo);
+        let (a, err) = checks::max_albedo(
+            |wi, wo| b.eval(wi, wo, Component::ALL, TransportMode::Radiance),
+            wo,
+        );
         assert!(err < 2e-4, "{b}: cubature error {err}");
         a
     }
@@ -385,8 +393,8 @@ mod tests {
             (DVec3::new(0.8, -0.1, 0.1), DVec3::new(0.1, 0.1, 0.95)),
         ] {
             let (wi, wo) = (wi.normalize(), wo.normalize());
-            let a = b.eval(wi, wo, Component::ALL, Unit::Radiance);
-            let c = b.eval(wo, wi, Component::ALL, Unit::Radiance);
+            let a = b.eval(wi, wo, Component::ALL, TransportMode::Radiance);
+            let c = b.eval(wo, wi, Component::ALL, TransportMode::Radiance);
             assert!(
                 (a - c).abs().max_channel() <= 1e-12 * a.max_channel(),
                 "{a:?} {c:?}"

@@ -97,11 +97,11 @@ mod tests {
             ),
         ] {
             let b = crate::parse_bsdf(s).unwrap();
-            let ev = b.eval(i, o, Component::ALL, Unit::Radiance);
+            let ev = b.eval(i, o, Component::ALL, TransportMode::Radiance);
             assert!(close(ev[0], e, 1e-4) && ev[0] == ev[2], "{s}: eval {ev:?}");
-            let pd = b.pdf(i, o, Component::ALL, Unit::Radiance);
+            let pd = b.pdf(i, o, Component::ALL, TransportMode::Radiance);
             assert!(close(pd, p, 1e-4), "{s}: pdf {pd}");
-            let rf = b.reflectance(o, Component::ALL, Unit::Radiance);
+            let rf = b.reflectance(o, Component::ALL, TransportMode::Radiance);
             assert!(close(rf[1], r, 1e-4), "{s}: reflectance {rf:?}");
         }
     }
@@ -113,7 +113,7 @@ mod tests {
         let (_, o) = io();
         let b = crate::parse_bsdf("EPD()").unwrap();
         let s = b
-            .sample(o, [0.3, 0.7], Component::ALL, Unit::Radiance)
+            .sample(o, [0.3, 0.7], Component::ALL, TransportMode::Radiance)
             .unwrap();
         let e = DVec3::new(0.402349, 0.0184443, 0.9153);
         assert!((s.direction - e).length() < 2e-5, "{:?}", s.direction);

@@ -74,7 +74,7 @@ mod tests {
         };
         let f = crate::models::fresnel::cook::Cook { eta: 1.3 }.scalar(0.5 * (i.dot(h) + o.dot(h)));
         let e = 0.5 * g.d(h) * f / (1.0 + lam(i) + lam(o)) / (4.0 * i.z * o.z);
-        let v = b.eval(i, o, Component::ALL, Unit::Radiance);
+        let v = b.eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!((v[0] / e - 1.0).abs() < 1e-12, "{v:?} vs {e}");
         // and it differs from BBM's αx·αy value by more than the reference tolerance
         assert!((v[0] / 0.0121867 - 1.0).abs() > 1e-3, "{v:?}");

@@ -158,13 +158,19 @@ impl Bsdf for Lafortune {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
         self.albedo * self.eval_unscaled(wi, wo)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) {
             return None;
         }
@@ -175,7 +181,7 @@ impl Bsdf for Lafortune {
             component: Component::SPECULAR,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
             return 0.0;
         }
@@ -184,7 +190,7 @@ impl Bsdf for Lafortune {
             None => 0.0,
         }
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
@@ -225,19 +231,21 @@ pub(crate) mod tests {
         let (i, o) = spec_directions();
         let m = lafortune(DVec3::new(-0.7, -0.5, 0.6), 10.0, false);
         let x: f64 = -0.7 * i.x * o.x - 0.5 * i.y * o.y + 0.6 * i.z * o.z;
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 0.5 * x.powi(10), 1e-12));
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(f, 0.00336354, 1e-5), "{f}");
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.00219502, 1e-5), "{r}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.40465,
             1e-5
         ));
         let d = lafortune(DVec3::new(-DEFAULT_C, -DEFAULT_C, DEFAULT_C), 32.0, false);
-        let f = d.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = d.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 7.97128e-09, 1e-5), "{f}");
     }
 
@@ -252,7 +260,7 @@ pub(crate) mod tests {
     fn huge_coefficients_stay_finite() {
         let m = lafortune(DVec3::new(-FLT_MAX, -FLT_MAX, FLT_MAX), 1e6, false);
         let (i, o) = spec_directions();
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance);
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!(f.is_finite() && f.r() > 1e300, "{f:?}");
     }
 

@@ -54,27 +54,27 @@ impl Bsdf for Lambertian {
     fn param_values(&self) -> Vec<ParamValue> {
         vec![ParamValue::Rgb(self.albedo.0)]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_diffuse() && wi.z >= 0.0 && wo.z >= 0.0 {
             self.albedo / PI
         } else {
             Spectrum::ZERO
         }
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_diffuse() {
             return None;
         }
         sample_cosine(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if c.has_diffuse() {
             pdf_cosine(wi, wo)
         } else {
             0.0
         }
     }
-    fn reflectance(&self, _wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_diffuse() {
             self.albedo
         } else {
@@ -105,10 +105,14 @@ mod tests {
         };
         let (i, o) = (DVec3::new(0.0, 0.6, 0.8), DVec3::Z);
         assert_eq!(
-            l.eval(i, o, Component::ALL, Unit::Radiance),
+            l.eval(i, o, Component::ALL, TransportMode::Radiance),
             Spectrum::new(0.2, 0.4, 0.6) / PI
         );
-        assert!(l.eval(-i, o, Component::ALL, Unit::Radiance).is_zero());
-        assert!(l.eval(i, o, Component::SPECULAR, Unit::Radiance).is_zero());
+        assert!(l
+            .eval(-i, o, Component::ALL, TransportMode::Radiance)
+            .is_zero());
+        assert!(l
+            .eval(i, o, Component::SPECULAR, TransportMode::Radiance)
+            .is_zero());
     }
 }

@@ -88,11 +88,11 @@ mod tests {
             .min(1.0);
         let f = crate::models::fresnel::cook::Cook { eta: 2.0 }.scalar(0.5 * (i.dot(h) + o.dot(h)));
         let e = sh * g * f / (i.z * o.z);
-        let v = b.eval(i, o, Component::ALL, Unit::Radiance)[0];
+        let v = b.eval(i, o, Component::ALL, TransportMode::Radiance)[0];
         assert!((v / e - 1.0).abs() < 1e-12, "{v} vs {e}");
         assert!((v / (0.0376507 * PI) - 1.0).abs() < 1e-5, "{v}");
         let fit = checks::model(&s.replace("LowMicrofacet", "LowMicrofacetFit"));
-        let w = fit.eval(i, o, Component::ALL, Unit::Radiance)[0];
+        let w = fit.eval(i, o, Component::ALL, TransportMode::Radiance)[0];
         assert!((w / 0.0376507 - 1.0).abs() < 1e-5, "{w}");
     }
 

@@ -44,12 +44,12 @@ mod tests {
         let o = DVec3::new(-0.4, 0.1, 0.8).normalize();
         for i in [DVec3::new(0.3, -0.05, 0.9), DVec3::new(-0.7, 0.2, 0.2)] {
             let i = i.normalize();
-            let a = fit.eval(i, o, Component::ALL, Unit::Radiance);
-            let b = paper.eval(i, o, Component::ALL, Unit::Radiance) / PI;
+            let a = fit.eval(i, o, Component::ALL, TransportMode::Radiance);
+            let b = paper.eval(i, o, Component::ALL, TransportMode::Radiance) / PI;
             assert!((a - b).abs().max_channel() < 1e-12 * b.max_channel());
             assert_eq!(
-                fit.pdf(i, o, Component::ALL, Unit::Radiance),
-                paper.pdf(i, o, Component::ALL, Unit::Radiance)
+                fit.pdf(i, o, Component::ALL, TransportMode::Radiance),
+                paper.pdf(i, o, Component::ALL, TransportMode::Radiance)
             );
         }
     }

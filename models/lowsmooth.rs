@@ -93,7 +93,7 @@ impl Bsdf for LowSmooth {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
             return Spectrum::ZERO;
         }
@@ -103,7 +103,13 @@ impl Bsdf for LowSmooth {
         let s = (1.0 + self.b * dp2).powf(-self.c);
         self.a * (s * self.fresnel.scalar(cos_d))
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) {
             return None;
         }
@@ -129,7 +135,7 @@ impl Bsdf for LowSmooth {
             component: Component::SPECULAR,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
             return 0.0;
         }
@@ -137,7 +143,7 @@ impl Bsdf for LowSmooth {
         let dp2 = (wi.truncate() + wo.truncate()).length_squared();
         self.b_over_l(r2) / PI / (1.0 + self.b * dp2) * wi.z
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -186,29 +192,33 @@ mod tests {
         let dp2 = (i.x + o.x).powi(2) + (i.y + o.y).powi(2);
         let cd = (1.0 - 0.25 * ((i.x - o.x).powi(2) + (i.y - o.y).powi(2))).sqrt();
         let e = (1.0 + 20.0 * dp2).powf(-1.5) * Cook { eta: 2.0 }.scalar(cd);
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, e, 1e-12), "{f} vs {e}");
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(f, 0.0674677, 1e-5), "{f}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.51959,
             1e-5
         ));
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.0272893, 1e-5), "{r}");
         let d = low(1.0, 1.0, 1.3);
         assert!(rel_close(
-            d.eval(i, o, Component::ALL, Unit::Radiance).r(),
+            d.eval(i, o, Component::ALL, TransportMode::Radiance).r(),
             0.0169617,
             1e-5
         ));
         assert!(rel_close(
-            d.pdf(i, o, Component::ALL, Unit::Radiance),
+            d.pdf(i, o, Component::ALL, TransportMode::Radiance),
             0.460413,
             1e-5
         ));
-        let r = d.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = d
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.0370478, 1e-5), "{r}");
     }
 
@@ -216,12 +226,12 @@ mod tests {
     fn small_b_tends_to_cosine_sampling() {
         let (i, o) = spec_directions();
         for b in [0.0, 1e-300, 1e-12] {
-            let p = low(b, 1.0, 1.3).pdf(i, o, Component::ALL, Unit::Radiance);
+            let p = low(b, 1.0, 1.3).pdf(i, o, Component::ALL, TransportMode::Radiance);
             assert!(rel_close(p, i.z / PI, 1e-9), "B = {b}: {p}");
         }
         // Reflectance limit K → 1/2.
         let r = low(0.0, 2.0, 1.5)
-            .reflectance(o, Component::ALL, Unit::Radiance)
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
             .r();
         assert!(rel_close(r, PI * ior_to_r0(1.5), 1e-12));
     }

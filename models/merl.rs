@@ -123,7 +123,7 @@ pub fn tabulate(model: &dyn Bsdf) -> Vec<[f64; 3]> {
             let (wi, wo): (Vec<DVec3>, Vec<DVec3>) =
                 (u * unit..(u + 1) * unit).map(directions).unzip();
             let mut v = vec![Spectrum::ZERO; unit];
-            model.eval_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut v);
+            model.eval_batch(&wi, &wo, Component::ALL, TransportMode::Radiance, &mut v);
             v.iter()
                 .map(|v| [v[0] / SCALE[0], v[1] / SCALE[1], v[2] / SCALE[2]])
                 .collect()
@@ -249,20 +249,20 @@ impl Bsdf for Merl {
             ParamValue::Text(self.filename.clone().into())
         )
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.contains(Component::ALL) {
             self.lookup(wi, wo)
         } else {
             Spectrum::ZERO
         }
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         self.sampler.sample(wo, u, c, |h| self.backscatter(h, c))
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         self.sampler.pdf(wi, wo, c, |h| self.backscatter(h, c))
     }
-    fn reflectance(&self, _wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.contains(Component::ALL) {
             Spectrum::splat(1.0)
         } else {

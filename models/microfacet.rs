@@ -247,19 +247,19 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
         (self.eval_unscaled(wi, wo) * self.albedo).map(saturate)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
             return None;
         }
         self.sample_direction(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
             return 0.0;
         }
@@ -271,7 +271,7 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        _: Unit,
+        _: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         debug_assert!(wo.len() == u.len() && u.len() == out.len());
@@ -285,7 +285,14 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
             k += n;
         }
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, _: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        _: TransportMode,
+        out: &mut [f64],
+    ) {
         debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
         if !c.has_specular() {
             return out.fill(0.0);
@@ -297,7 +304,7 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
             k += n;
         }
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }

@@ -66,14 +66,16 @@ mod tests {
     fn matches_bbm_reference_values() {
         let m = crate::parse_bsdf("NganAshikhminShirley()").unwrap();
         let (i, o) = spec_directions();
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 0.0684723, 1e-5), "{f}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.29733,
             1e-5
         ));
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.0500076, 1e-5), "{r}");
     }
 

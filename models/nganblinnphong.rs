@@ -50,7 +50,7 @@ mod tests {
         assert_eq!(a.name(), "NganBlinnPhong");
         let (i, o) = spec_directions();
         let c = crate::Component::ALL;
-        let u = crate::Unit::Radiance;
+        let u = crate::TransportMode::Radiance;
         assert_eq!(a.eval(i, o, c, u), b.eval(i, o, c, u));
         assert_eq!(a.pdf(i, o, c, u), b.pdf(i, o, c, u));
     }

@@ -71,19 +71,21 @@ mod tests {
         let m = lafortune(DVec3::new(-0.7, -0.7, 0.6), 10.0, true);
         let x: f64 = -0.7 * i.x * o.x - 0.7 * i.y * o.y + 0.6 * i.z * o.z;
         let e = 0.5 * x.powi(10) * 12.0 / (2.0 * PI) / 0.7f64.powi(10);
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, e, 1e-12), "{f} vs {e}");
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(f, 0.231839, 1e-5), "{f}");
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance).r();
+        let r = m
+            .reflectance(o, Component::ALL, TransportMode::Radiance)
+            .r();
         assert!(rel_close(r, 0.154219, 1e-5), "{r}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.37803,
             1e-5
         ));
         let d = crate::parse_bsdf("NganLafortune()").unwrap();
-        let f = d.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = d.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, 1.85681, 1e-5), "{f}");
     }
 
@@ -98,12 +100,12 @@ mod tests {
         .unwrap();
         let o = DVec3::new(0.3, -0.2, 0.9).normalize();
         let i = DVec3::new(-o.x, -o.y, o.z);
-        let f = b.eval(i, o, Component::ALL, Unit::Radiance);
+        let f = b.eval(i, o, Component::ALL, TransportMode::Radiance);
         let x: f64 = 0.577 * (i.x * -o.x + i.y * -o.y + i.z * o.z) / 0.577;
         let e = 0.0238 * 4062.0 / (2.0 * PI) * (4060.0 * x.ln()).exp();
         assert!(rel_close(f.r(), e, 1e-9), "{f:?} vs {e}");
         assert!(f.r() > 10.0, "a sharp lobe peaks high: {f:?}");
-        let r = b.reflectance(o, Component::ALL, Unit::Radiance);
+        let r = b.reflectance(o, Component::ALL, TransportMode::Radiance);
         assert!(r.is_finite() && r.r() > 0.0, "{r:?}");
     }
 

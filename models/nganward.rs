@@ -34,12 +34,12 @@ mod tests {
         let a = crate::parse_bsdf("NganWard(roughness = 0.2)").unwrap();
         let b = crate::parse_bsdf("Ward(roughness = [0.2, 0.2])").unwrap();
         let (i, o) = spec_directions();
-        let f = a.eval(i, o, Component::ALL, Unit::Radiance);
-        assert_eq!(f, b.eval(i, o, Component::ALL, Unit::Radiance));
+        let f = a.eval(i, o, Component::ALL, TransportMode::Radiance);
+        assert_eq!(f, b.eval(i, o, Component::ALL, TransportMode::Radiance));
         assert!(f.r() > 0.0);
         let d = crate::parse_bsdf("NganWard()").unwrap();
         assert!(rel_close(
-            d.eval(i, o, Component::ALL, Unit::Radiance).r(),
+            d.eval(i, o, Component::ALL, TransportMode::Radiance).r(),
             2.39794,
             1e-5
         ));

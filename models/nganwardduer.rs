@@ -36,11 +36,11 @@ mod tests {
         let a = crate::parse_bsdf("NganWardDuer(roughness = 0.2)").unwrap();
         let b = crate::parse_bsdf("WardDuer(roughness = [0.2, 0.2])").unwrap();
         let (i, o) = spec_directions();
-        let f = a.eval(i, o, Component::ALL, Unit::Radiance);
-        assert_eq!(f, b.eval(i, o, Component::ALL, Unit::Radiance));
+        let f = a.eval(i, o, Component::ALL, TransportMode::Radiance);
+        assert_eq!(f, b.eval(i, o, Component::ALL, TransportMode::Radiance));
         let d = crate::parse_bsdf("NganWardDuer()").unwrap();
         assert!(rel_close(
-            d.eval(i, o, Component::ALL, Unit::Radiance).r(),
+            d.eval(i, o, Component::ALL, TransportMode::Radiance).r(),
             2.61309,
             1e-5
         ));

@@ -62,7 +62,7 @@ impl Bsdf for OrenNayar {
             ParamValue::Scalar(self.roughness),
         ]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_diffuse() || wi.z <= 0.0 || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -70,20 +70,20 @@ impl Bsdf for OrenNayar {
         let factor = self.a + self.b * dot_xy / wi.z.max(wo.z);
         self.albedo * (factor / PI)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_diffuse() {
             return None;
         }
         sample_cosine(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if c.has_diffuse() {
             pdf_cosine(wi, wo)
         } else {
             0.0
         }
     }
-    fn reflectance(&self, _: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_diffuse() {
             self.albedo
         } else {
@@ -119,18 +119,26 @@ mod tests {
         let wo = spherical::from_angles(po, to);
         let (al, be) = (ti.max(to), ti.min(to));
         let e = (m.a + m.b * (pi - po).cos().max(0.0) * al.sin() * be.tan()) / PI;
-        let f = m.eval(wi, wo, Component::ALL, Unit::Radiance);
+        let f = m.eval(wi, wo, Component::ALL, TransportMode::Radiance);
         assert!((f.r() - e).abs() < 1e-12, "{} vs {e}", f.r());
         // Section 7 of the spec.
         let (i, o) = spec_directions();
-        let f =
-            OrenNayar::new(Spectrum::splat(0.5), 0.1).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = OrenNayar::new(Spectrum::splat(0.5), 0.1).eval(
+            i,
+            o,
+            Component::ALL,
+            TransportMode::Radiance,
+        );
         assert!(rel_close(f.r(), 0.156814, 1e-5), "{f:?}");
-        let f =
-            OrenNayar::new(Spectrum::splat(0.5), 0.5).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = OrenNayar::new(Spectrum::splat(0.5), 0.5).eval(
+            i,
+            o,
+            Component::ALL,
+            TransportMode::Radiance,
+        );
         assert!(rel_close(f.r(), 0.124854, 1e-5), "{f:?}");
         assert!(m
-            .eval(wi, wo, Component::SPECULAR, Unit::Radiance)
+            .eval(wi, wo, Component::SPECULAR, TransportMode::Radiance)
             .is_zero());
     }
 

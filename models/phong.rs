@@ -89,7 +89,7 @@ impl Bsdf for Phong {
             ParamValue::Scalar(self.lobe.n),
         ]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
             return Spectrum::ZERO;
         }
@@ -97,7 +97,13 @@ impl Bsdf for Phong {
         let n = self.lobe.n;
         self.albedo * ((n + 2.0) / (2.0 * PI) * ca.powf(n))
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) {
             return None;
         }
@@ -108,13 +114,13 @@ impl Bsdf for Phong {
             component: Component::SPECULAR,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
             return 0.0;
         }
         self.lobe.density(Self::cos_alpha(wi, wo))
     }
-    fn reflectance(&self, _: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() {
             self.albedo
         } else {
@@ -152,16 +158,17 @@ mod tests {
         // At the exact mirror direction cos α = 1: f = albedo (n + 2)/(2π).
         let o = DVec3::new(0.6, 0.0, 0.8);
         let i = DVec3::new(-0.6, 0.0, 0.8);
-        let f = phong(10.0).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = phong(10.0).eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!((f.r() - 0.5 * 12.0 / (2.0 * PI)).abs() < 1e-12);
         // Section 7 of the spec: Phong() at its reference directions.
         let (i, o) = spec_directions();
-        let f = phong(32.0).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = phong(32.0).eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!((f.r() / 1.85681 - 1.0).abs() < 1e-5, "{f:?}");
-        let f = phong(10.0).eval(i, o, Component::ALL, Unit::Radiance);
+        let f = phong(10.0).eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!((f.r() / 0.848941 - 1.0).abs() < 1e-5, "{f:?}");
         assert!(
-            (phong(10.0).pdf(i, o, Component::ALL, Unit::Radiance) / 1.55639 - 1.0).abs() < 1e-5
+            (phong(10.0).pdf(i, o, Component::ALL, TransportMode::Radiance) / 1.55639 - 1.0).abs()
+                < 1e-5
         );
     }
 

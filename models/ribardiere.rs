@@ -64,8 +64,8 @@ mod tests {
         for i in [DVec3::new(0.3, -0.05, 0.9), DVec3::new(0.5, 0.2, 0.3)] {
             let i = i.normalize();
             let (a, b) = (
-                s.eval(i, o, Component::ALL, Unit::Radiance)[0],
-                g.eval(i, o, Component::ALL, Unit::Radiance)[0],
+                s.eval(i, o, Component::ALL, TransportMode::Radiance)[0],
+                g.eval(i, o, Component::ALL, TransportMode::Radiance)[0],
             );
             assert!((a / b - 1.0).abs() < 0.02, "{i:?}: {a} vs {b}");
         }

@@ -80,13 +80,13 @@ mod tests {
         let o = DVec3::new(-0.4, 0.1, 0.8).normalize();
         let i = DVec3::new(0.3, -0.05, 0.9).normalize();
         let (x, y) = (
-            a.eval(i, o, Component::ALL, Unit::Radiance),
-            b.eval(i, o, Component::ALL, Unit::Radiance),
+            a.eval(i, o, Component::ALL, TransportMode::Radiance),
+            b.eval(i, o, Component::ALL, TransportMode::Radiance),
         );
         assert!((x - y).abs().max_channel() < 1e-12 * y.max_channel());
         assert_eq!(
-            a.pdf(i, o, Component::ALL, Unit::Radiance),
-            b.pdf(i, o, Component::ALL, Unit::Radiance)
+            a.pdf(i, o, Component::ALL, TransportMode::Radiance),
+            b.pdf(i, o, Component::ALL, TransportMode::Radiance)
         );
     }
 

@@ -24,23 +24,43 @@ impl<M: Bsdf> Bsdf for Scaled<M> {
     fn interior_ior(&self) -> f64 {
         self.inner.interior_ior()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         self.inner.eval(wi, wo, c, unit) * self.albedo
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         self.inner.sample(wo, u, c, unit)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         self.inner.pdf(wi, wo, c, unit)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         self.inner.reflectance(wo, c, unit) * self.albedo
     }
-    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.inner.eval_batch(wi, wo, c, u, out);
         out.iter_mut().for_each(|v| *v *= self.albedo);
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
         self.inner.pdf_batch(wi, wo, c, u, out);
     }
     fn sample_batch(
@@ -48,12 +68,18 @@ impl<M: Bsdf> Bsdf for Scaled<M> {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         self.inner.sample_batch(wo, u, c, unit, out);
     }
-    fn reflectance_batch(&self, wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn reflectance_batch(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.inner.reflectance_batch(wo, c, u, out);
         out.iter_mut().for_each(|v| *v *= self.albedo);
     }

@@ -129,7 +129,7 @@ pub fn assert_smith_relation<D: Ndf>(ndf: &D, views: &[DVec3], tol: f64) {
 
 /// ∫ pdf(wi, wo) dωi over the sphere (fine grid above the horizon, coarse below it).
 pub fn pdf_integral(b: &dyn Bsdf, wo: DVec3) -> f64 {
-    let pdf = |wi: DVec3| b.pdf(wi, wo, Component::ALL, Unit::Radiance);
+    let pdf = |wi: DVec3| b.pdf(wi, wo, Component::ALL, TransportMode::Radiance);
     integrate(pdf, PI / 2.0, 2000, 800)
         + integrate(|w| pdf(DVec3::new(w.x, w.y, -w.z)), PI / 2.0, 100, 100)
 }
@@ -144,7 +144,7 @@ pub fn assert_pdf_integral_within(b: &dyn Bsdf, lo: f64, hi: f64) {
 
 /// Midpoint quadrature of pdf(·, wo) over the whole sphere.
 pub fn sphere_pdf_integral(m: &dyn Bsdf, wo: DVec3, c: Component, nt: usize, np: usize) -> f64 {
-    integrate(|wi| m.pdf(wi, wo, c, Unit::Radiance), PI, nt, np)
+    integrate(|wi| m.pdf(wi, wo, c, TransportMode::Radiance), PI, nt, np)
 }
 
 /// The pdf integrates to at most 1 (quadrature tolerance 0.5 %) for several outgoing
@@ -263,10 +263,10 @@ pub fn ndf_chi2<D: Ndf>(ndf: &D, wo: DVec3, n: usize, seed: u64) -> Chi2 {
 pub fn bsdf_chi2(b: &dyn Bsdf, wo: DVec3, n: usize, seed: u64) -> Chi2 {
     chi2(
         |u| {
-            b.sample(wo, u, Component::ALL, Unit::Radiance)
+            b.sample(wo, u, Component::ALL, TransportMode::Radiance)
                 .map(|s| s.direction)
         },
-        |wi| b.pdf(wi, wo, Component::ALL, Unit::Radiance),
+        |wi| b.pdf(wi, wo, Component::ALL, TransportMode::Radiance),
         n,
         seed,
     )
@@ -292,7 +292,7 @@ pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> (f64, usi
                 let w = t.sin() * dt * dp / (SUB * SUB) as f64;
                 for sb in 0..SUB {
                     let p = (b as f64 + (sb as f64 + 0.5) / SUB as f64) * dp;
-                    e += m.pdf(spherical::from_angles(p, t), wo, c, Unit::Radiance) * w;
+                    e += m.pdf(spherical::from_angles(p, t), wo, c, TransportMode::Radiance) * w;
                 }
             }
             expected[a * NP + b] = e * N as f64;
@@ -304,7 +304,7 @@ pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> (f64, usi
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     for _ in 0..N {
         let u = [rng.gen(), rng.gen()];
-        match m.sample(wo, u, c, Unit::Radiance) {
+        match m.sample(wo, u, c, TransportMode::Radiance) {
             Some(s) if s.direction.z >= 0.0 && s.pdf > 0.0 => {
                 let t = spherical::theta(s.direction);
                 let p = spherical::phi(s.direction);
@@ -371,7 +371,7 @@ pub fn views() -> Vec<DVec3> {
 /// vector, its pdf is finite, not negative and equals pdf(direction, wo) to relative 1e-9.
 /// Returns whether `b` returned a sample.
 pub fn assert_sample_matches_pdf(b: &dyn Bsdf, wo: DVec3, u: [f64; 2], c: Component) -> bool {
-    let Some(s) = b.sample(wo, u, c, Unit::Radiance) else {
+    let Some(s) = b.sample(wo, u, c, TransportMode::Radiance) else {
         return false;
     };
     let d = s.direction;
@@ -379,7 +379,7 @@ pub fn assert_sample_matches_pdf(b: &dyn Bsdf, wo: DVec3, u: [f64; 2], c: Compon
         d.is_finite() && (d.length() - 1.0).abs() < 1e-9,
         "{b}: sample direction {d:?} (wo {wo:?}, u {u:?}, {c})"
     );
-    let p = b.pdf(d, wo, c, Unit::Radiance);
+    let p = b.pdf(d, wo, c, TransportMode::Radiance);
     assert!(
         s.pdf.is_finite() && s.pdf >= 0.0 && p >= 0.0,
         "{b}: negative or non-finite pdf: sample pdf {} vs pdf {p} (wo {wo:?}, u {u:?})",
@@ -456,7 +456,7 @@ pub fn assert_batches_match_single_queries(b: &dyn Bsdf) {
     let same_s = |a: Spectrum, b: Spectrum| (0..3).all(|i| same(a.0[i], b.0[i]));
     let n = wo.len();
     for c in COMPONENTS {
-        for unit in [Unit::Radiance, Unit::Importance] {
+        for unit in [TransportMode::Radiance, TransportMode::Importance] {
             let mut e = vec![Spectrum::ZERO; n];
             b.eval_batch(&wi, &wo, c, unit, &mut e);
             let mut p = vec![0.0; n];
@@ -517,13 +517,13 @@ fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro2
             .collect();
         for c in COMPONENTS {
             let mut p = vec![0.0; n];
-            b.pdf_batch(&wi, &wo, c, Unit::Radiance, &mut p);
+            b.pdf_batch(&wi, &wo, c, TransportMode::Radiance, &mut p);
             let mut s = vec![None; n];
-            b.sample_batch(&wo, &us, c, Unit::Radiance, &mut s);
+            b.sample_batch(&wo, &us, c, TransportMode::Radiance, &mut s);
             for k in 0..n {
-                let one = b.pdf(wi[k], view, c, Unit::Radiance);
+                let one = b.pdf(wi[k], view, c, TransportMode::Radiance);
                 assert!(same(p[k], one), "{b}: pdf_batch of one view {view} {k} {c}");
-                let one = b.sample(view, us[k], c, Unit::Radiance);
+                let one = b.sample(view, us[k], c, TransportMode::Radiance);
                 let ok = same_sample(s[k], one);
                 assert!(ok, "{b}: sample_batch of one view {view} {k} {c}");
             }
@@ -588,7 +588,7 @@ fn stress_directions() -> Vec<DVec3> {
 /// negative.
 pub fn assert_finite_at(b: &dyn Bsdf, dirs: &[DVec3], us: &[[f64; 2]]) {
     for c in COMPONENTS {
-        for unit in [Unit::Radiance, Unit::Importance] {
+        for unit in [TransportMode::Radiance, TransportMode::Importance] {
             for &wo in dirs {
                 let r = b.reflectance(wo, c, unit);
                 assert!(r.is_finite(), "{b}: reflectance({wo:?}) = {r:?}");
@@ -700,9 +700,9 @@ const CORNER_CONTINUITY: f64 = 0.05;
 /// density of 1e-57), or jumps to a far bin of negligible mass (the tabulated sampler at
 /// 1 − 2⁻⁵³). At the limit itself the density is that of the direction, often 0.
 pub fn corner_sample_fault(b: &dyn Bsdf, wo: DVec3, u: [f64; 2], c: Component) -> Option<String> {
-    let s = b.sample(wo, u, c, Unit::Radiance)?;
+    let s = b.sample(wo, u, c, TransportMode::Radiance)?;
     let d = s.direction;
-    let p = b.pdf(d, wo, c, Unit::Radiance);
+    let p = b.pdf(d, wo, c, TransportMode::Radiance);
     let what = format!(
         "wo {wo:?}, u {u:?}, {c}: direction {d:?}, pdf {:e} vs pdf() {p:e}",
         s.pdf
@@ -716,7 +716,7 @@ pub fn corner_sample_fault(b: &dyn Bsdf, wo: DVec3, u: [f64; 2], c: Component) -
     if (s.pdf - p).abs() > 1e-6 * s.pdf.abs().max(p.abs()) {
         return Some(format!("pdf differs from pdf(): {what}"));
     }
-    let near = b.sample(wo, just_inside(u)?, c, Unit::Radiance)?;
+    let near = b.sample(wo, just_inside(u)?, c, TransportMode::Radiance)?;
     let angle = d.angle_between(near.direction);
     (s.pdf > 0.0 && angle > CORNER_CONTINUITY).then(|| {
         format!(
@@ -855,20 +855,26 @@ impl<A: Bsdf, B: Bsdf> Bsdf for Liar<A, B> {
     fn param_values(&self) -> Vec<ParamValue> {
         vec![]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.claimed.eval(wi, wo, c, u)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         let s = self.inner.sample(wo, u, c, unit)?;
         Some(BsdfSample {
             pdf: self.claimed.pdf(s.direction, wo, c, unit),
             ..s
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
         self.claimed.pdf(wi, wo, c, u)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.claimed.reflectance(wo, c, u)
     }
     fn write_string(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -896,14 +902,20 @@ mod tests {
         fn param_values(&self) -> Vec<ParamValue> {
             vec![ParamValue::Rgb([0.5; 3])]
         }
-        fn eval(&self, wi: DVec3, _: DVec3, _: Component, _: Unit) -> Spectrum {
+        fn eval(&self, wi: DVec3, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
             if self.nan_at_normal && wi == DVec3::Z {
                 Spectrum::splat(f64::NAN)
             } else {
                 Spectrum::splat(0.5 / PI)
             }
         }
-        fn sample(&self, _: DVec3, u: [f64; 2], _: Component, _: Unit) -> Option<BsdfSample> {
+        fn sample(
+            &self,
+            _: DVec3,
+            u: [f64; 2],
+            _: Component,
+            _: TransportMode,
+        ) -> Option<BsdfSample> {
             let d = crate::math::warp::cosine_hemisphere(u);
             Some(BsdfSample {
                 direction: d,
@@ -911,10 +923,10 @@ mod tests {
                 component: Component::DIFFUSE,
             })
         }
-        fn pdf(&self, wi: DVec3, _: DVec3, _: Component, _: Unit) -> f64 {
+        fn pdf(&self, wi: DVec3, _: DVec3, _: Component, _: TransportMode) -> f64 {
             crate::math::warp::cosine_hemisphere_pdf(wi)
         }
-        fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> Spectrum {
+        fn reflectance(&self, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
             Spectrum::splat(0.5)
         }
     }
@@ -1039,7 +1051,7 @@ mod tests {
         for (s, d, p) in cases {
             let m = crate::parse_bsdf(s).unwrap();
             let smp = m
-                .sample(o, [0.3, 0.7], Component::ALL, Unit::Radiance)
+                .sample(o, [0.3, 0.7], Component::ALL, TransportMode::Radiance)
                 .unwrap();
             let d = DVec3::from_array(d);
             assert!(
@@ -1083,16 +1095,22 @@ mod tests {
             fn param_values(&self) -> Vec<ParamValue> {
                 vec![]
             }
-            fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+            fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
                 self.0.eval(wi, wo, c, u)
             }
-            fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, t: Unit) -> Option<BsdfSample> {
+            fn sample(
+                &self,
+                wo: DVec3,
+                u: [f64; 2],
+                c: Component,
+                t: TransportMode,
+            ) -> Option<BsdfSample> {
                 self.0.sample(wo, u, c, t)
             }
-            fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+            fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
                 1.02 * self.0.pdf(wi, wo, c, u)
             }
-            fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+            fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
                 self.0.reflectance(wo, c, u)
             }
             fn write_string(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

@@ -15,7 +15,7 @@
 //!
 //! Light travels from −wi to wo (bbm's convention: radiance flows from the light wi to the
 //! viewer wo). Refracted radiance is scaled by (ηo/ηi)², so f(i, o)/ηo² = f(o, i)/ηi²
-//! (generalised reciprocity); for [`Unit::Importance`] the model returns the adjoint
+//! (generalised reciprocity); for [`TransportMode::Importance`] the model returns the adjoint
 //! f*(i, o) = f(o, i), which is (ηi/ηo)² times the radiance value (Veach 1997, §5.2). Light
 //! from inside (wo or wi below) sees the relative index 1/η and total internal reflection.
 //!
@@ -156,10 +156,10 @@ impl WalterDielectric {
 
     /// f(wi, wo) in the given unit (specular component): importance is the adjoint, the
     /// radiance value with the directions swapped.
-    fn value(&self, wi: DVec3, wo: DVec3, unit: Unit) -> f64 {
+    fn value(&self, wi: DVec3, wo: DVec3, unit: TransportMode) -> f64 {
         match unit {
-            Unit::Radiance => self.radiance(wi, wo),
-            Unit::Importance => self.radiance(wo, wi),
+            TransportMode::Radiance => self.radiance(wi, wo),
+            TransportMode::Importance => self.radiance(wo, wi),
         }
     }
 
@@ -263,33 +263,33 @@ impl Bsdf for WalterDielectric {
     fn interior_ior(&self) -> f64 {
         self.fresnel.eta
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
         Spectrum::splat(self.value(wi, wo, unit))
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
             return None;
         }
         self.draw(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
             return 0.0;
         }
         self.density(wi, wo)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z == 0.0 || !wo.is_finite() {
             return Spectrum::ZERO;
         }
         let f = self.fresnel.scalar(wo.z);
         let across = self.eta_across(wo);
         let t = match unit {
-            Unit::Radiance => (1.0 - f) / (across * across),
-            Unit::Importance => 1.0 - f,
+            TransportMode::Radiance => (1.0 - f) / (across * across),
+            TransportMode::Importance => 1.0 - f,
         };
         Spectrum::splat(f + t)
     }
@@ -372,7 +372,7 @@ mod tests {
             let b = dielectric([alpha, alpha], eta);
             for (wi, wo) in random_pairs(4000, 3) {
                 let e = walter_reference(wi, wo, alpha, eta);
-                let v = b.eval(wi, wo, Component::ALL, Unit::Radiance)[0];
+                let v = b.eval(wi, wo, Component::ALL, TransportMode::Radiance)[0];
                 assert!(
                     checks::rel_close(v, e, 1e-9) || (v - e).abs() < 1e-14,
                     "α {alpha} η {eta} wi {wi} wo {wo}: {v} vs {e}"
@@ -394,8 +394,8 @@ mod tests {
             let mut across = 0;
             for (wi, wo) in random_pairs(3000, 5) {
                 let f = |x, y, u| b_eval(&b, x, y, u);
-                let io = f(wi, wo, Unit::Radiance);
-                let oi = f(wo, wi, Unit::Radiance);
+                let io = f(wi, wo, TransportMode::Radiance);
+                let oi = f(wo, wi, TransportMode::Radiance);
                 let (ni, no) = (side(wi), side(wo));
                 // (near the critical angle the Fresnel term amplifies round-off)
                 assert!(
@@ -403,7 +403,7 @@ mod tests {
                     "{wi} {wo}: {io} {oi}"
                 );
                 // Veach's adjoint: importance is the radiance BSDF with the roles swapped.
-                assert_eq!(f(wi, wo, Unit::Importance).to_bits(), oi.to_bits());
+                assert_eq!(f(wi, wo, TransportMode::Importance).to_bits(), oi.to_bits());
                 if io > 0.0 && ni != no {
                     across += 1;
                     // and refraction is not plainly reciprocal
@@ -414,12 +414,12 @@ mod tests {
         }
     }
 
-    fn b_eval(b: &WalterDielectric, wi: DVec3, wo: DVec3, u: Unit) -> f64 {
+    fn b_eval(b: &WalterDielectric, wi: DVec3, wo: DVec3, u: TransportMode) -> f64 {
         b.eval(wi, wo, Component::ALL, u)[0]
     }
 
     /// Importance-sampled (reflected, transmitted) parts of ∫ f(wi, wo) |wi.z| dωi.
-    fn energy(b: &WalterDielectric, wo: DVec3, unit: Unit, n: usize) -> (f64, f64) {
+    fn energy(b: &WalterDielectric, wo: DVec3, unit: TransportMode, n: usize) -> (f64, f64) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         let (mut r, mut t) = (0.0, 0.0);
         for _ in 0..n {
@@ -444,19 +444,19 @@ mod tests {
         let fresnel = Dielectric { eta: 1.5 };
         for z in [1.0f64, 0.8, 0.5, 0.2, -1.0, -0.95, -0.9] {
             let wo = checks::out_direction(z.abs(), 0.4) * DVec3::new(1.0, 1.0, z.signum());
-            let (r, t) = energy(&b, wo, Unit::Importance, 100_000);
+            let (r, t) = energy(&b, wo, TransportMode::Importance, 100_000);
             let f = fresnel.scalar(wo.z);
             assert!((r - f).abs() < 0.01 + 0.02 * f, "z {z}: R {r} vs F {f}");
             assert!((r + t - 1.0).abs() < 0.015, "z {z}: R {r} + T {t}");
             // Radiance carries the (ηo/ηi)² of the solid-angle compression.
-            let (r2, t2) = energy(&b, wo, Unit::Radiance, 100_000);
+            let (r2, t2) = energy(&b, wo, TransportMode::Radiance, 100_000);
             let s = if wo.z > 0.0 { 1.0 / 2.25 } else { 2.25 };
             assert!((r2 - r).abs() < 1e-12 && (t2 - s * t).abs() < 1e-9 * t.max(1.0));
         }
         // Beyond the critical angle from inside, (nearly) everything is reflected: only the
         // long tail of GGX reaches normals inside the critical cone.
         let wo = DVec3::new(0.8, 0.0, -0.6);
-        let (r, t) = energy(&b, wo, Unit::Importance, 100_000);
+        let (r, t) = energy(&b, wo, TransportMode::Importance, 100_000);
         assert!(t < 0.005 && (r - 1.0).abs() < 0.01, "R {r} T {t}");
     }
 
@@ -467,7 +467,7 @@ mod tests {
             let mut losses = vec![];
             for z in [1.0f64, 0.5, 0.1, -0.3, -1.0] {
                 let wo = checks::out_direction(z.abs(), 0.4) * DVec3::new(1.0, 1.0, z.signum());
-                let (r, t) = energy(&b, wo, Unit::Importance, 100_000);
+                let (r, t) = energy(&b, wo, TransportMode::Importance, 100_000);
                 assert!(r + t < 1.005, "α {alpha} z {z}: {r} + {t}");
                 losses.push(1.0 - r - t);
             }
@@ -512,13 +512,19 @@ mod tests {
             fn param_values(&self) -> Vec<ParamValue> {
                 vec![]
             }
-            fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+            fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
                 self.0.eval(wi, wo, c, u)
             }
-            fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, t: Unit) -> Option<BsdfSample> {
+            fn sample(
+                &self,
+                wo: DVec3,
+                u: [f64; 2],
+                c: Component,
+                t: TransportMode,
+            ) -> Option<BsdfSample> {
                 self.0.sample(wo, u, c, t)
             }
-            fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+            fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
                 let p = self.0.pdf(wi, wo, c, u);
                 if wi.z * wo.z < 0.0 {
                     p / self.0.eta_across(wo).powi(2)
@@ -526,7 +532,7 @@ mod tests {
                     p
                 }
             }
-            fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+            fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
                 self.0.reflectance(wo, c, u)
             }
         }
@@ -582,11 +588,11 @@ mod tests {
         let b = dielectric([1e-4, 1e-4], 1.5);
         let wo = DVec3::new(0.6, 0.0, 0.8);
         let refl = b
-            .sample(wo, [0.0, 0.3], Component::ALL, Unit::Radiance)
+            .sample(wo, [0.0, 0.3], Component::ALL, TransportMode::Radiance)
             .unwrap();
         assert!((refl.direction - reflect_z(wo)).length() < 1e-3);
         let refr = b
-            .sample(wo, [0.99, 0.3], Component::ALL, Unit::Radiance)
+            .sample(wo, [0.99, 0.3], Component::ALL, TransportMode::Radiance)
             .unwrap();
         let d = refr.direction;
         assert!(d.z < 0.0);

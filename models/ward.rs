@@ -173,13 +173,13 @@ impl Bsdf for Ward {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() {
             return Spectrum::ZERO;
         }
         self.albedo * self.eval_unscaled(wi, wo)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() || !valid_u(u) {
             return None;
         }
@@ -190,13 +190,13 @@ impl Bsdf for Ward {
             component: Component::SPECULAR,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
             return 0.0;
         }
         self.lobe.pdf(wi, wo)
     }
-    fn reflectance(&self, _: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() {
             self.albedo
         } else {
@@ -236,7 +236,7 @@ pub(crate) mod tests {
     fn eval_matches_the_formula_and_bbm_reference_values() {
         let (i, o) = spec_directions();
         let m = ward(WARD, 0.1, 0.1);
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         // Direct evaluation of the paper's formula.
         let h = i + o;
         let e = 0.5 * (-((h.x / 0.1).powi(2) + (h.y / 0.1).powi(2)) / (h.z * h.z)).exp()
@@ -245,18 +245,18 @@ pub(crate) mod tests {
         // Section 7 of the spec (float32 BBM).
         assert!(rel_close(f, 2.39794, 1e-5), "{f}");
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             4.82183,
             1e-5
         ));
         let m = ward(WARD, 0.1, 0.3);
         assert!(rel_close(
-            m.eval(i, o, Component::ALL, Unit::Radiance).r(),
+            m.eval(i, o, Component::ALL, TransportMode::Radiance).r(),
             0.874721,
             1e-5
         ));
         assert!(rel_close(
-            m.pdf(i, o, Component::ALL, Unit::Radiance),
+            m.pdf(i, o, Component::ALL, TransportMode::Radiance),
             1.75891,
             1e-5
         ));
@@ -267,10 +267,10 @@ pub(crate) mod tests {
         // BBM: Ward(roughness = [0.1, 0.2]) with i = ẑ, o = (1, 0, 0) gives +∞; bbm gives 0
         // (the formula's 1/√(i.z o.z) is not defined there) and stays finite just above it.
         let m = ward(WARD, 0.1, 0.2);
-        let f = m.eval(DVec3::Z, DVec3::X, Component::ALL, Unit::Radiance);
+        let f = m.eval(DVec3::Z, DVec3::X, Component::ALL, TransportMode::Radiance);
         assert_eq!(f, Spectrum::ZERO);
         let o = DVec3::new(1.0, 0.0, 1e-300);
-        let f = m.eval(DVec3::Z, o, Component::ALL, Unit::Radiance);
+        let f = m.eval(DVec3::Z, o, Component::ALL, TransportMode::Radiance);
         assert!(f.is_finite() && f.r() > 0.0, "{f:?}");
     }
 

@@ -44,19 +44,24 @@ mod tests {
         let h = i + o;
         let e = 0.5 * (-((h.x / 0.1).powi(2) + (h.y / 0.2).powi(2)) / (h.z * h.z)).exp()
             / (4.0 * PI * 0.02 * i.z * o.z);
-        let f = m.eval(i, o, Component::ALL, Unit::Radiance).r();
+        let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, e, 1e-12), "{f} vs {e}");
         let f = ward(DUER, 0.1, 0.1)
-            .eval(i, o, Component::ALL, Unit::Radiance)
+            .eval(i, o, Component::ALL, TransportMode::Radiance)
             .r();
         assert!(rel_close(f, 2.61309, 1e-5), "{f}");
         // Finite (0) at the horizon where BBM gives +∞, finite just above it.
         assert!(m
-            .eval(DVec3::Z, DVec3::X, Component::ALL, Unit::Radiance)
+            .eval(DVec3::Z, DVec3::X, Component::ALL, TransportMode::Radiance)
             .is_zero());
         let g = DVec3::new(-1.0, 0.0, 1e-300);
         assert!(m
-            .eval(-g.with_z(1e-300), g, Component::ALL, Unit::Radiance)
+            .eval(
+                -g.with_z(1e-300),
+                g,
+                Component::ALL,
+                TransportMode::Radiance
+            )
             .is_finite());
     }
 

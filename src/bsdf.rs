@@ -1,7 +1,7 @@
 //! The BSDF interface every model implements.
 //!
 //! Conventions (Veach's, as in BBM): both directions point away from the surface in the local
-//! shading frame (normal +z); light flows from `-wi` to `wo`. For [`Unit::Radiance`] `wi` points
+//! shading frame (normal +z); light flows from `-wi` to `wo`. For [`TransportMode::Radiance`] `wi` points
 //! to the light and `wo` to the viewer. `eval` excludes the cosine foreshortening; `sample(wo, u)`
 //! draws `wi`; `pdf(wi, wo)` is a solid-angle density over `wi`.
 
@@ -78,30 +78,30 @@ impl std::str::FromStr for Component {
     }
 }
 
-/// The quantity transported (pbrt's TransportMode). BBM's models give the same values for
+/// The quantity transported (pbrt-v4 and Mitsuba 3 call it TransportMode). BBM's models give the same values for
 /// both; the adjoint check verifies eval(i, o, Radiance) = eval(o, i, Importance).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Unit {
+pub enum TransportMode {
     #[default]
     Radiance,
     Importance,
 }
 
-impl Unit {
+impl TransportMode {
     pub fn name(self) -> &'static str {
         match self {
-            Unit::Radiance => "radiance",
-            Unit::Importance => "importance",
+            TransportMode::Radiance => "radiance",
+            TransportMode::Importance => "importance",
         }
     }
 }
 
-impl std::str::FromStr for Unit {
+impl std::str::FromStr for TransportMode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s.to_ascii_lowercase().as_str() {
-            "radiance" => Ok(Unit::Radiance),
-            "importance" => Ok(Unit::Importance),
+            "radiance" => Ok(TransportMode::Radiance),
+            "importance" => Ok(TransportMode::Importance),
             _ => Err(format!(
                 "unknown unit `{s}` (expected radiance or importance)"
             )),
@@ -130,7 +130,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
     fn param_values(&self) -> Vec<ParamValue>;
 
     /// BSDF value for transport from `-wi` to `wo` (no cosine).
-    fn eval(&self, wi: DVec3, wo: DVec3, component: Component, unit: Unit) -> Spectrum;
+    fn eval(&self, wi: DVec3, wo: DVec3, component: Component, unit: TransportMode) -> Spectrum;
 
     /// Draw `wi` for the given `wo` from two uniform numbers in [0, 1]. `None` when the model
     /// cannot sample (e.g. `wo` below the horizon or no lobe requested).
@@ -139,14 +139,14 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         wo: DVec3,
         u: [f64; 2],
         component: Component,
-        unit: Unit,
+        unit: TransportMode,
     ) -> Option<BsdfSample>;
 
     /// Solid-angle density with which [`Bsdf::sample`] draws `wi` for `wo`.
-    fn pdf(&self, wi: DVec3, wo: DVec3, component: Component, unit: Unit) -> f64;
+    fn pdf(&self, wi: DVec3, wo: DVec3, component: Component, unit: TransportMode) -> f64;
 
     /// The model's approximate directional albedo for `wo`, used to weight components.
-    fn reflectance(&self, wo: DVec3, component: Component, unit: Unit) -> Spectrum;
+    fn reflectance(&self, wo: DVec3, component: Component, unit: TransportMode) -> Spectrum;
 
     /// [`Bsdf::eval`] for many pairs at once: `out[k] = eval(wi[k], wo[k])`. The tools call
     /// the batch methods with one work unit's queries at a time, so a model whose per-call
@@ -157,7 +157,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         wi: &[DVec3],
         wo: &[DVec3],
         component: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Spectrum],
     ) {
         debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
@@ -172,7 +172,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         wi: &[DVec3],
         wo: &[DVec3],
         component: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [f64],
     ) {
         debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
@@ -187,7 +187,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         wo: &[DVec3],
         u: &[[f64; 2]],
         component: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         debug_assert!(wo.len() == u.len() && u.len() == out.len());
@@ -201,7 +201,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
         &self,
         wo: &[DVec3],
         component: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Spectrum],
     ) {
         debug_assert!(wo.len() == out.len());

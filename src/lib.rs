@@ -18,7 +18,7 @@ pub mod spectrum;
 #[path = "../models/mod.rs"]
 pub mod models;
 
-pub use bsdf::{Bsdf, BsdfSample, Component, Unit};
+pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use importer::parse_bsdf;
 pub use registry::Registry;
 pub use spectrum::Spectrum;
@@ -27,6 +27,7 @@ pub mod console;
 pub mod error;
 pub mod files;
 pub mod fits;
+pub mod format;
 pub mod image;
 pub mod limits;
 pub mod text;

@@ -1,6 +1,6 @@
 //! What a model file needs, in one import.
 
-pub use crate::bsdf::{Bsdf, BsdfSample, Component, Unit};
+pub use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use crate::math::frame::Frame;
 pub use crate::math::spherical;
 pub use crate::math::{

@@ -4,7 +4,7 @@
 //! check. A wrapper counts the calls; any single query fails the test, and so does a count
 //! above the budget (which a per-sample loop would exceed by orders of magnitude).
 
-use bbm::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use bbm::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::params::ParamValue;
 use bbm::tools::check::{run_check, Options, CHECKS};
@@ -56,27 +56,47 @@ impl Bsdf for Counting {
     fn param_values(&self) -> Vec<ParamValue> {
         self.inner.param_values()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.single.fetch_add(1, Relaxed);
         self.inner.eval(wi, wo, c, u)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         self.single.fetch_add(1, Relaxed);
         self.inner.sample(wo, u, c, unit)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
         self.single.fetch_add(1, Relaxed);
         self.inner.pdf(wi, wo, c, u)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.single.fetch_add(1, Relaxed);
         self.inner.reflectance(wo, c, u)
     }
-    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.batch(wi.len());
         self.inner.eval_batch(wi, wo, c, u, out)
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
         self.batch(wi.len());
         self.inner.pdf_batch(wi, wo, c, u, out)
     }
@@ -85,13 +105,19 @@ impl Bsdf for Counting {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         self.batch(wo.len());
         self.inner.sample_batch(wo, u, c, unit, out)
     }
-    fn reflectance_batch(&self, wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn reflectance_batch(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.batch(wo.len());
         self.inner.reflectance_batch(wo, c, u, out)
     }
@@ -190,7 +216,7 @@ fn render_plot_and_eval_make_few_large_batch_calls() {
     let mut out = Vec::new();
     bbm::tools::eval::eval_stream(
         &m,
-        Unit::Radiance,
+        TransportMode::Radiance,
         Component::ALL,
         input.as_bytes(),
         &mut out,

@@ -5,7 +5,7 @@
 //! values everywhere within the parameter bounds.
 
 use bbm::math::DVec3;
-use bbm::{Bsdf, BsdfSample, Component, Spectrum, Unit};
+use bbm::{Bsdf, BsdfSample, Component, Spectrum, TransportMode};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
@@ -45,11 +45,11 @@ fn dir(theta_deg: f64, phi_deg: f64) -> DVec3 {
 const VIEWS: [(f64, f64); 4] = [(0.0, 0.0), (35.0, 20.0), (65.0, 130.0), (82.0, 250.0)];
 
 fn sample(b: &dyn Bsdf, wo: DVec3, u: [f64; 2]) -> Option<BsdfSample> {
-    b.sample(wo, u, Component::ALL, Unit::Radiance)
+    b.sample(wo, u, Component::ALL, TransportMode::Radiance)
 }
 
 fn pdf(b: &dyn Bsdf, wi: DVec3, wo: DVec3) -> f64 {
-    b.pdf(wi, wo, Component::ALL, Unit::Radiance)
+    b.pdf(wi, wo, Component::ALL, TransportMode::Radiance)
 }
 
 #[test]
@@ -246,16 +246,22 @@ impl Bsdf for BbmBeckmannSampler {
     fn param_values(&self) -> Vec<bbm::params::ParamValue> {
         vec![]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.inner.eval(wi, wo, c, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
         self.inner.pdf(wi, wo, c, u)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.inner.reflectance(wo, c, u)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         use bbm::math::special::erfc;
         let a = self.alpha;
         let v = DVec3::new(wo.x * a, wo.y * a, wo.z).normalize();
@@ -335,7 +341,7 @@ fn chi_square_rejects_a_planted_defect() {
 
 fn check_finite(b: &dyn Bsdf, s: &str, wi: DVec3, wo: DVec3) {
     for c in [Component::ALL, Component::DIFFUSE, Component::SPECULAR] {
-        for unit in [Unit::Radiance, Unit::Importance] {
+        for unit in [TransportMode::Radiance, TransportMode::Importance] {
             let e: Spectrum = b.eval(wi, wo, c, unit);
             assert!(
                 e.is_finite() && (0..3).all(|k| e[k] >= 0.0),

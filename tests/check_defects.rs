@@ -16,7 +16,7 @@
 //! So BBM's default strength (100,000 samples, 10 x 20 bins, 10 trials, 4096 pdf evaluations
 //! per bin) detects both defects on GGX, Lambertian (scale) and Beckmann lobes.
 
-use bbm::bsdf::{Bsdf, Component, Unit};
+use bbm::bsdf::{Bsdf, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::tools::check::defects::{Broken, Defect};
 use bbm::tools::check::{run_check, CheckReport, Options, Status};
@@ -443,11 +443,11 @@ fn wrappers_plant_only_their_defect() {
     let wo = DVec3::new(-0.2, 0.0, 0.97).normalize();
     let b = Broken::new(model("GGX()"), Defect::PdfScale(1.02));
     assert_eq!(
-        b.eval(wi, wo, Component::ALL, Unit::Radiance),
-        g.eval(wi, wo, Component::ALL, Unit::Radiance)
+        b.eval(wi, wo, Component::ALL, TransportMode::Radiance),
+        g.eval(wi, wo, Component::ALL, TransportMode::Radiance)
     );
-    let p = g.pdf(wi, wo, Component::ALL, Unit::Radiance);
-    assert!((b.pdf(wi, wo, Component::ALL, Unit::Radiance) - 1.02 * p).abs() < 1e-12 * p);
+    let p = g.pdf(wi, wo, Component::ALL, TransportMode::Radiance);
+    assert!((b.pdf(wi, wo, Component::ALL, TransportMode::Radiance) - 1.02 * p).abs() < 1e-12 * p);
 }
 
 /// A BTDF (registry flag `transmission`): generalised reciprocity, the below-horizon samples
@@ -492,8 +492,8 @@ fn btdf_checks_use_generalised_reciprocity_and_split_the_energy() {
         DVec3::new(0.3, 0.1, 0.9).normalize(),
         DVec3::new(-0.2, 0.0, -0.95).normalize(),
     );
-    let a = smooth.eval(refr.0, refr.1, Component::ALL, Unit::Radiance)[0];
-    let b = smooth.eval(refr.1, refr.0, Component::ALL, Unit::Radiance)[0];
+    let a = smooth.eval(refr.0, refr.1, Component::ALL, TransportMode::Radiance)[0];
+    let b = smooth.eval(refr.1, refr.0, Component::ALL, TransportMode::Radiance)[0];
     assert!(a > 0.0 && (a / b - 1.0).abs() > 0.5, "{a} {b}");
     let asym = broken("WalterDielectric(roughness = 0.3)", Defect::Asymmetry(1e-6));
     assert_fails("reciprocity", "reciprocity", asym.as_ref(), &o);

@@ -5,7 +5,7 @@ mod common;
 #[path = "cli_support/mod.rs"]
 mod support;
 
-use bbm::{Component, Unit};
+use bbm::{Component, TransportMode};
 use std::collections::BTreeMap;
 use support::*;
 
@@ -94,8 +94,8 @@ fn printed_numbers_are_the_library_values_exactly() {
         })
         .collect();
     for (unit, uflag) in [
-        (Unit::Radiance, "radiance"),
-        (Unit::Importance, "importance"),
+        (TransportMode::Radiance, "radiance"),
+        (TransportMode::Importance, "importance"),
     ] {
         let out = ok(eval(
             bsdf,

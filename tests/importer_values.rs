@@ -12,7 +12,7 @@ use bbm::importer::{json, string, BsdfImporter, StringImporter};
 use bbm::math::DVec3;
 use bbm::params::{ParamFlags, ParamSpec, ParamValue, Params};
 use bbm::registry::{ModelError, ModelRegistration, Registry};
-use bbm::{Bsdf, BsdfSample, Component, Spectrum, Unit};
+use bbm::{Bsdf, BsdfSample, Component, Spectrum, TransportMode};
 use std::sync::OnceLock;
 
 /// A model that only remembers its parameters.
@@ -26,16 +26,16 @@ impl Bsdf for Probe {
     fn param_values(&self) -> Vec<ParamValue> {
         self.0.clone()
     }
-    fn eval(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn eval(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         Spectrum::ZERO
     }
-    fn sample(&self, _: DVec3, _: [f64; 2], _: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, _: DVec3, _: [f64; 2], _: Component, _: TransportMode) -> Option<BsdfSample> {
         None
     }
-    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> f64 {
+    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> f64 {
         0.0
     }
-    fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         Spectrum::ZERO
     }
 }

@@ -3,7 +3,7 @@
 
 use bbm::math::{spherical, DVec3};
 use bbm::models::merl::{directions, encode, ENTRIES, SCALE};
-use bbm::{parse_bsdf, Bsdf, Component, Unit};
+use bbm::{parse_bsdf, Bsdf, Component, TransportMode};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
@@ -74,21 +74,33 @@ fn indices_through_a_file_and_the_bsdf_string() {
         (n(0.6, 0.2, 0.7), n(0.1, 0.3, 0.9), 813017.0),
     ];
     for (i, o, k) in cases {
-        let v = m.eval(i, o, Component::ALL, Unit::Radiance);
+        let v = m.eval(i, o, Component::ALL, TransportMode::Radiance);
         assert!((v[0] - k).abs() <= 1e-9 * k, "{i} {o}: {v:?} vs {k}");
         assert!((v[1] - 0.5).abs() < 1e-12 && v[2] == 0.0);
         // Only component All answers (as BBM).
-        assert!(m.eval(i, o, Component::DIFFUSE, Unit::Radiance).is_zero());
-        assert!(m.eval(i, o, Component::SPECULAR, Unit::Radiance).is_zero());
+        assert!(m
+            .eval(i, o, Component::DIFFUSE, TransportMode::Radiance)
+            .is_zero());
+        assert!(m
+            .eval(i, o, Component::SPECULAR, TransportMode::Radiance)
+            .is_zero());
     }
     assert!(m
-        .eval(n(0.3, 0.0, -0.9), DVec3::Z, Component::ALL, Unit::Radiance)
+        .eval(
+            n(0.3, 0.0, -0.9),
+            DVec3::Z,
+            Component::ALL,
+            TransportMode::Radiance
+        )
         .is_zero());
     // Placeholder reflectance as BBM.
     let o = n(-0.4, 0.1, 0.8);
-    assert_eq!(m.reflectance(o, Component::ALL, Unit::Radiance).0, [1.0; 3]);
+    assert_eq!(
+        m.reflectance(o, Component::ALL, TransportMode::Radiance).0,
+        [1.0; 3]
+    );
     assert!(m
-        .reflectance(o, Component::DIFFUSE, Unit::Radiance)
+        .reflectance(o, Component::DIFFUSE, TransportMode::Radiance)
         .is_zero());
     // String form: Merl("<filename>").
     assert_eq!(
@@ -114,7 +126,7 @@ fn eval_reproduces_an_analytic_model() {
         if (k / 180) % 90 == 0 || i.z < 0.0 || o.z < 0.0 {
             continue;
         }
-        let v = m.eval(i, o, Component::ALL, Unit::Radiance);
+        let v = m.eval(i, o, Component::ALL, TransportMode::Radiance);
         let a = analytic(i, o);
         for ch in 0..3 {
             // Exact up to the rounding of value/scale·scale.
@@ -133,11 +145,11 @@ fn eval_reproduces_an_analytic_model() {
     for _ in 0..4000 {
         let i = spherical::from_angles(rng.gen::<f64>() * 2.0 * PI, rng.gen::<f64>() * 1.4);
         let o = spherical::from_angles(rng.gen::<f64>() * 2.0 * PI, rng.gen::<f64>() * 1.4);
-        let v = m.eval(i, o, Component::ALL, Unit::Radiance);
+        let v = m.eval(i, o, Component::ALL, TransportMode::Radiance);
         let a = analytic(i, o);
         errs.push((v[0] - a[0]).abs() / a[0]);
         // Reciprocal by construction of the table (φ_d fold).
-        let w = m.eval(o, i, Component::ALL, Unit::Radiance);
+        let w = m.eval(o, i, Component::ALL, TransportMode::Radiance);
         assert!((w[0] - v[0]).abs() <= 0.05 * v[0] + 1e-3, "{v:?} vs {w:?}");
     }
     errs.sort_by(f64::total_cmp);
@@ -153,7 +165,7 @@ fn sampling_follows_the_pdf() {
         lobe(i, o)
     });
     let m = merl(&path);
-    let (c, u) = (Component::ALL, Unit::Radiance);
+    let (c, u) = (Component::ALL, TransportMode::Radiance);
     // Components without energy: no sample, pdf 0 (BBM: NaN).
     let o = spherical::from_angles(0.3, 0.6);
     assert!(m.sample(o, [0.3, 0.7], Component::DIFFUSE, u).is_none());

@@ -66,7 +66,7 @@ mod common;
 use bbm::math::DVec3;
 use bbm::params::{ParamKind, ParamSpec, ParamValue, Params};
 use bbm::registry::ModelRegistration;
-use bbm::{Bsdf, BsdfSample, Component, Spectrum, Unit};
+use bbm::{Bsdf, BsdfSample, Component, Spectrum, TransportMode};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::collections::BTreeMap;
@@ -383,24 +383,24 @@ impl Bsdf for NanAtNormal {
     fn param_values(&self) -> Vec<ParamValue> {
         vec![]
     }
-    fn eval(&self, wi: DVec3, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         if wi == DVec3::Z {
             Spectrum::new(f64::NAN, 0.0, 0.0)
         } else {
             Spectrum::ZERO
         }
     }
-    fn sample(&self, wo: DVec3, _: [f64; 2], _: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, _: [f64; 2], _: Component, _: TransportMode) -> Option<BsdfSample> {
         Some(BsdfSample {
             direction: DVec3::Z,
             pdf: if wo.z == 0.0 { f64::INFINITY } else { 1.0 },
             component: Component::DIFFUSE,
         })
     }
-    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> f64 {
+    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> f64 {
         0.0
     }
-    fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         Spectrum::ZERO
     }
 }
@@ -440,16 +440,16 @@ impl Bsdf for ShortPrintedGgx {
             ParamValue::Scalar(1.3),
         ]
     }
-    fn eval(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn eval(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         Spectrum::ZERO
     }
-    fn sample(&self, _: DVec3, _: [f64; 2], _: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, _: DVec3, _: [f64; 2], _: Component, _: TransportMode) -> Option<BsdfSample> {
         None
     }
-    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> f64 {
+    fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> f64 {
         0.0
     }
-    fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, _: DVec3, _: Component, _: TransportMode) -> Spectrum {
         Spectrum::ZERO
     }
     fn write_string(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

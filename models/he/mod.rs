@@ -443,20 +443,20 @@ impl<F: Fresnel + 'static> Bsdf for HeBase<F> {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() {
             self.brdf(wi, wo)
         } else {
             Spectrum::ZERO
         }
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         self.sampler.sample(wo, u, c, |h| self.backscatter(h, c))
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         self.sampler.pdf(wi, wo, c, |h| self.backscatter(h, c))
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() && wo.z > 0.0 {
             fresnel_at(&self.fresnel, wo.z) * (4.0 / PI)
         } else {

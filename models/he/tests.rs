@@ -46,17 +46,19 @@ fn westin_form_matches_bbm_values_of_the_spec() {
         2e-5,
     );
     let h = he(HE, 0.18, 3.0, 1.3, 0.0);
-    assert!((h.reflectance(o, Component::ALL, Unit::Radiance)[0] - 0.0224485).abs() < 1e-7);
+    assert!(
+        (h.reflectance(o, Component::ALL, TransportMode::Radiance)[0] - 0.0224485).abs() < 1e-7
+    );
     // BBM draws (0.406936, −0.226549, 0.884917) for ξ = (0.3, 0.7) (pdf 4.57662, 1.6 % too
     // large: its Jacobian bug). bbm's table tabulates bbm's f(h, h), whose green and blue are
     // converged where BBM's are cut short, so the same ξ lands 0.003 away, with the exact pdf.
     let w = he(HE_WESTIN, 0.18, 3.0, 1.3, 0.0);
     let s = w
-        .sample(o, [0.3, 0.7], Component::ALL, Unit::Radiance)
+        .sample(o, [0.3, 0.7], Component::ALL, TransportMode::Radiance)
         .unwrap();
     assert!((s.direction - DVec3::new(0.406936, -0.226549, 0.884917)).length() < 3e-3);
     assert!((s.direction - DVec3::new(0.406114, -0.229079, 0.884643)).length() < 2e-6);
-    let p = w.pdf(s.direction, o, Component::ALL, Unit::Radiance);
+    let p = w.pdf(s.direction, o, Component::ALL, TransportMode::Radiance);
     assert!((s.pdf / p - 1.0).abs() < 1e-12);
 }
 
@@ -126,7 +128,7 @@ fn nganhe_is_hewestin_with_a_real_index() {
         ));
         for (i, o) in random_pairs(200, 26) {
             let (a, b) = (
-                ngan.eval(i, o, Component::ALL, Unit::Radiance),
+                ngan.eval(i, o, Component::ALL, TransportMode::Radiance),
                 w.brdf(i, o),
             );
             for c in 0..3 {
@@ -364,15 +366,15 @@ fn finite_everywhere() {
                 Component::NONE,
             ] {
                 for &o in &dirs {
-                    assert!(b.reflectance(o, c, Unit::Radiance).is_finite());
+                    assert!(b.reflectance(o, c, TransportMode::Radiance).is_finite());
                     for u in [[0.0, 0.0], [0.3, 0.7], [1.0, 1.0], [0.999, 0.1]] {
-                        if let Some(s) = b.sample(o, u, c, Unit::Radiance) {
+                        if let Some(s) = b.sample(o, u, c, TransportMode::Radiance) {
                             assert!(s.pdf.is_finite() && s.direction.is_finite());
                         }
                     }
                     for &i in &dirs {
-                        let v = b.eval(i, o, c, Unit::Radiance);
-                        let p = b.pdf(i, o, c, Unit::Radiance);
+                        let v = b.eval(i, o, c, TransportMode::Radiance);
+                        let p = b.pdf(i, o, c, TransportMode::Radiance);
                         assert!(
                             v.is_finite() && p.is_finite() && p >= 0.0,
                             "σ0 {s0} τ {tau} η {n}+{k}i {c} i {i} o {o}: {v:?} {p}"
@@ -388,29 +390,34 @@ fn finite_everywhere() {
 fn components_without_energy_do_not_sample() {
     let h = he(HE, 0.18, 3.0, 1.3, 0.0);
     let (i, o) = ref_dirs();
-    assert!(h.eval(i, o, Component::DIFFUSE, Unit::Radiance).is_zero());
     assert!(h
-        .sample(o, [0.3, 0.7], Component::DIFFUSE, Unit::Radiance)
+        .eval(i, o, Component::DIFFUSE, TransportMode::Radiance)
+        .is_zero());
+    assert!(h
+        .sample(o, [0.3, 0.7], Component::DIFFUSE, TransportMode::Radiance)
         .is_none());
-    assert_eq!(h.pdf(i, o, Component::DIFFUSE, Unit::Radiance), 0.0);
-    assert!(h.pdf(i, o, Component::SPECULAR, Unit::Radiance) > 0.0);
+    assert_eq!(
+        h.pdf(i, o, Component::DIFFUSE, TransportMode::Radiance),
+        0.0
+    );
+    assert!(h.pdf(i, o, Component::SPECULAR, TransportMode::Radiance) > 0.0);
     // Units share the table (no model uses the unit).
     assert_eq!(
-        h.pdf(i, o, Component::ALL, Unit::Radiance),
-        h.pdf(i, o, Component::ALL, Unit::Importance)
+        h.pdf(i, o, Component::ALL, TransportMode::Radiance),
+        h.pdf(i, o, Component::ALL, TransportMode::Importance)
     );
 }
 
 #[test]
 fn pdf_integrates_to_one_and_matches_samples() {
     let w = he(HE_WESTIN, 0.18, 3.0, 1.3, 0.0);
-    let p = |wi: DVec3| w.pdf(wi, DVec3::Z, Component::ALL, Unit::Radiance);
+    let p = |wi: DVec3| w.pdf(wi, DVec3::Z, Component::ALL, TransportMode::Radiance);
     // BBM: 1.01589 (Jacobian bug); the tolerance catches it.
     let s = integrate(p, FRAC_PI_2, 4000, 8);
     assert!((s - 1.0).abs() < 3e-3, "∫pdf = {s}");
     let o = spherical::from_angles(0.5, 1.1);
     let s = integrate(
-        |wi| w.pdf(wi, o, Component::ALL, Unit::Radiance),
+        |wi| w.pdf(wi, o, Component::ALL, TransportMode::Radiance),
         FRAC_PI_2,
         2000,
         300,

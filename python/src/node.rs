@@ -6,7 +6,7 @@
 //! concurrently. A tree of library models only is built once ([`Node::Native`]) and shared.
 
 use crate::python_bsdf::{ErrorSlot, PyModel, PythonBsdf};
-use bbm::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use bbm::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::params::{ParamValue, Params};
 use bbm::registry::ModelRegistration;
@@ -100,25 +100,45 @@ impl Bsdf for Shared {
     fn param_values(&self) -> Vec<ParamValue> {
         self.0.param_values()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.0.eval(wi, wo, c, u)
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         self.0.sample(wo, u, c, unit)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
         self.0.pdf(wi, wo, c, u)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, u: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.0.reflectance(wo, c, u)
     }
     fn preferred_batch(&self) -> usize {
         self.0.preferred_batch()
     }
-    fn eval_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.0.eval_batch(wi, wo, c, u, out)
     }
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, u: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
         self.0.pdf_batch(wi, wo, c, u, out)
     }
     fn sample_batch(
@@ -126,12 +146,18 @@ impl Bsdf for Shared {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         self.0.sample_batch(wo, u, c, unit, out)
     }
-    fn reflectance_batch(&self, wo: &[DVec3], c: Component, u: Unit, out: &mut [Spectrum]) {
+    fn reflectance_batch(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         self.0.reflectance_batch(wo, c, u, out)
     }
     fn children(&self) -> &[Box<dyn Bsdf>] {

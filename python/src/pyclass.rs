@@ -8,7 +8,7 @@ use crate::node::{run, Node};
 use crate::pool::{fill, fill_into, WORK_UNIT};
 use crate::python_bsdf::PyModel;
 use crate::values::{param_dict, value_text};
-use bbm::bsdf::{to_bsdf_string, BsdfSample, Component, Unit};
+use bbm::bsdf::{to_bsdf_string, BsdfSample, Component, TransportMode};
 use bbm::importer::{select_importer_from_env, BsdfImporter, StringImporter};
 use bbm::registry::Registry;
 use numpy::PyArray1;
@@ -28,7 +28,7 @@ fn component(s: &str) -> PyResult<Component> {
     s.parse().map_err(PyValueError::new_err)
 }
 
-fn unit(s: &str) -> PyResult<Unit> {
+fn unit(s: &str) -> PyResult<TransportMode> {
     s.parse().map_err(PyValueError::new_err)
 }
 
@@ -138,7 +138,7 @@ fn sample_out<'py>(
 /// The arguments of a query on (wi, wo) pairs, validated and broadcast.
 struct Pairs<'py> {
     c: Component,
-    u: Unit,
+    u: TransportMode,
     wi: Dirs<'py>,
     wo: Dirs<'py>,
     n: usize,

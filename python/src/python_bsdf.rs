@@ -12,7 +12,7 @@
 //! eval(ωₖ, wo) over the centres ωₖ of a fixed [`DERIVED_REFLECTANCE_STRATA`]² stratification
 //! of the cosine-weighted hemisphere (a deterministic estimate of ∫ f cos θ dω).
 
-use bbm::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use bbm::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use bbm::math::{warp, DVec3};
 use bbm::params::ParamValue;
 use bbm::Spectrum;
@@ -181,7 +181,7 @@ impl PythonBsdf {
         method: &str,
         t: Takes,
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         args: impl for<'py> FnOnce(Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>>,
         read: impl for<'py> FnOnce(Python<'py>, &Bound<'py, PyAny>) -> PyResult<T>,
     ) -> Option<T> {
@@ -216,7 +216,13 @@ impl PythonBsdf {
         })
     }
 
-    fn derived_reflectance(&self, wo: &[DVec3], c: Component, unit: Unit, out: &mut [Spectrum]) {
+    fn derived_reflectance(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        unit: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         let s = DERIVED_REFLECTANCE_STRATA;
         let dirs: Vec<DVec3> = (0..s * s)
             .map(|k| {
@@ -287,22 +293,28 @@ impl Bsdf for PythonBsdf {
     fn param_values(&self) -> Vec<ParamValue> {
         vec![]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         let mut out = [Spectrum::ZERO];
         self.eval_batch(&[wi], &[wo], c, unit, &mut out);
         out[0]
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         let mut out = [None];
         self.sample_batch(&[wo], &[u], c, unit, &mut out);
         out[0]
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         let mut out = [0.0];
         self.pdf_batch(&[wi], &[wo], c, unit, &mut out);
         out[0]
     }
-    fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         let mut out = [Spectrum::ZERO];
         self.reflectance_batch(&[wo], c, unit, &mut out);
         out[0]
@@ -313,7 +325,7 @@ impl Bsdf for PythonBsdf {
         wi: &[DVec3],
         wo: &[DVec3],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Spectrum],
     ) {
         out.fill(Spectrum::ZERO);
@@ -336,7 +348,14 @@ impl Bsdf for PythonBsdf {
         }
     }
 
-    fn pdf_batch(&self, wi: &[DVec3], wo: &[DVec3], c: Component, unit: Unit, out: &mut [f64]) {
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        unit: TransportMode,
+        out: &mut [f64],
+    ) {
         out.fill(0.0);
         if out.is_empty() {
             return;
@@ -360,7 +379,7 @@ impl Bsdf for PythonBsdf {
         wo: &[DVec3],
         u: &[[f64; 2]],
         c: Component,
-        unit: Unit,
+        unit: TransportMode,
         out: &mut [Option<BsdfSample>],
     ) {
         out.fill(None);
@@ -401,7 +420,13 @@ impl Bsdf for PythonBsdf {
         }
     }
 
-    fn reflectance_batch(&self, wo: &[DVec3], c: Component, unit: Unit, out: &mut [Spectrum]) {
+    fn reflectance_batch(
+        &self,
+        wo: &[DVec3],
+        c: Component,
+        unit: TransportMode,
+        out: &mut [Spectrum],
+    ) {
         out.fill(Spectrum::ZERO);
         if out.is_empty() {
             return;

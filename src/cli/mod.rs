@@ -9,7 +9,7 @@
 pub mod fit;
 pub mod legacy;
 
-use crate::bsdf::{Component, Unit};
+use crate::bsdf::{Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::image::ImageFormat;
 use crate::math::DVec3;
@@ -478,8 +478,8 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
         Commands::Eval(a) => Job::Eval(EvalConfig {
             bsdf: a.bsdf,
             unit: match a.unit {
-                UnitArg::Radiance => Unit::Radiance,
-                UnitArg::Importance => Unit::Importance,
+                UnitArg::Radiance => TransportMode::Radiance,
+                UnitArg::Importance => TransportMode::Importance,
             },
             component: match a.component {
                 ComponentArg::All => Component::ALL,

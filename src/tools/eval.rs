@@ -10,7 +10,7 @@
 //! chosen unit and component, every number in the shortest form that parses back to the same
 //! f64.
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::math::DVec3;
 use crate::tools::Context;
@@ -20,7 +20,7 @@ use std::io::{BufRead, Write};
 #[derive(Clone, Debug)]
 pub struct EvalConfig {
     pub bsdf: String,
-    pub unit: Unit,
+    pub unit: TransportMode,
     pub component: Component,
 }
 
@@ -179,7 +179,13 @@ impl<R: BufRead> Iterator for BoundedLines<R> {
 }
 
 /// The output line for one pair.
-pub fn eval_line(bsdf: &dyn Bsdf, wi: DVec3, wo: DVec3, unit: Unit, c: Component) -> String {
+pub fn eval_line(
+    bsdf: &dyn Bsdf,
+    wi: DVec3,
+    wo: DVec3,
+    unit: TransportMode,
+    c: Component,
+) -> String {
     let e = bsdf.eval(wi, wo, c, unit);
     let p = bsdf.pdf(wi, wo, c, unit);
     let r = bsdf.reflectance(wo, c, unit);
@@ -197,7 +203,7 @@ const EVAL_BATCH: usize = 1 << 13;
 pub fn eval_lines(
     bsdf: &dyn Bsdf,
     pairs: &[(DVec3, DVec3)],
-    unit: Unit,
+    unit: TransportMode,
     c: Component,
 ) -> Vec<String> {
     let wi: Vec<DVec3> = pairs.iter().map(|p| p.0).collect();
@@ -222,7 +228,7 @@ pub fn eval_lines(
 /// first malformed line (the lines before it are printed, nothing after).
 pub fn eval_stream(
     bsdf: &dyn Bsdf,
-    unit: Unit,
+    unit: TransportMode,
     component: Component,
     input: impl BufRead,
     out: &mut dyn Write,
@@ -394,7 +400,7 @@ mod tests {
         let mut out = Vec::new();
         eval_stream(
             b.as_ref(),
-            Unit::Radiance,
+            TransportMode::Radiance,
             Component::ALL,
             input.as_bytes(),
             &mut out,
@@ -413,7 +419,7 @@ mod tests {
         let mut out = Vec::new();
         let e = eval_stream(
             b.as_ref(),
-            Unit::Radiance,
+            TransportMode::Radiance,
             Component::ALL,
             "0 0 1 0 0 1\n1 2\n".as_bytes(),
             &mut out,
@@ -424,7 +430,7 @@ mod tests {
         let mut out = Vec::new();
         let e = eval_stream(
             b.as_ref(),
-            Unit::Radiance,
+            TransportMode::Radiance,
             Component::ALL,
             &b"0 0 1 0 0 1\n0 0 1 0 0 \xff\n"[..],
             &mut out,

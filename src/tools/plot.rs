@@ -21,7 +21,7 @@
 //! for any number of threads. The model is asked in batches: `eval_batch` / `pdf_batch` of up
 //! to [`UNIT_QUERIES`] queries (units of whole rows), `sample_batch` per chunk of draws.
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::Result;
 use crate::image::{Image, ImageFormat};
 use crate::math::small_angle::{AngleBase, SMALL_ANGLE};
@@ -204,8 +204,13 @@ impl Batch<'_> {
             PlotKind::Eval => {
                 s.f.clear();
                 s.f.resize(n, crate::Spectrum::ZERO);
-                self.bsdf
-                    .eval_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.f);
+                self.bsdf.eval_batch(
+                    &s.wi,
+                    &s.wo,
+                    Component::ALL,
+                    TransportMode::Radiance,
+                    &mut s.f,
+                );
                 // A BTDF's lower half is transmission: its cosine is |cos θ|.
                 let transmission = crate::tools::check::declared_transmission(self.bsdf);
                 for ((&k, dir), v) in s.idx.iter().zip(&s.wi).zip(&s.f) {
@@ -219,8 +224,13 @@ impl Batch<'_> {
                 let solid = 2.0 * PI * PI / (self.o.width as f64 * self.o.height as f64);
                 s.p.clear();
                 s.p.resize(n, 0.0);
-                self.bsdf
-                    .pdf_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.p);
+                self.bsdf.pdf_batch(
+                    &s.wi,
+                    &s.wo,
+                    Component::ALL,
+                    TransportMode::Radiance,
+                    &mut s.p,
+                );
                 for ((&k, &sin_theta), p) in s.idx.iter().zip(&s.p2).zip(&s.p) {
                     let v = p * solid * sin_theta.abs();
                     for sum in &mut self.sums[k] {
@@ -349,7 +359,13 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
                     sc.same_wo(o.view, n);
                     sc.s.clear();
                     sc.s.resize(n, None);
-                    bsdf.sample_batch(&sc.wo, &sc.u, Component::ALL, Unit::Radiance, &mut sc.s);
+                    bsdf.sample_batch(
+                        &sc.wo,
+                        &sc.u,
+                        Component::ALL,
+                        TransportMode::Radiance,
+                        &mut sc.s,
+                    );
                     // The bins first, then the counts in a loop of their own: the counter
                     // array is larger than L2, and its misses overlap there.
                     sc.idx.clear();
@@ -657,7 +673,7 @@ mod tests {
         fn param_values(&self) -> Vec<crate::params::ParamValue> {
             vec![]
         }
-        fn eval(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> crate::Spectrum {
+        fn eval(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> crate::Spectrum {
             crate::Spectrum::ONE
         }
         fn sample(
@@ -665,7 +681,7 @@ mod tests {
             _: DVec3,
             u: [f64; 2],
             _: Component,
-            _: Unit,
+            _: TransportMode,
         ) -> Option<crate::BsdfSample> {
             Some(crate::BsdfSample {
                 direction: crate::math::warp::uniform_sphere(u),
@@ -673,10 +689,10 @@ mod tests {
                 component: Component::DIFFUSE,
             })
         }
-        fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: Unit) -> f64 {
+        fn pdf(&self, _: DVec3, _: DVec3, _: Component, _: TransportMode) -> f64 {
             crate::math::warp::UNIFORM_SPHERE_PDF
         }
-        fn reflectance(&self, _: DVec3, _: Component, _: Unit) -> crate::Spectrum {
+        fn reflectance(&self, _: DVec3, _: Component, _: TransportMode) -> crate::Spectrum {
             crate::Spectrum::ONE
         }
     }

@@ -14,7 +14,7 @@
 //! `light` is the direction *toward* the light in camera space (BBM's documentation). BBM's
 //! code negates it and mirrors x; see docs/deviations.md ("render-sphere: light direction").
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::Result;
 use crate::image::{Image, ImageFormat};
 use crate::math::frame::Frame;
@@ -78,7 +78,7 @@ fn shading_directions(n: DVec3, light: DVec3) -> (DVec3, DVec3) {
 #[inline]
 pub fn shade(bsdf: &dyn Bsdf, n: DVec3, light: DVec3) -> [f64; 3] {
     let (wi, wo) = shading_directions(n, light);
-    let v = bsdf.eval(wi, wo, Component::ALL, Unit::Radiance) * wi.z.abs();
+    let v = bsdf.eval(wi, wo, Component::ALL, TransportMode::Radiance) * wi.z.abs();
     v.0
 }
 
@@ -139,7 +139,13 @@ fn shade_rows(bsdf: &dyn Bsdf, opts: &RenderOptions, y0: usize, block: &mut [[f6
         }
         s.f.clear();
         s.f.resize(s.wi.len(), crate::Spectrum::ZERO);
-        bsdf.eval_batch(&s.wi, &s.wo, Component::ALL, Unit::Radiance, &mut s.f);
+        bsdf.eval_batch(
+            &s.wi,
+            &s.wo,
+            Component::ALL,
+            TransportMode::Radiance,
+            &mut s.f,
+        );
         for ((&k, v), i) in s.idx.iter().zip(&s.f).zip(&s.wi) {
             block[k] = (*v * i.z.abs()).0;
         }
@@ -462,7 +468,7 @@ mod tests {
         assert!(img.get(16, 28)[0] < 0.5 * centre);
         assert!(img.pixels().iter().all(|p| p[0] >= 0.0));
         // The same value as eval at the centre: wi = −z, wo = +z, |wi.z| = 1.
-        let f = glass.eval(-DVec3::Z, DVec3::Z, Component::ALL, Unit::Radiance)[0];
+        let f = glass.eval(-DVec3::Z, DVec3::Z, Component::ALL, TransportMode::Radiance)[0];
         assert!((centre - f).abs() < 1e-12, "{centre} vs {f}");
     }
 }

@@ -9,7 +9,7 @@
 //! model that transmits (a BTDF), a direction below the surface is a refracted sample, not a
 //! waste: only draws with no direction, a zero density or a non-finite direction count.
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::math::spherical;
 use rand::Rng;
 use rayon::prelude::*;
@@ -68,7 +68,13 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
             let mut rng = crate::tools::plot::rng_stream(seed, purpose, c as u64);
             let u: Vec<[f64; 2]> = (0..n).map(|_| [rng.gen(), rng.gen()]).collect();
             let mut out = vec![None; n];
-            b.sample_batch(&vec![wo; n], &u, Component::ALL, Unit::Radiance, &mut out);
+            b.sample_batch(
+                &vec![wo; n],
+                &u,
+                Component::ALL,
+                TransportMode::Radiance,
+                &mut out,
+            );
             out.iter().fold((0u64, 0u64), |(none, below), s| match s {
                 None => (none + 1, below),
                 Some(s) if lost(s) => (none, below + 1),

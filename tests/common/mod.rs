@@ -239,10 +239,10 @@ pub fn non_finite(
     wos: &[DVec3],
     limit: usize,
 ) -> Vec<String> {
-    use bbm::{Component, Unit};
+    use bbm::{Component, TransportMode};
     let mut out = vec![];
     let comps = [Component::ALL, Component::DIFFUSE, Component::SPECULAR];
-    let units = [Unit::Radiance, Unit::Importance];
+    let units = [TransportMode::Radiance, TransportMode::Importance];
     let push = |out: &mut Vec<String>, s: String| {
         if out.len() < limit {
             out.push(s);
@@ -297,12 +297,12 @@ pub fn non_finite(
 
 /// bbm's values for the four columns of a reference row ([`COLUMNS`]).
 pub fn eval_columns(bsdf: &dyn bbm::Bsdf, wi: DVec3, wo: DVec3) -> [Spectrum; 4] {
-    use bbm::{Component, Unit};
+    use bbm::{Component, TransportMode};
     [
-        bsdf.eval(wi, wo, Component::ALL, Unit::Radiance),
-        bsdf.eval(wi, wo, Component::DIFFUSE, Unit::Radiance),
-        bsdf.eval(wi, wo, Component::SPECULAR, Unit::Radiance),
-        bsdf.eval(wi, wo, Component::ALL, Unit::Importance),
+        bsdf.eval(wi, wo, Component::ALL, TransportMode::Radiance),
+        bsdf.eval(wi, wo, Component::DIFFUSE, TransportMode::Radiance),
+        bsdf.eval(wi, wo, Component::SPECULAR, TransportMode::Radiance),
+        bsdf.eval(wi, wo, Component::ALL, TransportMode::Importance),
     ]
 }
 

@@ -46,13 +46,13 @@ impl Bsdf for Minnaert {
     fn param_values(&self) -> Vec<ParamValue> {
         vec![ParamValue::Rgb(self.albedo.0), ParamValue::Scalar(self.k)]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_diffuse() || wi.z <= 0.0 || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
         self.albedo * ((self.k + 1.0) / (2.0 * PI) * (wi.z * wo.z).powf(self.k - 1.0))
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: Unit) -> Option<BsdfSample> {
+    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_diffuse() || !valid_u(u) || wo.z <= 0.0 {
             return None;
         }
@@ -66,13 +66,13 @@ impl Bsdf for Minnaert {
             component: Component::DIFFUSE,
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_diffuse() || wo.z <= 0.0 {
             return 0.0;
         }
         self.lobe_pdf(wi)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_diffuse() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
@@ -112,8 +112,8 @@ mod tests {
             DVec3::new(-0.5, 0.1, 0.86).normalize(),
         );
         let (a, b) = (
-            m.eval(i, o, Component::ALL, Unit::Radiance),
-            l.eval(i, o, Component::ALL, Unit::Radiance),
+            m.eval(i, o, Component::ALL, TransportMode::Radiance),
+            l.eval(i, o, Component::ALL, TransportMode::Radiance),
         );
         assert!((a - b).abs().max_channel() < 1e-15, "{a:?} {b:?}");
     }
@@ -123,11 +123,15 @@ mod tests {
         let m = bbm::parse_bsdf("Minnaert(albedo = 0.7, k = 3)").unwrap();
         let o = DVec3::new(0.6, 0.0, 0.8);
         let s = m
-            .sample(o, [0.3, 0.7], Component::ALL, Unit::Radiance)
+            .sample(o, [0.3, 0.7], Component::ALL, TransportMode::Radiance)
             .unwrap();
-        let w = m.eval(s.direction, o, Component::ALL, Unit::Radiance) * (s.direction.z / s.pdf);
-        let r = m.reflectance(o, Component::ALL, Unit::Radiance);
+        let w = m.eval(s.direction, o, Component::ALL, TransportMode::Radiance)
+            * (s.direction.z / s.pdf);
+        let r = m.reflectance(o, Component::ALL, TransportMode::Radiance);
         assert!((w - r).abs().max_channel() < 1e-12, "{w:?} {r:?}");
-        assert_eq!(s.pdf, m.pdf(s.direction, o, Component::ALL, Unit::Radiance));
+        assert_eq!(
+            s.pdf,
+            m.pdf(s.direction, o, Component::ALL, TransportMode::Radiance)
+        );
     }
 }

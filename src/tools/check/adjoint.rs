@@ -1,10 +1,11 @@
 //! The `adjoint` check: f(i, o, Radiance) = f(o, i, Importance), over pairs uniform on the
 //! sphere.
 
-use super::common::{declared_reciprocal, evals, gv, pair, tag};
+use super::common::{declared_reciprocal, evals, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
-use super::{g6, CheckReport, Options};
-use crate::bsdf::{to_bsdf_string, Bsdf, Unit};
+use super::{CheckReport, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
+use crate::format::{fmt_g, fmt_list, fmt_pair};
 use serde_json::json;
 
 /// adjoint: f(i, o, Radiance) = f(o, i, Importance).
@@ -13,8 +14,8 @@ pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
     let accs = diff_run(samples, o.seed, tag::ADJOINT, &|wi, wo| {
         vec![(
-            evals(b, wi, wo, Unit::Radiance),
-            evals(b, wo, wi, Unit::Importance),
+            evals(b, wi, wo, TransportMode::Radiance),
+            evals(b, wo, wi, TransportMode::Importance),
         )]
     });
     let a = &accs[0];
@@ -23,9 +24,9 @@ pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
         format!("Adjoint test with {samples} samples."),
         format!(
             "Adjoint difference average = {}, max = {} at {}",
-            gv(&avg),
-            gv(&a.max),
-            pair(a.max_pair)
+            fmt_list(&avg),
+            fmt_list(&a.max),
+            fmt_pair(a.max_pair)
         ),
     ];
     let c = symmetry_criterion(
@@ -40,7 +41,7 @@ pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
         lines,
         summary: format!(
             "max rel. diff. {}{}",
-            g6(a.max_rel),
+            fmt_g(a.max_rel),
             if reciprocal { "" } else { " (by design)" }
         ),
         criteria: vec![c],

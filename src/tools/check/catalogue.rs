@@ -6,6 +6,7 @@
 use super::{stats::sidak, CheckReport, Options, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
+use crate::format::fmt_g;
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::{ModelRegistration, Registry};
 use crate::tools::wasted::{self, Waste};
@@ -346,9 +347,9 @@ impl Catalogue {
              parameter table towards a sharp and a rough setting; `anisotropic` gives a \
              2-vector roughness unequal components.\n\n",
             strength_text(opts),
-            super::g6(self.significance),
+            fmt_g(self.significance),
             STATISTICAL.len() * self.rows.len(),
-            super::g6(self.per_criterion)
+            fmt_g(self.per_criterion)
         ));
         let passed = self.rows.iter().filter(|r| r.passed()).count();
         s.push_str(&format!(

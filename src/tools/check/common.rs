@@ -9,7 +9,7 @@
 //! parallel; their results are merged in unit order, so every figure is bit-identical for any
 //! thread count.
 
-use crate::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use crate::math::{warp, DVec3};
 use crate::registry::{ModelRegistration, Registry};
 use crate::spectrum::Spectrum;
@@ -96,7 +96,7 @@ pub(crate) fn eval_into(
     b: &dyn Bsdf,
     wi: &[DVec3],
     wo: &[DVec3],
-    unit: Unit,
+    unit: TransportMode,
     out: &mut Vec<Spectrum>,
 ) {
     out.clear();
@@ -105,7 +105,13 @@ pub(crate) fn eval_into(
 }
 
 /// `pdf_batch` of all components into `out` (resized).
-pub(crate) fn pdf_into(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit, out: &mut Vec<f64>) {
+pub(crate) fn pdf_into(
+    b: &dyn Bsdf,
+    wi: &[DVec3],
+    wo: &[DVec3],
+    unit: TransportMode,
+    out: &mut Vec<f64>,
+) {
     out.clear();
     out.resize(wi.len(), 0.0);
     b.pdf_batch(wi, wo, Component::ALL, unit, out);
@@ -116,7 +122,7 @@ pub(crate) fn sample_into(
     b: &dyn Bsdf,
     wo: &[DVec3],
     u: &[[f64; 2]],
-    unit: Unit,
+    unit: TransportMode,
     out: &mut Vec<Option<BsdfSample>>,
 ) {
     out.clear();
@@ -125,7 +131,12 @@ pub(crate) fn sample_into(
 }
 
 /// `eval_batch` of all components into a new vector.
-pub(crate) fn evals(b: &dyn Bsdf, wi: &[DVec3], wo: &[DVec3], unit: Unit) -> Vec<Spectrum> {
+pub(crate) fn evals(
+    b: &dyn Bsdf,
+    wi: &[DVec3],
+    wo: &[DVec3],
+    unit: TransportMode,
+) -> Vec<Spectrum> {
     let mut out = vec![];
     eval_into(b, wi, wo, unit, &mut out);
     out
@@ -235,68 +246,9 @@ impl Stage {
     }
 }
 
-/// A number as C++ streams print it (6 significant digits, %g).
-pub fn g6(x: f64) -> String {
-    if x.is_nan() {
-        return "nan".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf".into() } else { "-inf".into() };
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let s = format!("{:.5e}", x);
-    let (mant, exp) = s.split_once('e').expect("exponent");
-    let exp: i32 = exp.parse().expect("exponent");
-    let trim = |m: &str| -> String {
-        if m.contains('.') {
-            m.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            m.to_string()
-        }
-    };
-    if !(-5..6).contains(&exp) {
-        format!(
-            "{}e{}{:02}",
-            trim(mant),
-            if exp < 0 { '-' } else { '+' },
-            exp.abs()
-        )
-    } else {
-        let decimals = (5 - exp).max(0) as usize;
-        trim(&format!("{:.*}", decimals, x))
-    }
-}
-
-/// `[a, b, c]` with [`g6`] numbers.
-pub fn gv(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|&x| g6(x)).collect();
-    format!("[{}]", parts.join(", "))
-}
-
-pub(crate) fn gd(v: DVec3) -> String {
-    gv(&[v.x, v.y, v.z])
-}
-
-pub(crate) fn pair(p: (DVec3, DVec3)) -> String {
-    format!("[{}, {}]", gd(p.0), gd(p.1))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn numbers_print_like_cpp_streams() {
-        assert_eq!(g6(0.500794), "0.500794");
-        assert_eq!(g6(0.5), "0.5");
-        assert_eq!(g6(1.0), "1");
-        assert_eq!(g6(123456789.0), "1.23457e+08");
-        assert_eq!(g6(1.5e-7), "1.5e-07");
-        assert_eq!(g6(-0.000123456), "-0.000123456");
-        assert_eq!(gv(&[0.0, 0.0, 1.0]), "[0, 0, 1]");
-    }
 
     #[test]
     fn streams_differ_per_unit_and_repeat() {

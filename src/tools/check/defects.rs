@@ -1,7 +1,7 @@
 //! Deliberately broken BSDFs: wrappers that plant one defect in a correct model, so that the
 //! tests can prove each check fails on it (and passes on the unbroken model).
 
-use crate::bsdf::{Bsdf, BsdfSample, Component, Unit};
+use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use crate::math::DVec3;
 use crate::params::ParamValue;
 use crate::spectrum::Spectrum;
@@ -53,9 +53,9 @@ impl Bsdf for Broken {
     fn param_values(&self) -> Vec<ParamValue> {
         self.inner.param_values()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         let unit = match self.defect {
-            Defect::RadianceForImportance => Unit::Radiance,
+            Defect::RadianceForImportance => TransportMode::Radiance,
             _ => unit,
         };
         let f = self.inner.eval(wi, wo, c, unit);
@@ -65,7 +65,13 @@ impl Bsdf for Broken {
             _ => f,
         }
     }
-    fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, unit: Unit) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        unit: TransportMode,
+    ) -> Option<BsdfSample> {
         match &self.defect {
             Defect::SampleFrom(other) => {
                 let s = other.sample(wo, u, c, unit)?;
@@ -102,14 +108,14 @@ impl Bsdf for Broken {
             _ => self.inner.sample(wo, u, c, unit),
         }
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: Unit) -> f64 {
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
         let p = self.inner.pdf(wi, wo, c, unit);
         match self.defect {
             Defect::PdfScale(k) => p * k,
             _ => p,
         }
     }
-    fn reflectance(&self, wo: DVec3, c: Component, unit: Unit) -> Spectrum {
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
         self.inner.reflectance(wo, c, unit)
     }
     fn write_string(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

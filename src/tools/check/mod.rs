@@ -25,7 +25,7 @@ pub mod sample;
 pub mod stats;
 mod symmetry;
 
-pub use common::{declared_reciprocal, declared_samples_eval, declared_transmission, g6, gv};
+pub use common::{declared_reciprocal, declared_samples_eval, declared_transmission};
 pub use report::{summary_table, CheckReport, Criterion, Outcome, Status, EXIT_INCONCLUSIVE};
 pub use symmetry::RECIPROCITY_TOLERANCE;
 

@@ -4,18 +4,19 @@
 //! Radiance and Importance; the run stops after `maxError` failures, as in BBM.
 
 use super::common::{
-    declared_transmission, gd, key, ordered, out_direction, over_sphere, pdf_into, sample_into,
-    stream, tag, u2, unit_count, unit_range,
+    declared_transmission, key, ordered, out_direction, over_sphere, pdf_into, sample_into, stream,
+    tag, u2, unit_count, unit_range,
 };
-use super::{g6, CheckReport, Criterion, Options};
-use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Unit};
+use super::{CheckReport, Criterion, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
+use crate::format::{fmt_g, fmt_vec3};
 use crate::math::DVec3;
 use serde_json::json;
 
 /// Relative difference accepted between `sample().pdf` and `pdf()`.
 pub const PDF_TOLERANCE: f64 = 1e-6;
 
-const UNITS: [Unit; 2] = [Unit::Radiance, Unit::Importance];
+const UNITS: [TransportMode; 2] = [TransportMode::Radiance, TransportMode::Importance];
 
 #[derive(Clone, Debug, Default)]
 struct PdfAcc {
@@ -133,9 +134,9 @@ fn judge(
             acc.fail(max_error, || {
                 format!(
                     " Sampled direction {} below horizon for {} with pdf {} ({unit})",
-                    gd(s.direction),
-                    gd(out),
-                    g6(s.pdf)
+                    fmt_vec3(s.direction),
+                    fmt_vec3(out),
+                    fmt_g(s.pdf)
                 )
             });
         }
@@ -145,9 +146,9 @@ fn judge(
         acc.fail(max_error, || {
             format!(
                 " Negative PDF ({}) for ({}, {}) ({unit})",
-                g6(p.min(s.pdf)),
-                gd(s.direction),
-                gd(out)
+                fmt_g(p.min(s.pdf)),
+                fmt_vec3(s.direction),
+                fmt_vec3(out)
             )
         });
     }
@@ -166,10 +167,10 @@ fn judge(
         acc.fail(max_error, || {
             format!(
                 " PDF mismatch: sample {} vs pdf() {} for ({}, {}) ({unit})",
-                g6(s.pdf),
-                g6(p),
-                gd(s.direction),
-                gd(out)
+                fmt_g(s.pdf),
+                fmt_g(p),
+                fmt_vec3(s.direction),
+                fmt_vec3(out)
             )
         });
     }
@@ -235,7 +236,7 @@ pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckReport {
         lines,
         summary: format!(
             "{neg} neg, {mis} mismatch (worst {}){}",
-            g6(acc.worst_mismatch),
+            fmt_g(acc.worst_mismatch),
             if below_check {
                 format!(", {bel} below")
             } else {
@@ -269,8 +270,8 @@ fn figure_lines(acc: &PdfAcc, samples: usize, below_check: bool) -> Vec<String> 
     }
     summary.push_str(&format!(
         "and {}/{} average difference between the PDF from the sample method and the corresponding PDF from the pdf-method (radiance/importance).",
-        g6(acc.mismatch_sum[0] / n),
-        g6(acc.mismatch_sum[1] / n)
+        fmt_g(acc.mismatch_sum[0] / n),
+        fmt_g(acc.mismatch_sum[1] / n)
     ));
     vec![
         summary,
@@ -299,7 +300,7 @@ fn criteria(acc: &PdfAcc, below_check: bool, transmission: bool) -> Vec<Criterio
             format!("sample().pdf = pdf(sampled direction) within relative {PDF_TOLERANCE:e}"),
             format!(
                 "{mis} mismatches, worst relative difference {}",
-                g6(acc.worst_mismatch)
+                fmt_g(acc.worst_mismatch)
             ),
             Some(acc.worst_mismatch),
         ),

@@ -4,13 +4,14 @@
 //! fraction of BSDF samples that end below the horizon or are rejected.
 
 use super::common::{
-    declared_transmission, gd, hemi_name, key, ordered, over_sphere, pdf_into, sample_into, stream,
+    declared_transmission, hemi_name, key, ordered, over_sphere, pdf_into, sample_into, stream,
     tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
 use super::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
-use super::{g6, CheckReport, Criterion, Options};
-use crate::bsdf::{to_bsdf_string, Bsdf, Unit};
+use super::{CheckReport, Criterion, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
+use crate::format::{fmt_g, fmt_vec3};
 use crate::math::{warp, DVec3};
 use serde_json::json;
 use std::f64::consts::PI;
@@ -48,7 +49,10 @@ fn mc_integrals(
             s.same_wo(wo, n);
             let mut part = [ShiftedSums::default(); 2];
             let mut below = [0.0; 2];
-            for (k, unit) in [Unit::Radiance, Unit::Importance].into_iter().enumerate() {
+            for (k, unit) in [TransportMode::Radiance, TransportMode::Importance]
+                .into_iter()
+                .enumerate()
+            {
                 pdf_into(b, &s.wi, &s.wo, unit, &mut s.p);
                 for (p, w) in s.p.iter().zip(&s.wi) {
                     let v = p * 4.0 * PI;
@@ -90,7 +94,7 @@ fn lost_fractions(b: &dyn Bsdf, dirs: &[(usize, DVec3)], n: usize, seed: u64) ->
         with_scratch(|s| {
             s.uniforms(&mut stream(seed, tag::PDF_INT_LOSS, key(trial, u)), m);
             s.same_wo(wo, m);
-            sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+            sample_into(b, &s.wo, &s.u, TransportMode::Radiance, &mut s.s);
             s.s.iter()
                 .filter(|d| !matches!(d, Some(d) if d.pdf > 0.0 && d.direction.z >= floor))
                 .count()
@@ -180,34 +184,34 @@ fn trial_lines(
     let (ir, ii) = (m.acc[0].mean, m.acc[1].mean);
     let mut lines = vec![format!(
         " Integral = {}/{} (radiance/importance) for {}",
-        g6(ir),
-        g6(ii),
-        gd(out)
+        fmt_g(ir),
+        fmt_g(ii),
+        fmt_vec3(out)
     )];
     if let Some(c) = confirm {
         lines.push(format!(
             "   above 1: re-run on fresh samples {}/{} ± {}/{}",
-            g6(c.acc[0].mean),
-            g6(c.acc[1].mean),
-            g6(c.acc[0].std_error()),
-            g6(c.acc[1].std_error())
+            fmt_g(c.acc[0].mean),
+            fmt_g(c.acc[1].mean),
+            fmt_g(c.acc[0].std_error()),
+            fmt_g(c.acc[1].std_error())
         ));
     }
     // Uniform Monte Carlo (BBM's estimate above) misses sharp lobes; the adaptive cubature
     // of the chi-square test finds them and bounds its error.
     lines.push(format!(
         "   cubature ∫pdf = {} ± {} (error bound), below the horizon {}",
-        g6(cv),
-        g6(ce),
-        g6(cb)
+        fmt_g(cv),
+        fmt_g(ce),
+        fmt_g(cb)
     ));
     lines.push(format!(
         "   ± {}/{} (standard error); part below the horizon {}; 1 − ∫ = {} (Monte Carlo); BSDF samples lost (none, zero pdf or below the horizon) {}%",
-        g6(m.acc[0].std_error()),
-        g6(m.acc[1].std_error()),
-        g6(m.below[0] / n),
-        g6(1.0 - ir),
-        g6(100.0 * lost)
+        fmt_g(m.acc[0].std_error()),
+        fmt_g(m.acc[1].std_error()),
+        fmt_g(m.below[0] / n),
+        fmt_g(1.0 - ir),
+        fmt_g(100.0 * lost)
     ));
     lines
 }
@@ -292,8 +296,8 @@ impl Tally {
         );
         let mut measured = format!(
             "max ∫pdf {} ± {} ({:.2} σ above 1)",
-            g6(self.worst.1),
-            g6(self.worst.2),
+            fmt_g(self.worst.1),
+            fmt_g(self.worst.2),
             self.worst.0
         );
         if self.not_confirmed > 0 {
@@ -317,7 +321,7 @@ impl Tally {
             format!(
                 "deterministic ∫pdf <= 1 + {MASS_TOLERANCE} + 3 error bounds (adaptive cubature over 10 x 20 bins)"
             ),
-            format!("max ∫pdf {} ± {}", g6(self.cub_max.0), g6(self.cub_max.1)),
+            format!("max ∫pdf {} ± {}", fmt_g(self.cub_max.0), fmt_g(self.cub_max.1)),
             Some(self.cub_max.0),
         ));
         criteria.push(Criterion::info(
@@ -325,8 +329,8 @@ impl Tally {
             "1 − ∫pdf (cubature) and the fraction of BSDF samples below the horizon or rejected (not judged)",
             format!(
                 "up to {} of the mass and {}% of samples lost",
-                g6(self.cub_lost.max(0.0)),
-                g6(100.0 * self.max_lost)
+                fmt_g(self.cub_lost.max(0.0)),
+                fmt_g(100.0 * self.max_lost)
             ),
         ));
         criteria

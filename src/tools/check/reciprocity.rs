@@ -6,10 +6,11 @@
 //! the side of d (1 above, [`Bsdf::interior_ior`] below); the importance BSDF is the adjoint
 //! f*(i, o) = f(o, i), so there f(i, o)/η(i)² = f(o, i)/η(o)².
 
-use super::common::{declared_reciprocal, declared_transmission, evals, gv, pair, side_index, tag};
+use super::common::{declared_reciprocal, declared_transmission, evals, side_index, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
-use super::{g6, CheckReport, Options};
-use crate::bsdf::{to_bsdf_string, Bsdf, Unit};
+use super::{CheckReport, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
+use crate::format::{fmt_g, fmt_list, fmt_pair};
 use crate::math::DVec3;
 use crate::spectrum::Spectrum;
 use serde_json::json;
@@ -20,7 +21,7 @@ pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
     let transmission = declared_transmission(b);
     let accs = diff_run(samples, o.seed, tag::RECIPROCITY, &|wi, wo| {
-        [Unit::Radiance, Unit::Importance]
+        [TransportMode::Radiance, TransportMode::Importance]
             .map(|u| {
                 let (mut a, mut c) = (evals(b, wi, wo, u), evals(b, wo, wi, u));
                 if transmission {
@@ -34,9 +35,9 @@ pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let line = |label: &str, a: &super::symmetry::DiffAcc| {
         format!(
             "{label} average = {}, max = {} at {}",
-            gv(&a.average(samples)),
-            gv(&a.max),
-            pair(a.max_pair)
+            fmt_list(&a.average(samples)),
+            fmt_list(&a.max),
+            fmt_pair(a.max_pair)
         )
     };
     let lines = vec![
@@ -60,7 +61,7 @@ pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckReport {
         lines,
         summary: format!(
             "max rel. diff. {}{}",
-            g6(r.max_rel.max(i.max_rel)),
+            fmt_g(r.max_rel.max(i.max_rel)),
             if reciprocal { "" } else { " (by design)" }
         ),
         criteria: vec![c],
@@ -79,7 +80,7 @@ fn generalise(
     b: &dyn Bsdf,
     wi: &[DVec3],
     wo: &[DVec3],
-    unit: Unit,
+    unit: TransportMode,
     forward: &mut [Spectrum],
     backward: &mut [Spectrum],
 ) {
@@ -90,8 +91,8 @@ fn generalise(
     {
         let (ni, no) = (side_index(b, i), side_index(b, o));
         let (nf, nb) = match unit {
-            Unit::Radiance => (no, ni),
-            Unit::Importance => (ni, no),
+            TransportMode::Radiance => (no, ni),
+            TransportMode::Importance => (ni, no),
         };
         *f /= nf * nf;
         *g /= nb * nb;

@@ -10,14 +10,15 @@
 //! reflected (i on o's side) and transmitted parts are reported apart: their sum is at most 1.
 
 use super::common::{
-    declared_samples_eval, declared_transmission, eval_into, gd, gv, key, ordered, sample_into,
-    stream, tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
+    declared_samples_eval, declared_transmission, eval_into, key, ordered, sample_into, stream,
+    tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::quadrature::{integrate, Integral, Point, Tolerance};
 use super::sample::cubature_queries;
 use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
-use super::{g6, CheckReport, Criterion, Options};
-use crate::bsdf::{to_bsdf_string, Bsdf, Component, Unit};
+use super::{CheckReport, Criterion, Options};
+use crate::bsdf::{to_bsdf_string, Bsdf, Component, TransportMode};
+use crate::format::{fmt_g, fmt_list, fmt_vec3};
 use crate::math::{spherical, DVec3};
 use crate::spectrum::Spectrum;
 use serde_json::json;
@@ -103,7 +104,7 @@ struct Estimates {
 #[derive(Clone, Copy, Debug)]
 struct Domain {
     sphere: bool,
-    unit: Unit,
+    unit: TransportMode,
 }
 
 impl Domain {
@@ -112,9 +113,9 @@ impl Domain {
         Domain {
             sphere,
             unit: if sphere {
-                Unit::Importance
+                TransportMode::Importance
             } else {
-                Unit::Radiance
+                TransportMode::Radiance
             },
         }
     }
@@ -321,7 +322,7 @@ fn bin_albedos(
     dirs: &[DVec3],
     list: &[(usize, usize)],
     grid: usize,
-    unit: Unit,
+    unit: TransportMode,
 ) -> Vec<super::quadrature::Estimate<3>> {
     let tol = Tolerance {
         grid,
@@ -598,41 +599,41 @@ impl Tally {
         let shown = if self.importance_sampling { im } else { cm };
         self.lines.push(format!(
             " out = {} => Estimate: {} vs. {}",
-            gd(out),
-            gv(&shown),
-            gv(&refl.0)
+            fmt_vec3(out),
+            fmt_list(&shown),
+            fmt_list(&refl.0)
         ));
         self.lines.push(format!(
             "   cosine-weighted {} ± {}, BSDF-sampled {} ± {} (standard errors), cubature {} ± {}",
-            gv(&cm),
-            gv(&cs),
-            gv(&im),
-            gv(&is),
-            gv(&qm),
-            gv(&qe)
+            fmt_list(&cm),
+            fmt_list(&cs),
+            fmt_list(&im),
+            fmt_list(&is),
+            fmt_list(&qm),
+            fmt_list(&qe)
         ));
         if self.transmission {
             let minus = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
             let (ct, it) = (e.cos_t.mean(), e.imp_t.mean());
             self.lines.push(format!(
                 "   reflected {} / {} / {}, transmitted {} ± {} / {} ± {} / {} (cosine-weighted / BSDF-sampled / cubature)",
-                gv(&minus(cm, ct)),
-                gv(&minus(im, it)),
-                gv(&minus(qm, q_t)),
-                gv(&ct),
-                gv(&e.cos_t.std_error()),
-                gv(&it),
-                gv(&e.imp_t.std_error()),
-                gv(&q_t)
+                fmt_list(&minus(cm, ct)),
+                fmt_list(&minus(im, it)),
+                fmt_list(&minus(qm, q_t)),
+                fmt_list(&ct),
+                fmt_list(&e.cos_t.std_error()),
+                fmt_list(&it),
+                fmt_list(&e.imp_t.std_error()),
+                fmt_list(&q_t)
             ));
         }
         if let Some(c) = confirm {
             self.lines.push(format!(
                 "   suspect: re-run on fresh samples cosine-weighted {} ± {}, BSDF-sampled {} ± {} ({})",
-                gv(&c.cos.mean()),
-                gv(&c.cos.std_error()),
-                gv(&c.imp.mean()),
-                gv(&c.imp.std_error()),
+                fmt_list(&c.cos.mean()),
+                fmt_list(&c.cos.std_error()),
+                fmt_list(&c.imp.mean()),
+                fmt_list(&c.imp.std_error()),
                 if energy.fails() || agree.fails() { "confirmed" } else { "not confirmed" }
             ));
         }
@@ -725,8 +726,8 @@ impl Tally {
             "gap between the estimate and the model's reflectance() approximation (not judged)",
             format!(
                 "max |gap| {} ({}%)",
-                g6(self.worst_gap.0),
-                g6(100.0 * self.worst_gap.1)
+                fmt_g(self.worst_gap.0),
+                fmt_g(100.0 * self.worst_gap.1)
             ),
         ));
         criteria
@@ -747,10 +748,10 @@ impl Tally {
         let (_, albedo, se, theta) = self.worst_energy;
         let measured = format!(
             "max albedo {} ± {} (cosine-sampled) at θ = {}°, {} (cubature){}",
-            g6(albedo),
-            g6(se),
-            g6(theta.to_degrees()),
-            g6(self.max_q),
+            fmt_g(albedo),
+            fmt_g(se),
+            fmt_g(theta.to_degrees()),
+            fmt_g(self.max_q),
             Self::confirmation(self.energy)
         );
         if !self.energy_cubature {
@@ -779,12 +780,12 @@ impl Tally {
         let w = self.worst_agree;
         let measured = format!(
             "worst {} vs {} (± {}, ± {}), {} σ at θ = {}°{}",
-            g6(w.1),
-            g6(w.2),
-            g6(w.3),
-            g6(w.4),
-            g6(w.0),
-            g6(w.5.to_degrees()),
+            fmt_g(w.1),
+            fmt_g(w.2),
+            fmt_g(w.3),
+            fmt_g(w.4),
+            fmt_g(w.0),
+            fmt_g(w.5.to_degrees()),
             Self::confirmation(self.agree)
         );
         if !samples_eval {

@@ -17,14 +17,15 @@
 //!   (same direction and expected counts); it fails only when the re-run also has p < α₁.
 
 use super::common::{
-    gd, key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions,
-    unit_count, unit_range, with_scratch, Scratch, Stage,
+    key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions, unit_count,
+    unit_range, with_scratch, Scratch, Stage,
 };
 use super::quadrature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
 use super::stats::{chi2_sf, pearson, sidak};
-use super::{g6, CheckReport, Criterion, Options, Status};
-use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Unit};
+use super::{CheckReport, Criterion, Options, Status};
+use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::error::Result;
+use crate::format::{fmt_g, fmt_vec3};
 use crate::math::{spherical, DVec3};
 use serde_json::json;
 use std::f64::consts::PI;
@@ -181,7 +182,7 @@ fn pdf_integrals(
     let f = |pts: &[Point], out: &mut [[f64; 1]]| {
         with_scratch(|s| {
             cubature_queries(pts, wo_of, s);
-            pdf_into(b, &s.wi, &s.wo, Unit::Radiance, &mut s.p);
+            pdf_into(b, &s.wi, &s.wo, TransportMode::Radiance, &mut s.p);
             for ((o, v), sin) in out.iter_mut().zip(&s.p).zip(&s.p2) {
                 o[0] = v * sin;
             }
@@ -326,7 +327,7 @@ pub fn histograms(
         with_scratch(|s| {
             s.uniforms(&mut stream(seed, tag, key(trial, u)), n);
             s.same_wo(wo, n);
-            sample_into(b, &s.wo, &s.u, Unit::Radiance, &mut s.s);
+            sample_into(b, &s.wo, &s.u, TransportMode::Radiance, &mut s.s);
             s.s.iter()
                 .map(|d| code(d, bins, include_zero))
                 .collect::<Vec<u32>>()
@@ -586,7 +587,7 @@ pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckReport> {
         super::plot::write_histograms(path, bins.theta, bins.phi, h, &w.expected.counts)?;
         lines.push(format!(
             " Wrote observed | expected | observed − expected for out = {} to {}{}.",
-            gd(w.out),
+            fmt_vec3(w.out),
             path.display(),
             if failed { " (the worst trial)" } else { "" }
         ));
@@ -620,23 +621,23 @@ fn trial_lines(tr: &Trial, alpha: f64, significance: f64, trials: usize) -> Vec<
     let e = &tr.expected;
     let mut lines = vec![format!(
         " Chi2 for {} = {} (with {} degrees of freedom).",
-        gd(tr.out),
-        g6(st.chi2),
+        fmt_vec3(tr.out),
+        fmt_g(st.chi2),
         st.dof
     )];
     lines.push(match st.p {
         Some(p) => format!(
             "  P = {} (reject if lower than {} = 1 − (1 − {})^(1/{trials})).",
-            g6(p),
-            g6(alpha),
-            g6(significance)
+            fmt_g(p),
+            fmt_g(alpha),
+            fmt_g(significance)
         ),
         None => "  No degrees of freedom; need at least 1 to compute P.".to_string(),
     });
     if tr.verdict != Stage::Pass {
         lines.push(format!(
             "  Re-run on fresh samples: P = {} ({}).",
-            tr.p_confirm.map_or("-".into(), g6),
+            tr.p_confirm.map_or("-".into(), fmt_g),
             if tr.verdict.fails() {
                 "confirmed"
             } else {
@@ -646,10 +647,10 @@ fn trial_lines(tr: &Trial, alpha: f64, significance: f64, trials: usize) -> Vec<
     }
     lines.push(format!(
         "  ∫pdf = {} ± {}; not histogrammed {} (expected {}); {} cells pooled; {} samples in zero-expected bins; {} invalid{}{}",
-        g6(e.integral),
-        g6(e.integral_error),
+        fmt_g(e.integral),
+        fmt_g(e.integral_error),
         tr.missing,
-        g6(e.missing),
+        fmt_g(e.missing),
         st.pooled,
         st.zero_cell_samples,
         tr.invalid,
@@ -731,7 +732,7 @@ impl Summary {
             "mass",
             self.worst_mass <= MASS_TOLERANCE,
             format!("∫pdf over the sphere <= 1 + {MASS_TOLERANCE:e} + 3 · integration error"),
-            format!("max ∫pdf {}", g6(self.max_integral)),
+            format!("max ∫pdf {}", fmt_g(self.max_integral)),
             Some(self.max_integral),
         ));
         let zero_tol = (ZERO_TOLERANCE * n).floor();
@@ -749,7 +750,10 @@ impl Summary {
             c.push(Criterion::info(
                 "integration",
                 "bin integrals within 0.01 expected samples",
-                format!("worst bin error estimate {} samples", g6(self.worst_error)),
+                format!(
+                    "worst bin error estimate {} samples",
+                    fmt_g(self.worst_error)
+                ),
             ));
         }
         c
@@ -758,8 +762,8 @@ impl Summary {
     fn chi_square(&self, alpha: f64, significance: f64, trials: usize) -> Criterion {
         let rule = format!(
             "p >= {} in every trial (α = {} Šidák-corrected over {trials}); a trial below is run again on fresh samples and fails only if the re-run is below too",
-            g6(alpha),
-            g6(significance)
+            fmt_g(alpha),
+            fmt_g(significance)
         );
         if self.tested == 0 {
             return Criterion::inconclusive(
@@ -768,14 +772,14 @@ impl Summary {
                 "no trial had a degree of freedom",
             );
         }
-        let mut measured = format!("min p {} over {} trials", g6(self.min_p), self.tested);
+        let mut measured = format!("min p {} over {} trials", fmt_g(self.min_p), self.tested);
         let mut fails = false;
         if let Some((stage, p, q)) = self.worst_stage {
             fails = stage.fails();
             measured = format!(
                 "{measured}; p {} re-run on fresh samples: p {} ({})",
-                g6(p),
-                q.map_or("-".into(), g6),
+                fmt_g(p),
+                q.map_or("-".into(), fmt_g),
                 if fails { "confirmed" } else { "not confirmed" }
             );
         }
@@ -786,12 +790,12 @@ impl Summary {
         format!(
             "min p {}{}{}",
             if self.min_p.is_finite() {
-                g6(self.min_p)
+                fmt_g(self.min_p)
             } else {
                 "-".into()
             },
             match self.worst_stage {
-                Some((s, _, Some(q))) if !s.fails() => format!(" (re-run {})", g6(q)),
+                Some((s, _, Some(q))) if !s.fails() => format!(" (re-run {})", fmt_g(q)),
                 _ => String::new(),
             },
             if self.worst_zero > 0.0 {

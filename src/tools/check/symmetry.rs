@@ -1,8 +1,9 @@
 //! What the reciprocity and adjoint checks share: pairs of directions uniform on the sphere,
 //! two values per pair that must be equal, and the accumulator of their differences.
 
-use super::common::{gv, key, ordered, pair, stream, u2, unit_count, unit_range};
-use super::{g6, Criterion, Status};
+use super::common::{key, ordered, stream, u2, unit_count, unit_range};
+use super::{Criterion, Status};
+use crate::format::{fmt_g, fmt_list, fmt_pair};
 use crate::math::{warp, DVec3};
 use crate::spectrum::Spectrum;
 
@@ -119,11 +120,11 @@ pub(crate) fn symmetry_criterion(
         .expect("non-empty");
     let measured = format!(
         "worst relative difference {} ({}) at {}: {} vs {}",
-        g6(worst.max_rel),
+        fmt_g(worst.max_rel),
         worst_name,
-        pair(worst.rel_pair),
-        gv(&worst.rel_values.0),
-        gv(&worst.rel_values.1)
+        fmt_pair(worst.rel_pair),
+        fmt_list(&worst.rel_values.0),
+        fmt_list(&worst.rel_values.1)
     );
     let rule = format!("{what}: relative difference <= {RECIPROCITY_TOLERANCE:e} (f64 round-off)");
     if !reciprocal {

@@ -22,7 +22,7 @@
 //! ([`LossKind::quadratic_weight`]); the log losses have no such form.
 
 use super::directions::{sin_theta, Samples};
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::math::DVec3;
 use crate::spectrum::Spectrum;
@@ -173,7 +173,7 @@ pub fn eval_all(model: &dyn Bsdf, samples: &Samples) -> Vec<Spectrum> {
                 &samples.wi[r.clone()],
                 &samples.wo[r],
                 Component::ALL,
-                Unit::Radiance,
+                TransportMode::Radiance,
                 &mut out,
             );
             out
@@ -298,7 +298,7 @@ impl Target {
                     &self.samples.wi[r.clone()],
                     &self.samples.wo[r.clone()],
                     Component::ALL,
-                    Unit::Radiance,
+                    TransportMode::Radiance,
                     &mut f,
                 );
                 self.partial(r, &f)

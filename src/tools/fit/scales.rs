@@ -9,7 +9,7 @@
 
 use super::loss::{chunks, Target};
 use super::space::ParamSpace;
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::Result;
 use crate::params::ParamKind;
 use crate::spectrum::Spectrum;
@@ -128,9 +128,9 @@ impl ScaleSolver {
             let full = space.build(&y).map_err(|e| e.to_string())?;
             for &k in &picks {
                 let (wi, wo) = (target.samples.wi[k], target.samples.wo[k]);
-                let want = full.eval(wi, wo, Component::ALL, Unit::Radiance);
+                let want = full.eval(wi, wo, Component::ALL, TransportMode::Radiance);
                 let got = self.combine_at(&models, &y, |m| {
-                    m.eval(wi, wo, Component::ALL, Unit::Radiance)
+                    m.eval(wi, wo, Component::ALL, TransportMode::Radiance)
                 });
                 for c in 0..3 {
                     let tol = 1e-9 * (want[c].abs() + got[c].abs()) + 1e-300;
@@ -223,7 +223,7 @@ impl ScaleSolver {
         let (wi, wo) = (&s.wi[r.clone()], &s.wo[r.clone()]);
         let eval = |m: &dyn Bsdf| {
             let mut out = vec![Spectrum::ZERO; wi.len()];
-            m.eval_batch(wi, wo, Component::ALL, Unit::Radiance, &mut out);
+            m.eval_batch(wi, wo, Component::ALL, TransportMode::Radiance, &mut out);
             out
         };
         let f0 = eval(models[0].as_ref());

@@ -7,7 +7,7 @@
 //! rather than somewhere between the rule's points. The figure is the mean of the three
 //! channels; the report's JSON has each channel's reflectance().
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::math::frame::Frame;
 use crate::math::{spherical, DVec3};
 use crate::tools::check::quadrature::{integrate_2d, Tolerance};
@@ -58,7 +58,7 @@ pub fn albedo(b: &dyn Bsdf, wo: DVec3) -> (f64, f64, bool, usize) {
     let f = |s: f64, phi: f64| {
         let theta = PI * s * s;
         let wi = frame.to_world(spherical::from_angles(phi, theta));
-        let v = b.eval(wi, wo, Component::ALL, Unit::Radiance);
+        let v = b.eval(wi, wo, Component::ALL, TransportMode::Radiance);
         let jacobian = theta.sin() * 2.0 * PI * s;
         (v.0[0] + v.0[1] + v.0[2]) / 3.0 * wi.z.abs() * jacobian
     };
@@ -70,7 +70,7 @@ pub fn albedo(b: &dyn Bsdf, wo: DVec3) -> (f64, f64, bool, usize) {
 pub fn curve(b: &dyn Bsdf) -> Vec<AlbedoPoint> {
     let wo: Vec<DVec3> = THETAS_DEG.iter().map(|&t| view(t)).collect();
     let mut refl = vec![crate::Spectrum::ZERO; wo.len()];
-    b.reflectance_batch(&wo, Component::ALL, Unit::Radiance, &mut refl);
+    b.reflectance_batch(&wo, Component::ALL, TransportMode::Radiance, &mut refl);
     THETAS_DEG
         .par_iter()
         .zip(wo.par_iter())

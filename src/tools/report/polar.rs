@@ -3,7 +3,7 @@
 //! to +90°, the radius eval(in, out)·cos θ_i: the radiance reflected toward the view per unit
 //! irradiance from the light (mean of RGB). Every BSDF of a report is drawn on the same axes.
 
-use crate::bsdf::{Bsdf, Component, Unit};
+use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::math::DVec3;
 
 /// The incidence angles (degrees) of the polar plots.
@@ -40,7 +40,7 @@ pub fn curve(b: &dyn Bsdf, theta_i_deg: f64) -> Curve {
     let wo: Vec<DVec3> = theta_o_deg.iter().map(|&t| view(t)).collect();
     let wi = vec![light(theta_i_deg); STEPS];
     let mut f = vec![crate::Spectrum::ZERO; STEPS];
-    b.eval_batch(&wi, &wo, Component::ALL, Unit::Radiance, &mut f);
+    b.eval_batch(&wi, &wo, Component::ALL, TransportMode::Radiance, &mut f);
     let cos_i = theta_i_deg.to_radians().cos();
     let value = f
         .iter()
