@@ -64,7 +64,7 @@ pub fn integrate(f: impl Fn(DVec3) -> f64, theta_max: f64, nt: usize, np: usize)
 /// by adaptive cubature over the half vector h (θ_h = π s²/2, so that a lobe at h = ẑ is
 /// resolved), with i = 2(o·h)h − o and dω_i = 4(o·h) dω_h. Returns (value, error estimate).
 pub fn max_albedo(f: impl Fn(DVec3, DVec3) -> Spectrum + Sync, o: DVec3) -> (f64, f64) {
-    use crate::tools::check::quadrature::{integrate_2d, Tolerance};
+    use crate::math::cubature::{integrate_2d, Tolerance};
     let e = integrate_2d(
         |s: f64, phi: f64| {
             let theta = 0.5 * PI * s * s;

@@ -9,11 +9,11 @@
 //! this significance (decide whether the model or the check is wrong; nothing is skipped except
 //! models that need a data file, i.e. Merl).
 
+use bbm::math::stats::sidak;
 use bbm::tools::check::catalogue::{
     configs, known_failure, options_for, KNOWN_FAILURES, STATISTICAL,
 };
 use bbm::tools::check::defects::{Broken, Defect};
-use bbm::tools::check::stats::sidak;
 use bbm::tools::check::{run_check, Options, CHECKS};
 use bbm::Registry;
 

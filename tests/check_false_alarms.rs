@@ -16,10 +16,10 @@
 //! Run with `--nocapture` for the figures (docs/checks.md quotes them).
 
 use bbm::bsdf::Bsdf;
+use bbm::math::stats::sidak;
 use bbm::math::{warp, DVec3};
 use bbm::tools::check::defects::{Broken, Defect};
 use bbm::tools::check::sample::{bin_integrals, histograms, statistic, Bins, Expected};
-use bbm::tools::check::stats::sidak;
 use bbm::tools::check::{run_check, Options};
 
 const BINS: Bins = Bins { theta: 10, phi: 20 };

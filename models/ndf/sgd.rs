@@ -451,7 +451,7 @@ mod tests {
     /// ∫ f(m) dω over the upper hemisphere by adaptive cubature in (s, φ) with θ = π s²/2, so
     /// that a lobe at the normal is resolved.
     fn hemisphere(f: impl Fn(DVec3) -> f64 + Sync) -> f64 {
-        use crate::tools::check::quadrature::{integrate_2d, Tolerance};
+        use crate::math::cubature::{integrate_2d, Tolerance};
         integrate_2d(
             |u: f64, phi: f64| {
                 let theta = 0.5 * PI * u * u;

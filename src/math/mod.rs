@@ -1,11 +1,13 @@
 //! Core math: spherical coordinates, shading frames, warps and small numeric helpers.
 
+pub mod cubature;
 pub mod exp4;
 pub mod frame;
 pub mod quadrature;
 pub mod small_angle;
 pub mod special;
 pub mod spherical;
+pub mod stats;
 pub mod warp;
 
 pub use glam::{DVec2, DVec3};

@@ -3,10 +3,11 @@
 //! roughness parameters, and an anisotropic one where it has a 2-vector roughness), and the
 //! validation report (Markdown or JSON) built from the results.
 
-use super::{stats::sidak, CheckReport, Options, Outcome, Status, CHECKS};
+use super::{CheckReport, Options, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::format::fmt_g;
+use crate::math::stats::sidak;
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::{ModelRegistration, Registry};
 use crate::tools::wasted::{self, Waste};

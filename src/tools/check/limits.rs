@@ -3,11 +3,11 @@
 //! allocation failure or running for days. Counts are multiplied with overflow checks.
 
 use super::common::UNIT;
-use super::quadrature::{CALL_POINTS, POINTS, REGION_BUDGET};
 use super::sample::{default_pdf_samples, grid_for};
 use super::Options;
 use crate::error::{Error, Result};
 use crate::limits::format_bytes;
+use crate::math::cubature::{CALL_POINTS, POINTS, REGION_BUDGET};
 
 /// Samples a run may draw in all (samples times trials or directions): 2^40, about a day.
 pub const MAX_TOTAL_SAMPLES: u64 = 1 << 40;

@@ -17,12 +17,10 @@ pub mod limits;
 pub mod pdf;
 pub mod pdf_int;
 pub mod plot;
-pub mod quadrature;
 pub mod reciprocity;
 pub mod reflectance;
 pub mod report;
 pub mod sample;
-pub mod stats;
 mod symmetry;
 
 pub use common::{declared_reciprocal, declared_samples_eval, declared_transmission};

@@ -8,10 +8,10 @@ use super::common::{
     tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
-use super::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
 use super::{CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
+use crate::math::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
 use crate::math::{warp, DVec3};
 use serde_json::json;
 use std::f64::consts::PI;

@@ -13,12 +13,12 @@ use super::common::{
     declared_samples_eval, declared_transmission, eval_into, key, ordered, sample_into, stream,
     tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
-use super::quadrature::{integrate, Integral, Point, Tolerance};
 use super::sample::cubature_queries;
-use super::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use super::{CheckReport, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_vec3};
+use crate::math::cubature::{integrate, Integral, Point, Tolerance};
+use crate::math::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use crate::math::{spherical, DVec3};
 use crate::spectrum::Spectrum;
 use serde_json::json;
@@ -323,7 +323,7 @@ fn bin_albedos(
     list: &[(usize, usize)],
     grid: usize,
     unit: TransportMode,
-) -> Vec<super::quadrature::Estimate<3>> {
+) -> Vec<crate::math::cubature::Estimate<3>> {
     let tol = Tolerance {
         grid,
         abs: 1e-8,

@@ -20,12 +20,12 @@ use super::common::{
     key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions, unit_count,
     unit_range, with_scratch, Scratch, Stage,
 };
-use super::quadrature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
-use super::stats::{chi2_sf, pearson, sidak};
 use super::{CheckReport, Criterion, Options, Status};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::error::Result;
 use crate::format::{fmt_g, fmt_vec3};
+use crate::math::cubature::{integrate, Estimate, Integral, Point, Tolerance, POINTS};
+use crate::math::stats::{chi2_sf, pearson, sidak};
 use crate::math::{spherical, DVec3};
 use serde_json::json;
 use std::f64::consts::PI;

@@ -8,9 +8,9 @@
 //! channels; the report's JSON has each channel's reflectance().
 
 use crate::bsdf::{Bsdf, Component, TransportMode};
+use crate::math::cubature::{integrate_2d, Tolerance};
 use crate::math::frame::Frame;
 use crate::math::{spherical, DVec3};
-use crate::tools::check::quadrature::{integrate_2d, Tolerance};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
