@@ -1,13 +1,17 @@
 //! Core math: spherical coordinates, shading frames, warps and small numeric helpers.
 
 pub mod cubature;
+pub mod dual;
 pub mod exp4;
 pub mod frame;
 pub mod quadrature;
+pub mod real;
+pub mod rgb;
 pub mod small_angle;
 pub mod special;
 pub mod spherical;
 pub mod stats;
+pub mod vec3;
 pub mod warp;
 
 pub use glam::{DVec2, DVec3};
