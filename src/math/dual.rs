@@ -51,8 +51,8 @@ impl<const N: usize> Dual<N> {
     #[inline(always)]
     fn combine(self, a: f64, o: Self, b: f64, v: f64) -> Self {
         let mut d = [0.0; N];
-        for k in 0..N {
-            d[k] = a * self.d[k] + b * o.d[k];
+        for ((x, &p), &q) in d.iter_mut().zip(&self.d).zip(&o.d) {
+            *x = a * p + b * q;
         }
         Dual { v, d }
     }
