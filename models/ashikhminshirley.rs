@@ -185,7 +185,7 @@ impl AshikhminShirley<Schlick> {
                 n[0],
                 n[1],
                 Schlick {
-                    r0: p.rgb("fresnelReflectance"),
+                    r0: p.rgb("fresnelReflectance").into(),
                 },
             ),
         }))
@@ -255,7 +255,7 @@ pub(crate) mod tests {
                 nu,
                 nv,
                 Schlick {
-                    r0: Spectrum::splat(0.1),
+                    r0: Spectrum::splat(0.1).into(),
                 },
             ),
         }
@@ -300,7 +300,7 @@ pub(crate) mod tests {
     #[test]
     fn isotropic_lobe_equals_anisotropic_with_equal_exponents() {
         let f = Schlick {
-            r0: Spectrum::splat(0.3),
+            r0: Spectrum::splat(0.3).into(),
         };
         let a = AsLobe::anisotropic(20.0, 20.0, f);
         let b = AsLobe::isotropic(20.0, f);
@@ -323,7 +323,7 @@ pub(crate) mod tests {
             lobe: AsLobe::isotropic(
                 15.0,
                 Schlick {
-                    r0: Spectrum::splat(0.1),
+                    r0: Spectrum::splat(0.1).into(),
                 },
             ),
         };

@@ -54,7 +54,7 @@ impl AshikhminShirleyFull {
             values,
             rd,
             r0,
-            lobe: AsLobe::anisotropic(nu, nv, Schlick { r0 }),
+            lobe: AsLobe::anisotropic(nu, nv, Schlick { r0: r0.into() }),
             p_spec,
         }
     }

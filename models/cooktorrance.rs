@@ -31,7 +31,7 @@ pub fn cook_torrance(name: &'static str, p: &Params) -> Microfacet<Beckmann, VGr
     Microfacet {
         name,
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: Beckmann::unnormalized(p.scalar("roughness")),
         masking: VGroove,
         fresnel: Cook {
@@ -123,7 +123,7 @@ impl CookTorrance {
     #[inline]
     fn eval_all(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         match self.fast_value(wi, wo) {
-            Some(f) if c.has_specular() => (self.base.albedo * f).map(saturate),
+            Some(f) if c.has_specular() => (Spectrum::from(self.base.albedo) * f).map(saturate),
             _ => self.base.eval(wi, wo, c, u),
         }
     }
@@ -231,7 +231,7 @@ mod tests {
             let ct = CookTorrance::new(Microfacet {
                 name: "CookTorrance",
                 values: vec![],
-                albedo,
+                albedo: albedo.into(),
                 ndf: Beckmann::unnormalized(m),
                 masking: VGroove,
                 fresnel: Cook { eta },

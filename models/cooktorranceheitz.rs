@@ -30,7 +30,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "CookTorranceHeitz",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: Beckmann::anisotropic(ax, ay),
         masking: HeightCorrelated,
         fresnel: Cook {

@@ -21,7 +21,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "CookTorranceWalter",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: Beckmann::isotropic(p.scalar("roughness")),
         masking: Uncorrelated,
         fresnel: Cook {

@@ -169,7 +169,7 @@ impl DisneyPrincipled {
             roughness: r,
             sheen,
             clearcoat,
-            fresnel: Schlick { r0: spec0 },
+            fresnel: Schlick { r0: spec0.into() },
             ggx,
             coat: Gtr1 {
                 alpha: 0.1 * (1.0 - gloss) + 0.001 * gloss,

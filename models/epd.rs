@@ -43,7 +43,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "EPD",
         values: p.values().to_vec(),
-        albedo: Spectrum::ONE,
+        albedo: Spectrum::ONE.into(),
         ndf: Epd::new(p.scalar("beta"), p.scalar("p")),
         masking: VanGinneken,
         fresnel: Complex::scalar(n, k),

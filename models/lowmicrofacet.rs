@@ -44,7 +44,7 @@ pub(crate) fn build_low(
     Ok(Box::new(Microfacet {
         name,
         values: p.values().to_vec(),
-        albedo: p.rgb("A"),
+        albedo: p.rgb("A").into(),
         ndf: Low::new(p.scalar("B"), p.scalar("C")),
         masking: VGroove,
         fresnel: Cook {

@@ -8,10 +8,13 @@
 //! normal m from the NDF and reflects `wo` about it; pdf = pdf_m(wo, h) / (4 |wo·h|).
 //! The reflectance approximation treats the surface as a mirror: albedo · F(o.z) · 4 / N.
 
+use crate::generic::BsdfOf;
+use crate::math::rgb::Rgb;
+use crate::math::{Real, V3};
 use crate::models::albedotable::{self, AlbedoTable};
-use crate::models::fresnel::Fresnel;
+use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::masking::MaskingShadowing;
-use crate::models::ndf::Ndf;
+use crate::models::ndf::{Distribution, Ndf};
 use crate::prelude::*;
 
 /// What a wrapper that restores the energy a single-scattering microfacet lobe loses
@@ -33,15 +36,16 @@ pub const WALTER: f64 = 4.0;
 /// Cook & Torrance's constant (π), used with unnormalised or Cook-form NDFs.
 pub const COOK: f64 = PI;
 
-/// A microfacet reflection model with an NDF, a masking-shadowing term and a Fresnel term.
+/// A microfacet reflection model with an NDF, a masking-shadowing term and a Fresnel term,
+/// over the number type `T` (f64 for values, dual numbers for derivatives).
 #[derive(Debug, Clone)]
-pub struct Microfacet<D, G, F> {
+pub struct Microfacet<D, G, F, T = f64> {
     /// Registered name (for printing).
     pub name: &'static str,
     /// Parameter values in table order (for printing).
     pub values: Vec<ParamValue>,
     /// Overall RGB scale (1 for unscaled models).
-    pub albedo: Spectrum,
+    pub albedo: Rgb<T>,
     pub ndf: D,
     pub masking: G,
     pub fresnel: F,
@@ -49,32 +53,48 @@ pub struct Microfacet<D, G, F> {
     pub normalization: f64,
 }
 
+impl<T: Real, D: Distribution<T>, G: MaskingShadowing, F: FresnelOf<T>> Microfacet<D, G, F, T> {
+    /// The unscaled specular value D G F / (N i.z o.z), for use by models that wrap the base.
+    #[inline(always)]
+    pub fn eval_unscaled_of(&self, wi: V3<T>, wo: V3<T>) -> Rgb<T> {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !above.any() {
+            return Rgb::zero();
+        }
+        let h = wi.halfway(wo);
+        let d = self.ndf.d_of(h);
+        let g = self.masking.g_of(&self.ndf, wi, wo, h);
+        let f = self.fresnel.fresnel((wi.dot(h) + wo.dot(h)) * 0.5);
+        // i.z·o.z may underflow near the horizon, where the exact value can also exceed the
+        // f64 range and saturates.
+        let v = f * saturate(div_by_product(d * g / self.normalization, wi.z, wo.z));
+        Rgb::select(above & !d.eq(0.0) & !g.eq(0.0), v, Rgb::zero())
+    }
+
+    /// Density of [`Microfacet::sample_direction`].
+    #[inline(always)]
+    pub fn pdf_unscaled_of(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !above.any() {
+            return T::from(0.0);
+        }
+        let h = wi.halfway(wo);
+        let p = reflected_pdf_of(wi, wo, h, self.ndf.pdf_of(wo, h));
+        T::select(above, p, T::from(0.0))
+    }
+}
+
 impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
     /// The unscaled specular value D G F / (N i.z o.z), for use by models that wrap the base.
     #[inline]
     pub fn eval_unscaled(&self, wi: DVec3, wo: DVec3) -> Spectrum {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let h = halfway(wi, wo);
-        let d = self.ndf.d(h);
-        if d == 0.0 {
-            return Spectrum::ZERO;
-        }
-        let g = self.masking.g(&self.ndf, wi, wo, h);
-        if g == 0.0 {
-            return Spectrum::ZERO;
-        }
-        let f = self.fresnel.eval(0.5 * (wi.dot(h) + wo.dot(h)));
-        // i.z·o.z may underflow near the horizon, where the exact value can also exceed the
-        // f64 range and saturates.
-        f * saturate(div_by_product(d * g / self.normalization, wi.z, wo.z))
+        self.eval_unscaled_of(wi.into(), wo.into()).into()
     }
 
     /// Density of [`Microfacet::sample_direction`].
     #[inline]
     pub fn pdf_unscaled(&self, wi: DVec3, wo: DVec3) -> f64 {
-        reflected_pdf(wi, wo, |wo, h| self.ndf.pdf(wo, h))
+        self.pdf_unscaled_of(wi.into(), wo.into())
     }
 
     /// Sample `wi` by reflecting `wo` about a sampled microfacet normal.
@@ -98,7 +118,7 @@ pub fn reflected_pdf(wi: DVec3, wo: DVec3, normal_pdf: impl FnOnce(DVec3, DVec3)
         return 0.0;
     }
     let h = halfway(wi, wo);
-    reflected_pdf_of(wi, wo, h, normal_pdf(wo, h))
+    reflected_pdf_of(wi.into(), wo.into(), h.into(), normal_pdf(wo, h))
 }
 
 /// Sample `wi` by reflecting `wo` about the microfacet normal `sample_normal(wo, u)` (none
@@ -171,7 +191,7 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
             let drawn = valid_u(u[j]) && m[j] != DVec3::ZERO && m[j].is_finite();
             out[j] = drawn.then(|| BsdfSample {
                 direction: wi[j],
-                pdf: reflected_pdf_of(wi[j], wo, h[j], p[j]),
+                pdf: reflected_pdf_of(wi[j].into(), wo.into(), h[j].into(), p[j]),
                 component: Component::SPECULAR,
             });
         }
@@ -190,23 +210,18 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
         let mut p = [0.0; VIEW_RUN];
         self.ndf.pdf_many(wo, &h[..n], &mut p[..n]);
         for j in 0..n {
-            out[j] = reflected_pdf_of(wi[j], wo, h[j], p[j]);
+            out[j] = reflected_pdf_of(wi[j].into(), wo.into(), h[j].into(), p[j]);
         }
     }
 }
 
 /// [`reflected_pdf`] given the half vector h of (wi, wo) and the normal density p at h, for
 /// wo above the horizon (the batch paths compute p for many h at once).
-#[inline]
-fn reflected_pdf_of(wi: DVec3, wo: DVec3, h: DVec3, p: f64) -> f64 {
-    if wi.z <= 0.0 {
-        return 0.0;
-    }
+#[inline(always)]
+fn reflected_pdf_of<T: Real>(wi: V3<T>, wo: V3<T>, h: V3<T>, p: T) -> T {
     let c = wo.dot(h).abs();
-    if c == 0.0 {
-        return 0.0;
-    }
-    saturate(p / (4.0 * c))
+    let zero = wi.z.le(0.0) | c.eq(0.0);
+    T::select(zero, T::from(0.0), saturate(p / (c * 4.0)))
 }
 
 impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
@@ -225,7 +240,7 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
         saturate(div_by_product(d * g / WALTER, wi.z, wo.z))
     }
     fn facet_reflectance(&self, cos: f64) -> Spectrum {
-        self.albedo * self.fresnel.eval(cos)
+        Spectrum::from(self.albedo) * self.fresnel.eval(cos)
     }
     fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])> {
         let roughness = self.ndf.roughness()?;
@@ -247,11 +262,8 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        (self.eval_unscaled(wi, wo) * self.albedo).map(saturate)
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
@@ -259,11 +271,8 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
         }
         self.sample_direction(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() {
-            return 0.0;
-        }
-        self.pdf_unscaled(wi, wo)
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
     /// By runs of one view (a plot's, a check's): see [`Microfacet::sample_one_view`].
     fn sample_batch(
@@ -308,6 +317,29 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
-        self.albedo * self.fresnel.eval(wo.z) * (4.0 / self.normalization)
+        Spectrum::from(self.albedo) * self.fresnel.eval(wo.z) * (4.0 / self.normalization)
+    }
+}
+
+impl<T, D, G, F> BsdfOf<T> for Microfacet<D, G, F, T>
+where
+    T: Real,
+    D: Distribution<T> + Send + Sync,
+    G: MaskingShadowing,
+    F: FresnelOf<T> + Send + Sync,
+{
+    #[inline(always)]
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        (self.eval_unscaled_of(wi, wo) * self.albedo).map(saturate)
+    }
+    #[inline(always)]
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        if !c.has_specular() {
+            return T::from(0.0);
+        }
+        self.pdf_unscaled_of(wi, wo)
     }
 }

@@ -39,7 +39,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
             lobe: AsLobe::isotropic(
                 p.scalar("sharpness"),
                 Schlick {
-                    r0: Spectrum::splat(p.scalar("fresnelReflectance")),
+                    r0: Spectrum::splat(p.scalar("fresnelReflectance")).into(),
                 },
             ),
         },

@@ -33,11 +33,11 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "NganCookTorrance",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: Beckmann::isotropic(p.scalar("roughness")),
         masking: VGroove,
         fresnel: Schlick {
-            r0: Spectrum::splat(p.scalar("eta")),
+            r0: Spectrum::splat(p.scalar("eta")).into(),
         },
         normalization: COOK,
     }))

@@ -23,7 +23,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "PhongWalter",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: Phong::new(p.scalar("sharpness")),
         masking: Uncorrelated,
         fresnel: Cook {

@@ -28,7 +28,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "Ribardiere",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: StudentT::isotropic(p.scalar("roughness"), p.scalar("gamma")),
         masking: Uncorrelated,
         fresnel: Cook {

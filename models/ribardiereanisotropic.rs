@@ -31,7 +31,7 @@ fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>
     Ok(Box::new(Microfacet {
         name: "RibardiereAnisotropic",
         values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
+        albedo: p.rgb("albedo").into(),
         ndf: StudentT::anisotropic(ax, ay, p.scalar("gamma")),
         masking: Uncorrelated,
         fresnel: Cook {

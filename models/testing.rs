@@ -885,7 +885,9 @@ impl<A: Bsdf, B: Bsdf> Bsdf for Liar<A, B> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::V3;
     use crate::models::ndf::ggx::Ggx;
+    use crate::models::ndf::Distribution;
     use crate::models::phong::{Phong, PhongLobe};
 
     /// A cosine-sampled Lambertian with planted defects.
@@ -981,22 +983,31 @@ mod tests {
         // G1 with αx·αy instead of α(φ)²: the Smith relation fails along the x axis.
         #[derive(Debug, Clone)]
         struct BbmG1(Ggx);
-        impl Ndf for BbmG1 {
-            fn d(&self, m: DVec3) -> f64 {
+        impl Distribution<f64> for BbmG1 {
+            fn d_of(&self, m: V3<f64>) -> f64 {
+                let m = DVec3::from(m);
                 self.0.d(m)
             }
-            fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+
+            fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+                let v = DVec3::from(v);
+                let m = DVec3::from(m);
                 if v.z <= 0.0 || v.dot(m) <= 0.0 {
                     return 0.0;
                 }
                 let a2 = self.0.alpha_x * self.0.alpha_y;
                 2.0 / (1.0 + (1.0 + a2 * spherical::tan2_theta(v)).sqrt())
             }
+            fn pdf_of(&self, wo: V3<f64>, m: V3<f64>) -> f64 {
+                let wo = DVec3::from(wo);
+                let m = DVec3::from(m);
+                self.0.pdf(wo, m)
+            }
+        }
+
+        impl Ndf for BbmG1 {
             fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
                 self.0.sample(wo, u)
-            }
-            fn pdf(&self, wo: DVec3, m: DVec3) -> f64 {
-                self.0.pdf(wo, m)
             }
         }
         let v = DVec3::new(0.8, 0.0, 0.6);

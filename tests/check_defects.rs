@@ -213,18 +213,20 @@ fn pdf_int_cubature_catches_a_scaled_pdf_on_a_sharp_lobe() {
 mod beckmann {
     use bbm::math::special::erf;
     use bbm::math::DVec3;
+    use bbm::math::V3;
     use bbm::models::fresnel::cook::Cook;
     use bbm::models::masking::uncorrelated::Uncorrelated;
     use bbm::models::microfacet::{Microfacet, WALTER};
-    use bbm::models::ndf::Ndf;
+    use bbm::models::ndf::{Distribution, Ndf};
     use bbm::Spectrum;
     use std::f64::consts::PI;
 
     #[derive(Debug, Clone)]
     pub struct Beckmann(pub f64);
 
-    impl Ndf for Beckmann {
-        fn d(&self, m: DVec3) -> f64 {
+    impl Distribution<f64> for Beckmann {
+        fn d_of(&self, m: V3<f64>) -> f64 {
+            let m = DVec3::from(m);
             if m.z <= 0.0 {
                 return 0.0;
             }
@@ -233,7 +235,10 @@ mod beckmann {
             let a2 = self.0 * self.0;
             (-t2 / a2).exp() / (PI * a2 * c2 * c2)
         }
-        fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+
+        fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+            let v = DVec3::from(v);
+            let m = DVec3::from(m);
             if v.z <= 0.0 || v.dot(m) <= 0.0 {
                 return 0.0;
             }
@@ -245,6 +250,13 @@ mod beckmann {
             let lambda = 0.5 * (erf(a) - 1.0) + (-a * a).exp() / (2.0 * a * PI.sqrt());
             1.0 / (1.0 + lambda)
         }
+        fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
+            let m = DVec3::from(m);
+            self.d(m) * m.z.max(0.0)
+        }
+    }
+
+    impl Ndf for Beckmann {
         fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
             let t2 = -self.0 * self.0 * (1.0 - u[0]).max(1e-300).ln();
             let c = 1.0 / (1.0 + t2).sqrt();
@@ -252,16 +264,13 @@ mod beckmann {
             let (sp, cp) = (2.0 * PI * u[1]).sin_cos();
             DVec3::new(s * cp, s * sp, c)
         }
-        fn pdf(&self, _wo: DVec3, m: DVec3) -> f64 {
-            self.d(m) * m.z.max(0.0)
-        }
     }
 
     pub fn model(alpha: f64) -> Box<dyn bbm::Bsdf> {
         Box::new(Microfacet {
             name: "TestBeckmann",
             values: vec![],
-            albedo: Spectrum::splat(1.0),
+            albedo: Spectrum::splat(1.0).into(),
             ndf: Beckmann(alpha),
             masking: Uncorrelated,
             fresnel: Cook { eta: 1.5 },

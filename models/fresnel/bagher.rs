@@ -6,7 +6,8 @@
 //! with the pair (F0, F1) as the parameter (BBM stores it in the model's `eta`). The fitted
 //! values may make F negative or larger than 1; the term is used as given.
 
-use super::Fresnel;
+use super::FresnelOf;
+use crate::math::rgb::Rgb;
 use crate::spectrum::Spectrum;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,8 +18,15 @@ pub struct Bagher {
     pub f1: Spectrum,
 }
 
-impl Fresnel for Bagher {
-    fn eval(&self, c: f64) -> Spectrum {
+impl FresnelOf<f64> for Bagher {
+    fn fresnel(&self, c: f64) -> Rgb<f64> {
+        Rgb::from(self.eval_f64(c))
+    }
+}
+
+impl Bagher {
+    #[inline(always)]
+    fn eval_f64(&self, c: f64) -> Spectrum {
         let k = (1.0 - c).powi(5);
         self.f0 + (Spectrum::ONE - self.f0) * k - self.f1 * c
     }
@@ -27,11 +35,12 @@ impl Fresnel for Bagher {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::fresnel::Fresnel;
 
     #[test]
     fn reduces_to_schlick_without_f1_and_subtracts_f1_linearly() {
         let f0 = Spectrum::new(0.04, 0.5, 0.9);
-        let s = super::super::schlick::Schlick { r0: f0 };
+        let s = super::super::schlick::Schlick { r0: f0.into() };
         let b = Bagher {
             f0,
             f1: Spectrum::ZERO,

@@ -5,7 +5,8 @@
 //! Rs = (A − 2ac + c²)/(A + 2ac + c²), Rp = Rs (c²A − 2ac s² + s⁴)/(c²A + 2ac s² + s⁴),
 //! F = ½(Rs + Rp).
 
-use super::Fresnel;
+use super::FresnelOf;
+use crate::math::rgb::Rgb;
 use crate::math::safe_sqrt;
 use crate::spectrum::Spectrum;
 
@@ -39,8 +40,15 @@ impl Complex {
     }
 }
 
-impl Fresnel for Complex {
-    fn eval(&self, c: f64) -> Spectrum {
+impl FresnelOf<f64> for Complex {
+    fn fresnel(&self, c: f64) -> Rgb<f64> {
+        Rgb::from(self.eval_f64(c))
+    }
+}
+
+impl Complex {
+    #[inline(always)]
+    fn eval_f64(&self, c: f64) -> Spectrum {
         // One index for every channel (the He models' default): one channel's work, the
         // same bits.
         if self.n.0.iter().all(|&n| n == self.n[0]) && self.k.0.iter().all(|&k| k == self.k[0]) {
@@ -57,6 +65,7 @@ impl Fresnel for Complex {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::fresnel::Fresnel;
     use crate::models::fresnel::cook::Cook;
 
     #[test]

@@ -3,32 +3,31 @@
 //!
 //! g = √(η² + c² − 1), F = ½ ((g − c)/(g + c))² (1 + ((c(g + c) − 1)/(c(g − c) + 1))²).
 
-use super::Fresnel;
-use crate::math::safe_sqrt;
-use crate::spectrum::Spectrum;
+use super::FresnelOf;
+use crate::math::rgb::Rgb;
+use crate::math::Real;
 
+/// Cook & Torrance's Fresnel term for the index η, over the number type `T`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cook {
-    pub eta: f64,
+pub struct Cook<T = f64> {
+    pub eta: T,
 }
 
-impl Cook {
-    pub fn scalar(&self, c: f64) -> f64 {
-        let g = safe_sqrt(self.eta * self.eta + c * c - 1.0);
+impl<T: Real> Cook<T> {
+    #[inline(always)]
+    pub fn scalar(&self, c: T) -> T {
+        let g = (self.eta * self.eta + c * c - 1.0).safe_sqrt();
         let a = (g - c) / (g + c);
         let b = (c * (g + c) - 1.0) / (c * (g - c) + 1.0);
-        let f = 0.5 * a * a * (1.0 + b * b);
-        if f > 0.0 {
-            f
-        } else {
-            0.0
-        }
+        let f = a * 0.5 * a * (b * b + 1.0);
+        T::select(f.gt(0.0), f, T::from(0.0))
     }
 }
 
-impl Fresnel for Cook {
-    fn eval(&self, c: f64) -> Spectrum {
-        Spectrum::splat(self.scalar(c))
+impl<T: Real> FresnelOf<T> for Cook<T> {
+    #[inline(always)]
+    fn fresnel(&self, c: T) -> Rgb<T> {
+        Rgb::splat(self.scalar(c))
     }
 }
 

@@ -9,7 +9,8 @@
 //! rs = (|c| − η' cos θt)/(|c| + η' cos θt), rp = (η'|c| − cos θt)/(η'|c| + cos θt),
 //! F = ½(rs² + rp²). The refracted cosine is returned with the sign of the far side (−sign c).
 
-use super::Fresnel;
+use super::FresnelOf;
+use crate::math::rgb::Rgb;
 use crate::spectrum::Spectrum;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,8 +95,15 @@ impl Dielectric {
     }
 }
 
-impl Fresnel for Dielectric {
-    fn eval(&self, cos: f64) -> Spectrum {
+impl FresnelOf<f64> for Dielectric {
+    fn fresnel(&self, cos: f64) -> Rgb<f64> {
+        Rgb::from(self.eval_f64(cos))
+    }
+}
+
+impl Dielectric {
+    #[inline(always)]
+    fn eval_f64(&self, cos: f64) -> Spectrum {
         Spectrum::splat(self.scalar(cos))
     }
 }

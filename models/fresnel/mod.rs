@@ -5,13 +5,27 @@ pub mod cook;
 pub mod dielectric;
 pub mod schlick;
 
+use crate::math::rgb::Rgb;
+use crate::math::Real;
 use crate::spectrum::Spectrum;
 
-/// A Fresnel reflectance term.
-pub trait Fresnel: Send + Sync + std::fmt::Debug + Clone {
+/// A Fresnel reflectance term over the number type `T`: written once, for values (f64) and
+/// derivatives (dual numbers).
+pub trait FresnelOf<T: Real> {
     /// Reflectance for the cosine `cos` between the direction and the microfacet normal.
-    fn eval(&self, cos: f64) -> Spectrum;
+    fn fresnel(&self, cos: T) -> Rgb<T>;
 }
+
+/// A Fresnel reflectance term on f64 (every [`FresnelOf<f64>`]).
+pub trait Fresnel: FresnelOf<f64> + Send + Sync + std::fmt::Debug + Clone {
+    /// Reflectance for the cosine `cos` between the direction and the microfacet normal.
+    #[inline(always)]
+    fn eval(&self, cos: f64) -> Spectrum {
+        self.fresnel(cos).into()
+    }
+}
+
+impl<F: FresnelOf<f64> + Send + Sync + std::fmt::Debug + Clone> Fresnel for F {}
 
 /// Normal-incidence reflectance of a dielectric: ((η − 1)/(η + 1))².
 pub fn ior_to_r0(eta: f64) -> f64 {

@@ -2,23 +2,18 @@
 //! G1 as BBM does: G = G1(i) G1(o) / (G1(i) + G1(o) − G1(i) G1(o)) = 1 / (1 + Λ(i) + Λ(o)).
 
 use super::MaskingShadowing;
-use crate::math::{DVec3, EPS};
-use crate::models::ndf::Ndf;
+use crate::math::{Real, EPS, V3};
+use crate::models::ndf::Distribution;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct HeightCorrelated;
 
 impl MaskingShadowing for HeightCorrelated {
-    fn g<D: Ndf>(&self, ndf: &D, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
-        if wi.dot(m) <= 0.0 || wo.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        let (gi, go) = (ndf.g1(wi, m), ndf.g1(wo, m));
+    #[inline(always)]
+    fn g_of<T: Real, D: Distribution<T>>(&self, ndf: &D, wi: V3<T>, wo: V3<T>, m: V3<T>) -> T {
+        let (gi, go) = (ndf.g1_of(wi, m), ndf.g1_of(wo, m));
         let den = gi + go - gi * go;
-        if den <= EPS {
-            0.0
-        } else {
-            gi * go / den
-        }
+        let zero = wi.dot(m).le(0.0) | wo.dot(m).le(0.0) | den.le(EPS);
+        T::select(zero, T::from(0.0), gi * go / den)
     }
 }

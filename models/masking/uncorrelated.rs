@@ -1,17 +1,16 @@
 //! Uncorrelated (separable) Smith masking-shadowing: G = G1(wi) G1(wo) (Heitz 2014, eq. 98).
 
 use super::MaskingShadowing;
-use crate::math::DVec3;
-use crate::models::ndf::Ndf;
+use crate::math::{Real, V3};
+use crate::models::ndf::Distribution;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Uncorrelated;
 
 impl MaskingShadowing for Uncorrelated {
-    fn g<D: Ndf>(&self, ndf: &D, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
-        if wi.dot(m) <= 0.0 || wo.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        ndf.g1(wi, m) * ndf.g1(wo, m)
+    #[inline(always)]
+    fn g_of<T: Real, D: Distribution<T>>(&self, ndf: &D, wi: V3<T>, wo: V3<T>, m: V3<T>) -> T {
+        let back = wi.dot(m).le(0.0) | wo.dot(m).le(0.0);
+        T::select(back, T::from(0.0), ndf.g1_of(wi, m) * ndf.g1_of(wo, m))
     }
 }

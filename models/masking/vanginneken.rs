@@ -4,25 +4,20 @@
 //! G = G1(i) G1(o) / (max(G1(i), G1(o)) + λ (min(G1(i), G1(o)) − G1(i) G1(o))).
 
 use super::MaskingShadowing;
-use crate::math::{spherical, DVec3, EPS};
-use crate::models::ndf::Ndf;
+use crate::math::{Real, EPS, V3};
+use crate::models::ndf::Distribution;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct VanGinneken;
 
 impl MaskingShadowing for VanGinneken {
-    fn g<D: Ndf>(&self, ndf: &D, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
-        if wi.dot(m) <= 0.0 || wo.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        let (gi, go) = (ndf.g1(wi, m), ndf.g1(wo, m));
-        let phi = (spherical::phi(wi) - spherical::phi(wo)).abs();
-        let lambda = 4.41 * phi / (4.41 * phi + 1.0);
+    #[inline(always)]
+    fn g_of<T: Real, D: Distribution<T>>(&self, ndf: &D, wi: V3<T>, wo: V3<T>, m: V3<T>) -> T {
+        let (gi, go) = (ndf.g1_of(wi, m), ndf.g1_of(wo, m));
+        let phi = (wi.phi() - wo.phi()).abs();
+        let lambda = phi * 4.41 / (phi * 4.41 + 1.0);
         let den = gi.max(go) + lambda * (gi.min(go) - gi * go);
-        if den <= EPS {
-            0.0
-        } else {
-            gi * go / den
-        }
+        let zero = wi.dot(m).le(0.0) | wo.dot(m).le(0.0) | den.le(EPS);
+        T::select(zero, T::from(0.0), gi * go / den)
     }
 }

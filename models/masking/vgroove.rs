@@ -3,18 +3,19 @@
 //! G = min(1, 2 m.z i.z / (i·m), 2 m.z o.z / (o·m)). It does not depend on the NDF.
 
 use super::MaskingShadowing;
-use crate::math::DVec3;
-use crate::models::ndf::Ndf;
+use crate::math::{Real, V3};
+use crate::models::ndf::Distribution;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct VGroove;
 
 impl MaskingShadowing for VGroove {
-    fn g<D: Ndf>(&self, _ndf: &D, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
+    #[inline(always)]
+    fn g_of<T: Real, D: Distribution<T>>(&self, _: &D, wi: V3<T>, wo: V3<T>, m: V3<T>) -> T {
         let (im, om) = (wi.dot(m), wo.dot(m));
-        if im <= 0.0 || om <= 0.0 {
-            return 0.0;
-        }
-        (2.0 * m.z * wi.z / im).min(2.0 * m.z * wo.z / om).min(1.0)
+        let g = (m.z * 2.0 * wi.z / im)
+            .min(m.z * 2.0 * wo.z / om)
+            .min(T::from(1.0));
+        T::select(im.le(0.0) | om.le(0.0), T::from(0.0), g)
     }
 }

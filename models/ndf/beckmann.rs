@@ -23,28 +23,29 @@
 //! uses the rational G1 and, for Cook's form, the unnormalised D in the pdf: its samples do
 //! not follow its pdf. See docs/deviations.md.)
 
-use super::{density_or_zero, Ndf};
+use super::{density_or_zero, Distribution, Ndf};
 use crate::math::special::erfc;
-use crate::math::DVec3;
+use crate::math::{DVec3, Real, V3};
 use std::f64::consts::PI;
 
 const INV_SQRT_PI: f64 = 0.564_189_583_547_756_3;
 
+/// The Beckmann distribution over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Beckmann {
-    pub alpha_x: f64,
-    pub alpha_y: f64,
+pub struct Beckmann<T = f64> {
+    pub alpha_x: T,
+    pub alpha_y: T,
     /// Factor of D in eval: 1/π (normalised) or 1 (Cook & Torrance 1982).
     pub d_scale: f64,
 }
 
-impl Beckmann {
+impl<T: Real> Beckmann<T> {
     /// The normalised isotropic distribution.
-    pub fn isotropic(alpha: f64) -> Self {
+    pub fn isotropic(alpha: T) -> Self {
         Self::anisotropic(alpha, alpha)
     }
     /// The normalised anisotropic distribution (αx along x, αy along y).
-    pub fn anisotropic(alpha_x: f64, alpha_y: f64) -> Self {
+    pub fn anisotropic(alpha_x: T, alpha_y: T) -> Self {
         Beckmann {
             alpha_x,
             alpha_y,
@@ -53,7 +54,7 @@ impl Beckmann {
     }
     /// Cook & Torrance's isotropic form without the 1/π (eval only; sampling and pdf use the
     /// normalised distribution).
-    pub fn unnormalized(alpha: f64) -> Self {
+    pub fn unnormalized(alpha: T) -> Self {
         Beckmann {
             alpha_x: alpha,
             alpha_y: alpha,
@@ -62,80 +63,93 @@ impl Beckmann {
     }
 
     /// exp(−((m.x/αx)² + (m.y/αy)²)/cos²θ) / (αx αy cos⁴θ), without any 1/π.
-    #[inline]
-    fn d_raw(&self, m: DVec3) -> f64 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
+    #[inline(always)]
+    fn d_raw_of(&self, m: V3<T>) -> T {
         let c2 = m.z * m.z;
         let e = ((m.x / self.alpha_x).powi(2) + (m.y / self.alpha_y).powi(2)) / c2;
         let d = (-e).exp() / (self.alpha_x * self.alpha_y * c2 * c2);
-        if d.is_finite() {
-            d
-        } else {
-            0.0
-        }
-    }
-
-    /// The normalised D (∫ D m.z dω = 1).
-    #[inline]
-    pub fn d_normalized(&self, m: DVec3) -> f64 {
-        self.d_raw(m) / PI
+        T::select(m.z.le(0.0) | !d.is_finite(), T::from(0.0), d)
     }
 
     /// a = 1/(α(φ) tanθ) = v.z / √(v.x²αx² + v.y²αy²) (∞ at the normal).
-    #[inline]
-    fn a(&self, v: DVec3) -> f64 {
+    #[inline(always)]
+    fn a_of(&self, v: V3<T>) -> T {
         let s = ((v.x * self.alpha_x).powi(2) + (v.y * self.alpha_y).powi(2)).sqrt();
-        if s == 0.0 {
-            f64::INFINITY
-        } else {
-            v.z / s
-        }
+        T::select(s.eq(0.0), T::from(f64::INFINITY), v.z / s)
+    }
+
+    /// The exact Smith Λ of the Beckmann distribution for direction v (∞ below the horizon).
+    #[inline(always)]
+    pub fn lambda_exact_of(&self, v: V3<T>) -> T {
+        let a = self.a_of(v);
+        // (erf(a) − 1)/2 + e^(−a²)/(2a√π); written with erfc for accuracy at large a.
+        let l = ((-a * a).exp() * INV_SQRT_PI / a - a.erfc()) * 0.5;
+        let l = T::select(
+            !a.is_finite() | a.gt(26.0),
+            T::from(0.0),
+            l.max(T::from(0.0)),
+        );
+        T::select(v.z.le(0.0), T::from(f64::INFINITY), l)
+    }
+
+    /// The exact Smith G1 = 1/(1 + Λ): the normalisation of the visible-normal sampler.
+    #[inline(always)]
+    pub fn g1_exact_of(&self, v: V3<T>) -> T {
+        let l = self.lambda_exact_of(v);
+        let g1 = T::from(1.0) / (l + 1.0);
+        T::select(v.z.le(0.0) | !l.is_finite(), T::from(0.0), g1)
+    }
+
+    /// The visible-normal density at m (m.z, wo.z > 0) given the view's exact G1.
+    #[inline(always)]
+    fn pdf_with_g1_of(&self, wo: V3<T>, m: V3<T>, g1: T) -> T {
+        let d = self.d_raw_of(m) / PI;
+        density_or_zero(d * g1 * wo.dot(m).max(T::from(0.0)) / wo.z)
+    }
+}
+
+impl Beckmann {
+    /// The normalised D (∫ D m.z dω = 1).
+    #[inline]
+    pub fn d_normalized(&self, m: DVec3) -> f64 {
+        self.d_raw_of(m.into()) / PI
     }
 
     /// The exact Smith Λ of the Beckmann distribution for direction v (v.z > 0).
     pub fn lambda_exact(&self, v: DVec3) -> f64 {
-        if v.z <= 0.0 {
-            return f64::INFINITY;
-        }
-        let a = self.a(v);
-        if !a.is_finite() || a > 26.0 {
-            return 0.0;
-        }
-        // (erf(a) − 1)/2 + e^(−a²)/(2a√π); written with erfc for accuracy at large a.
-        let l = 0.5 * ((-a * a).exp() * INV_SQRT_PI / a - erfc(a));
-        l.max(0.0)
+        self.lambda_exact_of(v.into())
     }
 
     /// The exact Smith G1 = 1/(1 + Λ): the normalisation of the visible-normal sampler.
     pub fn g1_exact(&self, v: DVec3) -> f64 {
-        if v.z <= 0.0 {
-            return 0.0;
-        }
-        let l = self.lambda_exact(v);
-        if l.is_finite() {
-            1.0 / (1.0 + l)
-        } else {
-            0.0
-        }
+        self.g1_exact_of(v.into())
+    }
+}
+
+impl<T: Real> Distribution<T> for Beckmann<T> {
+    #[inline(always)]
+    fn d_of(&self, m: V3<T>) -> T {
+        self.d_raw_of(m) * self.d_scale
     }
 
-    /// The visible-normal density at m (m.z, wo.z > 0) given the view's exact G1.
-    #[inline]
-    fn pdf_with_g1(&self, wo: DVec3, m: DVec3, g1: f64) -> f64 {
-        density_or_zero(self.d_normalized(m) * g1 * wo.dot(m).max(0.0) / wo.z)
+    #[inline(always)]
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        let back = v.z.le(0.0) | v.dot(m).le(0.0);
+        T::select(back, T::from(0.0), rational_g1(self.a_of(v)))
+    }
+
+    #[inline(always)]
+    fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T {
+        let p = self.pdf_with_g1_of(wo, m, self.g1_exact_of(wo));
+        T::select(m.z.le(0.0) | wo.z.le(0.0), T::from(0.0), p)
     }
 }
 
 /// The rational fit of Walter et al. 2007 (eq. 27) for the Beckmann Smith G1, in terms of a.
-#[inline]
-pub fn rational_g1(a: f64) -> f64 {
-    if a < 1.6 {
-        (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
-    } else {
-        1.0
-    }
+#[inline(always)]
+pub fn rational_g1<T: Real>(a: T) -> T {
+    let fit = (a * 3.535 + a * 2.181 * a) / (a * 2.276 + 1.0 + a * 2.577 * a);
+    T::select(a.lt(1.6), fit, T::from(1.0))
 }
 
 /// erfc⁻¹(z) for z ∈ (0, 1] (returns x ≥ 0 with erfc(x) = z). Newton iteration on
@@ -264,17 +278,6 @@ fn winitzki(l: f64) -> f64 {
 }
 
 impl Ndf for Beckmann {
-    fn d(&self, m: DVec3) -> f64 {
-        self.d_raw(m) * self.d_scale
-    }
-
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        rational_g1(self.a(v))
-    }
-
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
         if !(0.0..=1.0).contains(&u[0]) || !(0.0..=1.0).contains(&u[1]) || wo.z <= 0.0 {
             return DVec3::ZERO;
@@ -305,13 +308,6 @@ impl Ndf for Beckmann {
         }
     }
 
-    fn pdf(&self, wo: DVec3, m: DVec3) -> f64 {
-        if m.z <= 0.0 || wo.z <= 0.0 {
-            return 0.0;
-        }
-        self.pdf_with_g1(wo, m, self.g1_exact(wo))
-    }
-
     /// The exact G1 of the view (an erfc and an exp) once for all the normals.
     fn pdf_many(&self, wo: DVec3, m: &[DVec3], out: &mut [f64]) {
         if wo.z <= 0.0 {
@@ -322,7 +318,7 @@ impl Ndf for Beckmann {
             *p = if m.z <= 0.0 {
                 0.0
             } else {
-                self.pdf_with_g1(wo, m, g1)
+                self.pdf_with_g1_of(wo.into(), m.into(), g1)
             };
         }
     }

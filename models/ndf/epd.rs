@@ -12,8 +12,9 @@
 
 pub mod g1table;
 
-use super::{projected_normal_pdf, Ndf};
+use super::{projected_normal_pdf, Distribution, Ndf};
 use crate::math::special::{gamma_q_inv, ln_gamma};
+use crate::math::V3;
 use crate::math::{DVec3, EPS};
 use std::f64::consts::PI;
 
@@ -61,8 +62,9 @@ impl Epd {
     }
 }
 
-impl Ndf for Epd {
-    fn d(&self, m: DVec3) -> f64 {
+impl Distribution<f64> for Epd {
+    fn d_of(&self, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
         if m.z <= 0.0 || self.ln_norm == f64::NEG_INFINITY {
             return 0.0;
         }
@@ -77,7 +79,9 @@ impl Ndf for Epd {
         }
     }
 
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+        let v = DVec3::from(v);
+        let m = DVec3::from(m);
         if v.z <= 0.0 || v.dot(m) <= 0.0 {
             return 0.0;
         }
@@ -85,6 +89,13 @@ impl Ndf for Epd {
         g1table::interpolate(self.rows, self.wp, t).clamp(0.0, 1.0)
     }
 
+    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
+        projected_normal_pdf(self, m)
+    }
+}
+
+impl Ndf for Epd {
     fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
         // No sample when D ≡ 0 (p ≤ eps, β = 0): every pdf is 0 there.
         if !(0.0..=1.0).contains(&u[0])
@@ -108,10 +119,6 @@ impl Ndf for Epd {
             (ct, (t2 / (1.0 + t2)).sqrt())
         };
         DVec3::new(cp * st, sp * st, ct)
-    }
-
-    fn pdf(&self, _wo: DVec3, m: DVec3) -> f64 {
-        projected_normal_pdf(self, m)
     }
 }
 

@@ -7,33 +7,70 @@
 //! G1 = 1 / (1 + Λ). Visible normals are sampled with Heitz 2018, "Sampling the GGX
 //! Distribution of Visible Normals", JCGT 7(4); pdf = D G1(wo) |wo·m| / wo.z.
 
-use super::Ndf;
-use crate::math::{safe_sqrt, DVec3, EPS};
+use super::{Distribution, Ndf};
+use crate::math::{safe_sqrt, DVec3, Real, EPS, V3};
 use std::f64::consts::PI;
 
+/// The GGX distribution with roughness (αx, αy), over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ggx {
-    pub alpha_x: f64,
-    pub alpha_y: f64,
+pub struct Ggx<T = f64> {
+    pub alpha_x: T,
+    pub alpha_y: T,
 }
 
-impl Ggx {
-    pub fn isotropic(alpha: f64) -> Self {
+impl<T: Real> Ggx<T> {
+    pub fn isotropic(alpha: T) -> Self {
         Ggx {
             alpha_x: alpha,
             alpha_y: alpha,
         }
     }
-    pub fn anisotropic(alpha_x: f64, alpha_y: f64) -> Self {
+    pub fn anisotropic(alpha_x: T, alpha_y: T) -> Self {
         Ggx { alpha_x, alpha_y }
     }
+    /// Smith's Λ for direction v (0 below the horizon).
+    #[inline(always)]
+    pub fn lambda_of(&self, v: V3<T>) -> T {
+        let a2t2 = ((v.x * self.alpha_x).powi(2) + (v.y * self.alpha_y).powi(2)) / (v.z * v.z);
+        let l = ((a2t2 + 1.0).sqrt() + -1.0) * 0.5;
+        T::select(v.z.le(0.0), T::from(0.0), l)
+    }
+    /// [`Distribution::pdf_of`] given G1(wo) for a normal that faces wo.
+    #[inline(always)]
+    fn pdf_with_g1_of(&self, wo: V3<T>, m: V3<T>, g1_facing: T) -> T {
+        let zero = T::from(0.0);
+        let g1 = T::select(wo.dot(m).le(0.0), zero, g1_facing);
+        let p = self.d_of(m) * g1 * wo.dot(m).abs() / wo.z;
+        T::select(p.gt(0.0), p, zero)
+    }
+}
+
+impl Ggx {
     /// Smith's Λ for direction v.
     pub fn lambda(&self, v: DVec3) -> f64 {
-        if v.z <= 0.0 {
-            return 0.0;
-        }
-        let a2t2 = ((v.x * self.alpha_x).powi(2) + (v.y * self.alpha_y).powi(2)) / (v.z * v.z);
-        0.5 * (-1.0 + (1.0 + a2t2).sqrt())
+        self.lambda_of(v.into())
+    }
+}
+
+impl<T: Real> Distribution<T> for Ggx<T> {
+    #[inline(always)]
+    fn d_of(&self, m: V3<T>) -> T {
+        let (ax, ay) = (self.alpha_x, self.alpha_y);
+        let t = (m.x / ax).powi(2) + (m.y / ay).powi(2) + m.z * m.z;
+        let d = T::from(1.0) / (ax * PI * ay * t * t);
+        T::select(m.z.le(0.0), T::from(0.0), d)
+    }
+
+    #[inline(always)]
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        let g1 = T::from(1.0) / (self.lambda_of(v) + 1.0);
+        T::select(v.z.le(0.0) | v.dot(m).le(0.0), T::from(0.0), g1)
+    }
+
+    #[inline(always)]
+    fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T {
+        let p = self.pdf_with_g1_of(wo, m, T::from(1.0) / (self.lambda_of(wo) + 1.0));
+        T::select(m.z.le(0.0) | wo.z.le(0.0), T::from(0.0), p)
     }
 }
 
@@ -81,37 +118,9 @@ impl Ggx {
             a: 1.0 / (1.0 + v.z),
         }
     }
-
-    /// [`Ndf::pdf`] for m.z, wo.z > 0 given G1(wo) for a normal that faces wo.
-    #[inline]
-    fn pdf_with_g1(&self, wo: DVec3, m: DVec3, g1_facing: f64) -> f64 {
-        let g1 = if wo.dot(m) <= 0.0 { 0.0 } else { g1_facing };
-        let p = self.d(m) * g1 * wo.dot(m).abs() / wo.z;
-        if p > 0.0 {
-            p
-        } else {
-            0.0
-        }
-    }
 }
 
 impl Ndf for Ggx {
-    fn d(&self, m: DVec3) -> f64 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        let (ax, ay) = (self.alpha_x, self.alpha_y);
-        let t = (m.x / ax).powi(2) + (m.y / ay).powi(2) + m.z * m.z;
-        1.0 / (PI * ax * ay * t * t)
-    }
-
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        1.0 / (1.0 + self.lambda(v))
-    }
-
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
         self.view_frame(wo).sample(self, u)
     }
@@ -123,13 +132,6 @@ impl Ndf for Ggx {
         }
     }
 
-    fn pdf(&self, wo: DVec3, m: DVec3) -> f64 {
-        if m.z <= 0.0 || wo.z <= 0.0 {
-            return 0.0;
-        }
-        self.pdf_with_g1(wo, m, 1.0 / (1.0 + self.lambda(wo)))
-    }
-
     fn pdf_many(&self, wo: DVec3, m: &[DVec3], out: &mut [f64]) {
         if wo.z <= 0.0 {
             return out.fill(0.0);
@@ -139,7 +141,7 @@ impl Ndf for Ggx {
             *p = if m.z <= 0.0 {
                 0.0
             } else {
-                self.pdf_with_g1(wo, m, g1)
+                self.pdf_with_g1_of(wo.into(), m.into(), g1)
             };
         }
     }

@@ -13,7 +13,8 @@
 //!
 //! Parameters: B ≥ 0 and C ≥ 0.
 
-use super::{density_or_zero, Ndf};
+use super::{density_or_zero, Distribution, Ndf};
+use crate::math::V3;
 use crate::math::{powf_safe, DVec3};
 use std::f64::consts::PI;
 
@@ -70,15 +71,18 @@ impl Low {
     }
 }
 
-impl Ndf for Low {
-    fn d(&self, m: DVec3) -> f64 {
+impl Distribution<f64> for Low {
+    fn d_of(&self, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
         if m.z <= 0.0 {
             return 0.0;
         }
         powf_safe(1.0 + self.b * (1.0 - m.z), -self.c)
     }
 
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+        let v = DVec3::from(v);
+        let m = DVec3::from(m);
         if v.z <= 0.0 || v.dot(m) <= 0.0 {
             0.0
         } else {
@@ -86,6 +90,16 @@ impl Ndf for Low {
         }
     }
 
+    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
+        if m.z <= 0.0 {
+            return 0.0;
+        }
+        density_or_zero(self.d(m) * self.ratio / (2.0 * PI))
+    }
+}
+
+impl Ndf for Low {
     fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
         if !crate::prelude::valid_u(u) {
             return DVec3::ZERO;
@@ -95,13 +109,6 @@ impl Ndf for Low {
         let sin_t = (t * (2.0 - t)).max(0.0).sqrt();
         let (sp, cp) = (2.0 * PI * u[1]).sin_cos();
         DVec3::new(cp * sin_t, sp * sin_t, cos_t)
-    }
-
-    fn pdf(&self, _wo: DVec3, m: DVec3) -> f64 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        density_or_zero(self.d(m) * self.ratio / (2.0 * PI))
     }
 }
 

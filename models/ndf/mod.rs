@@ -10,18 +10,39 @@ pub mod sgd;
 pub mod smith;
 pub mod studentt;
 
-use crate::math::DVec3;
+use crate::math::{DVec3, Real, V3};
+
+/// The differentiable part of a microfacet normal distribution, over any number type (f64 for
+/// values, dual numbers for derivatives): D, Smith's G1 and the density of the sampler. Each
+/// NDF writes these once; [`Ndf`] gives them to f64 code on `DVec3`.
+pub trait Distribution<T: Real> {
+    /// D(m): the density of microfacet normals (projected-area normalised). 0 for m.z ≤ 0.
+    fn d_of(&self, m: V3<T>) -> T;
+    /// Smith's monodirectional masking G1(v, m). 0 unless v.z > 0 and v·m > 0.
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T;
+    /// The density of [`Ndf::sample`] at m (solid angle over m).
+    fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T;
+}
 
 /// A microfacet normal distribution.
-pub trait Ndf: Send + Sync + std::fmt::Debug + Clone {
+pub trait Ndf: Distribution<f64> + Send + Sync + std::fmt::Debug + Clone {
     /// D(m): the density of microfacet normals (projected-area normalised). 0 for m.z ≤ 0.
-    fn d(&self, m: DVec3) -> f64;
+    #[inline(always)]
+    fn d(&self, m: DVec3) -> f64 {
+        self.d_of(m.into())
+    }
     /// Smith's monodirectional masking G1(v, m). 0 unless v.z > 0 and v·m > 0.
-    fn g1(&self, v: DVec3, m: DVec3) -> f64;
+    #[inline(always)]
+    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+        self.g1_of(v.into(), m.into())
+    }
     /// Draw a microfacet normal for the view `wo` from u ∈ [0, 1]².
     fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3;
     /// The density of [`Ndf::sample`] at m (solid angle over m).
-    fn pdf(&self, wo: DVec3, m: DVec3) -> f64;
+    #[inline(always)]
+    fn pdf(&self, wo: DVec3, m: DVec3) -> f64 {
+        self.pdf_of(wo.into(), m.into())
+    }
     /// [`Ndf::sample`] for many u at one view, bit for bit: `out[k] = sample(wo, u[k])`. An
     /// NDF whose sampler does work per view overrides it to do that work once.
     fn sample_many(&self, wo: DVec3, u: &[[f64; 2]], out: &mut [DVec3]) {
@@ -48,13 +69,9 @@ pub trait Ndf: Send + Sync + std::fmt::Debug + Clone {
 }
 
 /// `p` where it is a positive finite density, else 0 (a guard for the sampling densities).
-#[inline]
-pub(crate) fn density_or_zero(p: f64) -> f64 {
-    if p > 0.0 && p.is_finite() {
-        p
-    } else {
-        0.0
-    }
+#[inline(always)]
+pub(crate) fn density_or_zero<T: Real>(p: T) -> T {
+    T::select(p.gt(0.0) & p.is_finite(), p, T::from(0.0))
 }
 
 /// The density D(m) m.z of sampling the normal m from D itself (not visible normals); 0 for

@@ -8,7 +8,8 @@
 //!
 //! Parameter: the sharpness n ≥ 0.
 
-use super::Ndf;
+use super::{Distribution, Ndf};
+use crate::math::V3;
 use crate::math::{powf_safe, safe_sqrt, spherical, DVec3};
 use std::f64::consts::PI;
 
@@ -34,8 +35,9 @@ pub fn rational_g1(a: f64) -> f64 {
     }
 }
 
-impl Ndf for Phong {
-    fn d(&self, m: DVec3) -> f64 {
+impl Distribution<f64> for Phong {
+    fn d_of(&self, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
         if m.z <= 0.0 {
             return 0.0;
         }
@@ -43,7 +45,9 @@ impl Ndf for Phong {
         (n + 2.0) / (2.0 * PI) * powf_safe(m.z, n)
     }
 
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+        let v = DVec3::from(v);
+        let m = DVec3::from(m);
         if v.z <= 0.0 || v.dot(m) <= 0.0 {
             return 0.0;
         }
@@ -52,17 +56,8 @@ impl Ndf for Phong {
         rational_g1(a)
     }
 
-    fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
-        if !crate::prelude::valid_u(u) {
-            return DVec3::ZERO;
-        }
-        let cos_t = u[0].powf(1.0 / (self.sharpness + 2.0));
-        let sin_t = safe_sqrt(1.0 - cos_t * cos_t);
-        let (sp, cp) = (2.0 * PI * u[1]).sin_cos();
-        DVec3::new(cp * sin_t, sp * sin_t, cos_t)
-    }
-
-    fn pdf(&self, _wo: DVec3, m: DVec3) -> f64 {
+    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
         if m.z <= 0.0 {
             return 0.0;
         }
@@ -72,6 +67,18 @@ impl Ndf for Phong {
         } else {
             0.0
         }
+    }
+}
+
+impl Ndf for Phong {
+    fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
+        if !crate::prelude::valid_u(u) {
+            return DVec3::ZERO;
+        }
+        let cos_t = u[0].powf(1.0 / (self.sharpness + 2.0));
+        let sin_t = safe_sqrt(1.0 - cos_t * cos_t);
+        let (sp, cp) = (2.0 * PI * u[1]).sin_cos();
+        DVec3::new(cp * sin_t, sp * sin_t, cos_t)
     }
 }
 

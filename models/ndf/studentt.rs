@@ -17,8 +17,9 @@
 //!
 //! Parameters: roughness (αx, αy) and the shape γ > 1.5 (γ → ∞ tends to Beckmann, γ = 2 is GGX).
 
-use super::{projected_normal_pdf, Ndf};
+use super::{projected_normal_pdf, Distribution, Ndf};
 use crate::math::special::ln_gamma;
+use crate::math::V3;
 use crate::math::{safe_sqrt, DVec3, EPS};
 use std::f64::consts::PI;
 
@@ -113,8 +114,9 @@ fn f24(z: f64) -> f64 {
     (6.537 + 6.074 * z - 0.623 * z2 + 5.223 * z3) / (6.538 + 6.103 * z - 3.218 * z2 + 6.347 * z3)
 }
 
-impl Ndf for StudentT {
-    fn d(&self, m: DVec3) -> f64 {
+impl Distribution<f64> for StudentT {
+    fn d_of(&self, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
         if m.z <= 0.0 {
             return 0.0;
         }
@@ -131,7 +133,9 @@ impl Ndf for StudentT {
         }
     }
 
-    fn g1(&self, v: DVec3, m: DVec3) -> f64 {
+    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
+        let v = DVec3::from(v);
+        let m = DVec3::from(m);
         if v.z <= 0.0 || v.dot(m) <= 0.0 {
             return 0.0;
         }
@@ -143,13 +147,16 @@ impl Ndf for StudentT {
         }
     }
 
+    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
+        let m = DVec3::from(m);
+        projected_normal_pdf(self, m)
+    }
+}
+
+impl Ndf for StudentT {
     fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
         let (ax2, ay2) = (self.alpha_x * self.alpha_x, self.alpha_y * self.alpha_y);
         self.sample_with(u, |c, s| ax2 * c * c + ay2 * s * s)
-    }
-
-    fn pdf(&self, _wo: DVec3, m: DVec3) -> f64 {
-        projected_normal_pdf(self, m)
     }
 }
 

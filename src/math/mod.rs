@@ -15,6 +15,8 @@ pub mod vec3;
 pub mod warp;
 
 pub use glam::{DVec2, DVec3};
+pub use real::{Mask, Real};
+pub use vec3::V3;
 
 /// BBM's epsilon: the single-precision machine epsilon. BBM's models use it as the
 /// threshold of their horizon and degeneracy tests; bbm keeps the same thresholds so that
@@ -84,22 +86,25 @@ pub const HUGE: f64 = 1e300;
 /// Cap a BSDF value or density at ±[`HUGE`] (NaN passes through). For values whose exact
 /// value exceeds the f64 range, e.g. a microfacet lobe divided by i.z·o.z ≈ 1e-312 at
 /// grazing angles.
-#[inline]
-pub fn saturate(x: f64) -> f64 {
-    x.clamp(-HUGE, HUGE)
+#[inline(always)]
+pub fn saturate<T: Real>(x: T) -> T {
+    // f64::clamp's rule, as selects.
+    let capped = T::select(x.gt(HUGE), T::from(HUGE), x);
+    T::select(x.lt(-HUGE), T::from(-HUGE), capped)
 }
 
 /// x / (a·b) for a, b > 0 without letting a·b underflow to 0: divides by the larger factor
 /// first, so the result is the same for (a, b) and (b, a) (reciprocity survives round-off).
-#[inline]
-pub fn div_by_product(x: f64, a: f64, b: f64) -> f64 {
-    let (big, small) = if a >= b { (a, b) } else { (b, a) };
+#[inline(always)]
+pub fn div_by_product<T: Real>(x: T, a: T, b: T) -> T {
+    let a_larger = a.ge(b);
+    let (big, small) = (T::select(a_larger, a, b), T::select(a_larger, b, a));
     let p = big * small;
-    if p >= f64::MIN_POSITIVE {
-        x / p
-    } else {
-        x / big / small
+    let normal = p.ge(f64::MIN_POSITIVE);
+    if normal.all() {
+        return x / p;
     }
+    T::select(normal, x / p, x / big / small)
 }
 
 #[cfg(test)]

@@ -19,7 +19,9 @@ use std::ops::{
 
 /// The result of comparing numbers: `bool` for a scalar or a dual number, a lane mask for a
 /// packet.
-pub trait Mask: Copy + Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+pub trait Mask:
+    Copy + Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
     /// True when any lane is set.
     fn any(self) -> bool;
     /// True when every lane is set.

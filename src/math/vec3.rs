@@ -72,6 +72,17 @@ impl<T: Real> V3<T> {
     pub fn reflect(self, normal: Self) -> Self {
         self - normal * (self.dot(normal) * 2.0)
     }
+    /// The normalised half vector of `self` and `o` (glam's `(a + b).normalize_or_zero()`).
+    #[inline(always)]
+    pub fn halfway(self, o: Self) -> Self {
+        (self + o).normalize_or_zero()
+    }
+    /// The azimuth in [0, 2π) ([`crate::math::spherical::phi`]).
+    #[inline(always)]
+    pub fn phi(self) -> T {
+        let p = self.y.atan2(self.x);
+        T::select(p.lt(0.0), p + 2.0 * std::f64::consts::PI, p)
+    }
     /// The f64 values (the first lane of a packet).
     #[inline(always)]
     pub fn value(self) -> DVec3 {
@@ -147,10 +158,16 @@ mod tests {
             assert_eq!(ga.dot(gb).to_bits(), a.dot(b).to_bits());
             assert_eq!(DVec3::from(ga.cross(gb)), a.cross(b));
             assert_eq!(DVec3::from(ga.normalize()), a.normalize());
-            assert_eq!(DVec3::from((ga + gb).normalize_or_zero()), (a + b).normalize_or_zero());
+            assert_eq!(
+                DVec3::from((ga + gb).normalize_or_zero()),
+                (a + b).normalize_or_zero()
+            );
             let n = b.normalize();
             assert_eq!(DVec3::from(ga.reflect(V3::from(n))), a.reflect(n));
         }
-        assert_eq!(DVec3::from(V3::<f64>::zero().normalize_or_zero()), DVec3::ZERO);
+        assert_eq!(
+            DVec3::from(V3::<f64>::zero().normalize_or_zero()),
+            DVec3::ZERO
+        );
     }
 }
