@@ -13,8 +13,37 @@
 //! with nested ones instead evaluates its whole tree once per query ([`Tree`]), so every
 //! query costs time linear in the number of models.
 
+use crate::generic::BsdfOf;
 use crate::prelude::*;
 use std::fmt;
+
+/// An Aggregate over the number type `T` (its derivatives): the same sums and mixture as
+/// [`Aggregate`]'s f64 code, whose values it reproduces bit for bit (tests/gradients.rs).
+pub struct AggregateOf<T> {
+    models: Vec<Box<dyn BsdfOf<T>>>,
+}
+
+impl<T: Real> BsdfOf<T> for AggregateOf<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        let each = self.models.iter().map(|m| m.eval_of(wi, wo, c, mode));
+        each.fold(Rgb::zero(), |a, f| a + f)
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T {
+        let (mut num, mut total) = (T::from(0.0), T::from(0.0));
+        for m in &self.models {
+            let [r, g, b] = m.reflectance_of(wo, c, mode).0;
+            let w = (r + g + b).max(T::from(0.0));
+            let used = w.gt(0.0);
+            total = T::select(used, total + w, total);
+            num = T::select(used, num + w * m.pdf_of(wi, wo, c, mode), num);
+        }
+        T::select(total.gt(0.0), saturate(num / total), T::from(0.0))
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        let each = self.models.iter().map(|m| m.reflectance_of(wo, c, mode));
+        each.fold(Rgb::zero(), |a, r| a + r)
+    }
+}
 
 #[derive(Debug)]
 pub struct Aggregate {
@@ -652,6 +681,7 @@ inventory::submit! {
         description: "sum of models, sampled in proportion to their reflectance",
         citation: "BBM's aggregatebsdf",
         build: Aggregate::build,
+        differentiable: Some(|_, models| Ok(Box::new(AggregateOf { models }))),
         takes_children: true,
         example: "Aggregate(Lambertian(), GGX(roughness = 0.2))",
         ..ModelRegistration::DEFAULT

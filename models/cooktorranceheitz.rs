@@ -12,6 +12,7 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` (αx, αy) (2-vector, 0.1, [eps, 1]),
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::heightcorrelated::HeightCorrelated;
@@ -25,19 +26,20 @@ const PARAMS: &[ParamSpec] = &[
     ETA,
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    let [ax, ay] = p.vec2("roughness");
-    Ok(Box::new(Microfacet {
+/// The model over the number type `T`.
+fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, HeightCorrelated, Cook<T>, T> {
+    let [ax, ay] = p.vec2_of("roughness");
+    Microfacet {
         name: "CookTorranceHeitz",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
         ndf: Beckmann::anisotropic(ax, ay),
         masking: HeightCorrelated,
         fresnel: Cook {
-            eta: p.scalar("eta"),
+            eta: p.scalar_of("eta"),
         },
         normalization: WALTER,
-    }))
+    }
 }
 
 inventory::submit! {
@@ -46,7 +48,8 @@ inventory::submit! {
         description: "anisotropic Beckmann microfacet reflection, height-correlated masking",
         citation: "Heitz 2014, Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs, JCGT 3(2)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }

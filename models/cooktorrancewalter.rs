@@ -10,6 +10,7 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (0.1, [eps, 1]), `eta` (index of
 //! refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::cooktorrance::PARAMS;
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
@@ -17,18 +18,19 @@ use crate::models::microfacet::{Microfacet, WALTER};
 use crate::models::ndf::beckmann::Beckmann;
 use crate::prelude::*;
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
+/// The model over the number type `T`.
+fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, Uncorrelated, Cook<T>, T> {
+    Microfacet {
         name: "CookTorranceWalter",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: Beckmann::isotropic(p.scalar("roughness")),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        ndf: Beckmann::isotropic(p.scalar_of("roughness")),
         masking: Uncorrelated,
         fresnel: Cook {
-            eta: p.scalar("eta"),
+            eta: p.scalar_of("eta"),
         },
         normalization: WALTER,
-    }))
+    }
 }
 
 inventory::submit! {
@@ -37,7 +39,8 @@ inventory::submit! {
         description: "Beckmann microfacet reflection in Walter et al.'s form, visible-normal sampling",
         citation: "Walter, Marschner, Li, Torrance 2007, Microfacet Models for Refraction through Rough Surfaces, EGSR",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

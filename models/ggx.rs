@@ -7,6 +7,7 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (0.1, [eps, 1]),
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
@@ -16,18 +17,19 @@ use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("GGX α"), ETA];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
+/// The model over the number type `T`.
+fn ggx<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
+    Microfacet {
         name: "GGX",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: Ggx::isotropic(p.scalar("roughness")),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        ndf: Ggx::isotropic(p.scalar_of("roughness")),
         masking: Uncorrelated,
         fresnel: Cook {
-            eta: p.scalar("eta"),
+            eta: p.scalar_of("eta"),
         },
         normalization: WALTER,
-    }))
+    }
 }
 
 inventory::submit! {
@@ -36,7 +38,8 @@ inventory::submit! {
         description: "GGX microfacet reflection with visible-normal sampling",
         citation: "Walter, Marschner, Li, Torrance 2007, Microfacet Models for Refraction through Rough Surfaces, EGSR",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(ggx(p))),
+        differentiable: Some(|p, _| Ok(Box::new(ggx(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -342,4 +342,13 @@ where
         }
         self.pdf_unscaled_of(wi, wo)
     }
+    #[inline(always)]
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = wo.z.gt(0.0);
+        if !c.has_specular() || !above.any() {
+            return Rgb::zero();
+        }
+        let r = self.albedo * self.fresnel.fresnel(wo.z) * T::from(4.0 / self.normalization);
+        Rgb::select(above, r, Rgb::zero())
+    }
 }

@@ -9,6 +9,7 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (0.1, [eps, 1]), `eta` — despite
 //! the name the normal-incidence reflectance R0 (scalar, 0.1, [0, 1]), as in BBM.
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ROUGHNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::masking::vgroove::VGroove;
@@ -29,18 +30,19 @@ const PARAMS: &[ParamSpec] = &[
     .describe("normal-incidence reflectance R0 (named eta as in BBM)"),
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
+/// The model over the number type `T`.
+fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, VGroove, Schlick<T>, T> {
+    Microfacet {
         name: "NganCookTorrance",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: Beckmann::isotropic(p.scalar("roughness")),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        ndf: Beckmann::isotropic(p.scalar_of("roughness")),
         masking: VGroove,
         fresnel: Schlick {
-            r0: Spectrum::splat(p.scalar("eta")).into(),
+            r0: Rgb::splat(p.scalar_of("eta")),
         },
         normalization: COOK,
-    }))
+    }
 }
 
 inventory::submit! {
@@ -49,7 +51,8 @@ inventory::submit! {
         description: "Cook-Torrance (normalised Beckmann, V-groove, Schlick) as fitted by Ngan et al. 2005",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; model: Cook, Torrance 1982",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

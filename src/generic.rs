@@ -20,6 +20,8 @@ pub trait BsdfOf<T: Real>: Send + Sync {
     fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T>;
     /// [`crate::Bsdf::pdf`] over `T`.
     fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T;
+    /// [`crate::Bsdf::reflectance`] over `T` (a mixture's weights, hence its pdf, depend on it).
+    fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T>;
 }
 
 /// A model's parameters read as numbers of type `T`: the plain values ([`Params`], for f64)

@@ -9,6 +9,7 @@
 
 pub mod bsdf;
 pub mod generic;
+pub mod grad;
 pub mod importer;
 pub mod math;
 pub mod params;

@@ -246,6 +246,37 @@ pub struct ParamSpec {
     pub description: &'static str,
 }
 
+/// Qualified labels of the models of a tree (depth first): each model's name, with `[k]`
+/// after a name that occurs more than once (`GGX[2]`). `bbm fit` and the gradients name
+/// parameters `label.param` with these.
+pub fn node_labels(names: &[&str]) -> Vec<String> {
+    let mut seen = std::collections::HashMap::new();
+    names
+        .iter()
+        .map(|&name| {
+            let total = names.iter().filter(|&&m| m == name).count();
+            let k = seen.entry(name).or_insert(0);
+            *k += 1;
+            if total > 1 {
+                format!("{name}[{k}]")
+            } else {
+                name.to_string()
+            }
+        })
+        .collect()
+}
+
+/// The suffix that names number `i` of a parameter of `count` numbers: none for one number,
+/// `[r]`/`[g]`/`[b]` for an RGB triple, `[i]` otherwise.
+pub fn number_suffix(kind: ParamKind, i: usize, count: usize) -> String {
+    const CHANNELS: [&str; 3] = ["r", "g", "b"];
+    match (kind, count) {
+        (_, 1) => String::new(),
+        (ParamKind::Rgb, _) => format!("[{}]", CHANNELS[i]),
+        _ => format!("[{i}]"),
+    }
+}
+
 /// Largest single-precision float: BBM's "no upper bound".
 pub const FLT_MAX: f64 = f32::MAX as f64;
 

@@ -38,6 +38,9 @@ pub struct ModelRegistration {
     /// the checks then test generalised reciprocity, run over the whole sphere and report
     /// reflected and transmitted energy apart.
     pub transmission: bool,
+    /// The model's constructor over dual numbers, where its eval and pdf are written over
+    /// [`crate::math::Real`] ([`crate::generic`]): its exact derivatives ([`crate::grad`]).
+    pub differentiable: Option<crate::generic::GradBuildFn>,
 }
 
 impl ModelRegistration {
@@ -54,6 +57,7 @@ impl ModelRegistration {
         importance_samples_eval: true,
         anisotropic: false,
         transmission: false,
+        differentiable: None,
     };
 
     /// Build this model's example: a composite's [`ModelRegistration::example`], else the

@@ -65,8 +65,8 @@ impl Complex {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::fresnel::Fresnel;
     use crate::models::fresnel::cook::Cook;
+    use crate::models::fresnel::Fresnel;
 
     #[test]
     fn dielectric_case_matches_cook() {

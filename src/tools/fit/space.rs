@@ -10,7 +10,7 @@
 
 use crate::bsdf::Bsdf;
 use crate::error::{Error, Result};
-use crate::params::{ParamFlags, ParamKind, ParamValue, Params};
+use crate::params::{node_labels, number_suffix, ParamFlags, ParamKind, ParamValue, Params};
 use crate::registry::{ModelRegistration, Registry};
 
 /// A model with its parameter values and children, rebuildable with new values.
@@ -185,41 +185,14 @@ pub struct ParamSpace {
     pub all_names: Vec<String>,
 }
 
-/// Qualified node labels: the model name, with `[k]` where a name occurs more than once.
-fn node_labels(nodes: &[&ModelTree]) -> Vec<String> {
-    let mut seen = std::collections::HashMap::new();
-    nodes
-        .iter()
-        .map(|n| {
-            let total = nodes.iter().filter(|m| m.reg.name == n.reg.name).count();
-            let k = seen.entry(n.reg.name).or_insert(0);
-            *k += 1;
-            if total > 1 {
-                format!("{}[{k}]", n.reg.name)
-            } else {
-                n.reg.name.to_string()
-            }
-        })
-        .collect()
-}
-
-const CHANNELS: [&str; 3] = ["r", "g", "b"];
-
-fn number_suffix(kind: ParamKind, i: usize, count: usize) -> String {
-    match (kind, count) {
-        (_, 1) => String::new(),
-        (ParamKind::Rgb, _) => format!("[{}]", CHANNELS[i]),
-        _ => format!("[{i}]"),
-    }
-}
-
 impl ParamSpace {
     /// The free numbers of `tree`, less the parameters named in `fixed` (qualified names,
     /// `Model.param`, or bare parameter names when unambiguous). An unknown or ambiguous name,
     /// or a model left with no free number, is an error.
     pub fn new(tree: ModelTree, fixed: &[String]) -> Result<ParamSpace> {
         let nodes = tree.nodes();
-        let labels = node_labels(&nodes);
+        let names: Vec<&str> = nodes.iter().map(|n| n.reg.name).collect();
+        let labels = node_labels(&names);
         let mut params: Vec<(String, &'static str, usize, usize)> = vec![];
         for (ni, (node, label)) in nodes.iter().zip(&labels).enumerate() {
             for (pi, spec) in node.reg.params.iter().enumerate() {

@@ -1,0 +1,275 @@
+//! Exact derivatives over the registry: for every model written over bbm's number type, at
+//! random parameters and directions away from kinks and bounds, the derivative of eval (per
+//! channel) and of the pdf with respect to every input agrees with a Richardson-extrapolated
+//! central difference of the f64 value to 1e-6 relative (1e-10 of the value's scale where it
+//! is tiny); the values computed with derivatives are the f64 values bit for bit; the inputs
+//! are the numbers `bbm fit` moves, in its order and with its names; and a planted wrong
+//! derivative fails the comparison.
+
+use bbm::grad::{Differentiable, DIRECTION_INPUTS};
+use bbm::math::DVec3;
+use bbm::tools::fit::space::{ModelTree, ParamSpace};
+use bbm::{Bsdf, Component, Registry, Spectrum, TransportMode};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+const RADIANCE: TransportMode = TransportMode::Radiance;
+
+/// A direction at polar angle θ and azimuth φ.
+fn direction(theta: f64, phi: f64) -> DVec3 {
+    DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
+}
+
+/// Random parameter values inside the middle of each number's typical range.
+fn random_tree(tree: &ModelTree, rng: &mut Xoshiro256PlusPlus) -> ModelTree {
+    let space = ParamSpace::new(tree.clone(), &[]).expect("free numbers");
+    let mut t = tree.clone();
+    for f in &space.free {
+        let (lo, hi) = f.typical;
+        let (lo, hi) = (lo.max(f.lower), hi.min(f.upper));
+        let v = lo + (hi - lo) * rng.gen_range(0.2..0.8);
+        t.set_number(f.node, f.param, f.index, v);
+    }
+    t
+}
+
+/// The model with input `j` moved by `h` (a parameter through the tree, or a direction).
+struct Probe<'a> {
+    tree: &'a ModelTree,
+    space: &'a ParamSpace,
+    wi: DVec3,
+    wo: DVec3,
+}
+
+impl Probe<'_> {
+    fn at(&self, j: usize, h: f64) -> (Box<dyn Bsdf>, DVec3, DVec3) {
+        let (mut wi, mut wo) = (self.wi, self.wo);
+        let mut tree = self.tree.clone();
+        let p = self.space.free.len();
+        if j < p {
+            let f = &self.space.free[j];
+            let node = nodes(&tree)[f.node].clone();
+            let x = node.values[f.param].numbers()[f.index];
+            tree.set_number(f.node, f.param, f.index, x + h);
+        } else if j < p + 3 {
+            wi[j - p] += h;
+        } else {
+            wo[j - p - 3] += h;
+        }
+        (tree.build().expect("rebuild"), wi, wo)
+    }
+
+    fn input(&self, j: usize) -> f64 {
+        let p = self.space.free.len();
+        if j < p {
+            let f = &self.space.free[j];
+            nodes(self.tree)[f.node].values[f.param].numbers()[f.index]
+        } else if j < p + 3 {
+            self.wi[j - p]
+        } else {
+            self.wo[j - p - 3]
+        }
+    }
+}
+
+fn nodes(t: &ModelTree) -> Vec<ModelTree> {
+    let mut out = vec![t.clone()];
+    for c in &t.children {
+        out.extend(nodes(c));
+    }
+    out
+}
+
+/// Central differences with one Richardson step: error O(h⁴).
+fn richardson(f: impl Fn(f64) -> [f64; 4], x: f64) -> [f64; 4] {
+    let h = 1e-3 * x.abs().max(0.05);
+    let c = |h: f64| {
+        let (a, b) = (f(h), f(-h));
+        [0, 1, 2, 3].map(|k| (a[k] - b[k]) / (2.0 * h))
+    };
+    let (c1, c2) = (c(h), c(h / 2.0));
+    [0, 1, 2, 3].map(|k| (4.0 * c2[k] - c1[k]) / 3.0)
+}
+
+/// eval's three channels and the pdf.
+fn values(b: &dyn Bsdf, wi: DVec3, wo: DVec3) -> [f64; 4] {
+    let f = b.eval(wi, wo, Component::ALL, RADIANCE);
+    [f[0], f[1], f[2], b.pdf(wi, wo, Component::ALL, RADIANCE)]
+}
+
+/// The first disagreement between exact and numeric derivatives, if any.
+fn disagreement(
+    exact: &[[f64; 4]],
+    numeric: &[[f64; 4]],
+    value: [f64; 4],
+    names: &[String],
+) -> Option<String> {
+    for (j, (e, n)) in exact.iter().zip(numeric).enumerate() {
+        for k in 0..4 {
+            let tol = 1e-6 * n[k].abs() + 1e-10 * value[k].abs().max(1e-3);
+            if !((e[k] - n[k]).abs() <= tol) {
+                let what = ["eval[r]", "eval[g]", "eval[b]", "pdf"][k];
+                return Some(format!(
+                    "d {what} / d {}: exact {} vs numeric {}",
+                    names[j], e[k], n[k]
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// Exact derivatives of eval and pdf at one pair, per input: [r, g, b, pdf].
+fn exact(d: &Differentiable, wi: DVec3, wo: DVec3) -> ([f64; 4], Vec<[f64; 4]>) {
+    let n = d.inputs().len();
+    let (mut f, mut df) = ([Spectrum::ZERO], vec![[0.0; 3]; n]);
+    let (mut p, mut dp) = ([0.0], vec![0.0; n]);
+    d.eval(&[wi], &[wo], Component::ALL, RADIANCE, &mut f, &mut df)
+        .expect("eval derivatives");
+    d.pdf(&[wi], &[wo], Component::ALL, RADIANCE, &mut p, &mut dp)
+        .expect("pdf derivatives");
+    let value = [f[0][0], f[0][1], f[0][2], p[0]];
+    let rows = (0..n)
+        .map(|j| [df[j][0], df[j][1], df[j][2], dp[j]])
+        .collect();
+    (value, rows)
+}
+
+fn differentiable_models() -> Vec<Box<dyn Bsdf>> {
+    Registry::global()
+        .unwrap()
+        .models()
+        .iter()
+        .filter(|r| r.differentiable.is_some())
+        .map(|r| r.build_example().expect("example"))
+        .collect()
+}
+
+#[test]
+fn derivatives_agree_with_differences_for_every_differentiable_model() {
+    let models = differentiable_models();
+    assert!(!models.is_empty());
+    let mut failures = vec![];
+    for (m, base) in models.iter().enumerate() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(20 + m as u64);
+        let base = ModelTree::from_bsdf(base.as_ref()).unwrap();
+        for _ in 0..4 {
+            let tree = random_tree(&base, &mut rng);
+            let b = tree.build().unwrap();
+            let space = ParamSpace::new(tree.clone(), &[]).unwrap();
+            let d = Differentiable::new(b.as_ref()).unwrap();
+            let wi = direction(rng.gen_range(0.15..1.2), rng.gen_range(0.0..6.2));
+            let wo = direction(rng.gen_range(0.15..1.2), rng.gen_range(0.0..6.2));
+            let (value, rows) = exact(&d, wi, wo);
+            let plain = values(b.as_ref(), wi, wo);
+            assert_eq!(
+                value.map(f64::to_bits),
+                plain.map(f64::to_bits),
+                "{b}: values"
+            );
+            let probe = Probe {
+                tree: &tree,
+                space: &space,
+                wi,
+                wo,
+            };
+            let numeric: Vec<[f64; 4]> = (0..d.inputs().len())
+                .map(|j| {
+                    richardson(
+                        |h| {
+                            let (b, wi, wo) = probe.at(j, h);
+                            values(b.as_ref(), wi, wo)
+                        },
+                        probe.input(j),
+                    )
+                })
+                .collect();
+            if let Some(f) = disagreement(&rows, &numeric, value, d.inputs()) {
+                failures.push(format!("{b} at wi {wi}, wo {wo}: {f}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_planted_wrong_derivative_is_caught() {
+    let b = bbm::parse_bsdf("GGX(roughness = 0.3)").unwrap();
+    let d = Differentiable::new(b.as_ref()).unwrap();
+    let (wi, wo) = (direction(0.5, 0.3), direction(0.7, 2.5));
+    let (value, mut rows) = exact(&d, wi, wo);
+    let tree = ModelTree::from_bsdf(b.as_ref()).unwrap();
+    let space = ParamSpace::new(tree.clone(), &[]).unwrap();
+    let probe = Probe {
+        tree: &tree,
+        space: &space,
+        wi,
+        wo,
+    };
+    let numeric: Vec<[f64; 4]> = (0..d.inputs().len())
+        .map(|j| {
+            richardson(
+                |h| {
+                    let (b, wi, wo) = probe.at(j, h);
+                    values(b.as_ref(), wi, wo)
+                },
+                probe.input(j),
+            )
+        })
+        .collect();
+    assert_eq!(disagreement(&rows, &numeric, value, d.inputs()), None);
+    let roughness = d
+        .inputs()
+        .iter()
+        .position(|n| n == "GGX.roughness")
+        .unwrap();
+    rows[roughness][0] *= 1.0 + 1e-5;
+    let caught = disagreement(&rows, &numeric, value, d.inputs()).expect("caught");
+    assert!(caught.contains("GGX.roughness"), "{caught}");
+}
+
+#[test]
+fn inputs_are_the_numbers_bbm_fit_moves_then_the_directions() {
+    for b in differentiable_models() {
+        let d = Differentiable::new(b.as_ref()).unwrap();
+        let space = ParamSpace::new(ModelTree::from_bsdf(b.as_ref()).unwrap(), &[]).unwrap();
+        let fit: Vec<&str> = space.free.iter().map(|f| f.name.as_str()).collect();
+        let want: Vec<&str> = fit.iter().copied().chain(DIRECTION_INPUTS).collect();
+        let got: Vec<&str> = d.inputs().iter().map(String::as_str).collect();
+        assert_eq!(got, want, "{b}");
+        assert_eq!(d.parameter_count(), fit.len());
+    }
+}
+
+#[test]
+fn models_without_derivatives_and_bad_shapes_are_errors() {
+    let registry = Registry::global().unwrap();
+    let plain = registry
+        .models()
+        .iter()
+        .find(|r| r.differentiable.is_none() && r.params.iter().all(|p| p.default.is_some()))
+        .expect("a model without derivatives");
+    let b = plain.build_example().unwrap();
+    let e = Differentiable::new(b.as_ref()).err().expect("an error");
+    assert!(e.to_string().contains("has no derivatives"), "{e}");
+    let b = bbm::parse_bsdf("GGX()").unwrap();
+    let d = Differentiable::new(b.as_ref()).unwrap();
+    let mut f = [Spectrum::ZERO; 2];
+    let mut df = vec![[0.0; 3]; 3];
+    let e = d
+        .eval(
+            &[DVec3::Z; 2],
+            &[DVec3::Z; 2],
+            Component::ALL,
+            RADIANCE,
+            &mut f,
+            &mut df,
+        )
+        .err()
+        .expect("a shape error");
+    assert!(e.to_string().contains("derivatives"), "{e}");
+}
