@@ -111,7 +111,8 @@ fn disagreement(
     for (j, (e, n)) in exact.iter().zip(numeric).enumerate() {
         for k in 0..4 {
             let tol = 1e-6 * n[k].abs() + 1e-10 * value[k].abs().max(1e-3);
-            if !((e[k] - n[k]).abs() <= tol) {
+            let agrees = (e[k] - n[k]).abs() <= tol;
+            if !agrees {
                 let what = ["eval[r]", "eval[g]", "eval[b]", "pdf"][k];
                 return Some(format!(
                     "d {what} / d {}: exact {} vs numeric {}",
@@ -269,7 +270,6 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
             &mut f,
             &mut df,
         )
-        .err()
-        .expect("a shape error");
+        .expect_err("a shape error");
     assert!(e.to_string().contains("derivatives"), "{e}");
 }
