@@ -187,6 +187,15 @@ impl AlbedoTable {
     }
 }
 
+impl DirectionalAlbedo for AlbedoTable {
+    fn e(&self, alpha: f64, mu: f64) -> f64 {
+        AlbedoTable::e(self, alpha, mu)
+    }
+    fn e_avg(&self, alpha: f64) -> f64 {
+        AlbedoTable::e_avg(self, alpha)
+    }
+}
+
 /// Gauss-Legendre nodes and weights on [0, 1] (Newton iteration on the Legendre
 /// polynomial; deterministic, computed once).
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {

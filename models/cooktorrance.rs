@@ -187,7 +187,7 @@ impl Bsdf for CookTorrance {
     fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.base.reflectance(wo, c, u)
     }
-    fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
         self.base.microfacet_lobe()
     }
 }

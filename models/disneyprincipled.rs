@@ -337,7 +337,8 @@ mod tests {
         model(&format!("DisneyPrincipled({s})"))
     }
 
-    /// Every lobe switched on, anisotropic, tinted.
+    /// Every lobe switched on, anisotropic, tinted (also in tests/check_disney_full.rs, which
+    /// runs every check on it: models do not import the tools).
     const FULL: &str = "baseColor = [0.7, 0.3, 0.1], metallic = 0.3, subsurface = 0.6, \
         specular = 0.7, roughness = 0.4, specularTint = 0.5, anisotropic = 0.8, sheen = 1, \
         sheenTint = 0.5, clearcoat = 1, clearcoatGloss = 0.6";
@@ -407,23 +408,6 @@ mod tests {
                 let r = bsdf_chi2(b.as_ref(), wo, 200_000, 900 + k as u64);
                 assert!(r.passes(), "{s} at {wo:?}: {r:?}");
             }
-        }
-    }
-
-    #[test]
-    fn the_full_model_passes_every_check() {
-        use crate::tools::check::{run_check, Options};
-        let b = disney(FULL);
-        for check in [
-            "sample",
-            "pdfInt",
-            "pdf",
-            "reciprocity",
-            "reflectance",
-            "adjoint",
-        ] {
-            let r = run_check(check, b.as_ref(), &Options::default()).unwrap();
-            assert!(r.passed(), "{check}: {}", r.text());
         }
     }
 

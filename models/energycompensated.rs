@@ -29,8 +29,7 @@
 //!
 //! Arguments: one microfacet model, then `furnace` (false).
 
-use crate::models::albedotable::{gauss_legendre, AlbedoTable};
-use crate::models::microfacet::MicrofacetLobe;
+use crate::models::albedotable::gauss_legendre;
 use crate::prelude::*;
 use std::fmt;
 
@@ -41,7 +40,7 @@ const PARAMS: &[ParamSpec] = &[ParamSpec::boolean("furnace", false, ParamFlags::
 pub struct EnergyCompensated {
     inner: Box<dyn Bsdf>,
     furnace: bool,
-    table: &'static AlbedoTable,
+    table: &'static dyn DirectionalAlbedo,
     /// The roughness the table is read at.
     alpha: f64,
     /// 1 − E_avg: the average energy the inner lobe loses.

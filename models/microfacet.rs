@@ -8,25 +8,11 @@
 //! normal m from the NDF and reflects `wo` about it; pdf = pdf_m(wo, h) / (4 |wo·h|).
 //! The reflectance approximation treats the surface as a mirror: albedo · F(o.z) · 4 / N.
 
-use crate::models::albedotable::{self, AlbedoTable};
+use crate::models::albedotable;
 use crate::models::fresnel::Fresnel;
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
-
-/// What a wrapper that restores the energy a single-scattering microfacet lobe loses
-/// (models/energycompensated.rs) needs from it; models give it through
-/// [`Bsdf::microfacet_lobe`].
-pub trait MicrofacetLobe: Send + Sync + std::fmt::Debug {
-    /// D G / (4 i.z o.z): the lobe with Fresnel 1 and albedo 1 (0 unless both directions
-    /// are above the horizon).
-    fn white(&self, wi: DVec3, wo: DVec3) -> f64;
-    /// The reflectance of one microfacet at the cosine `cos`: albedo times Fresnel.
-    fn facet_reflectance(&self, cos: f64) -> Spectrum;
-    /// The roughness (αx, αy) and the directional-albedo table of the lobe's NDF and masking
-    /// family (built on first use); `None` where the family has none.
-    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])>;
-}
 
 /// Walter et al.'s normalisation constant (the 4 of 4 i.z o.z).
 pub const WALTER: f64 = 4.0;
@@ -227,7 +213,7 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
     fn facet_reflectance(&self, cos: f64) -> Spectrum {
         self.albedo * self.fresnel.eval(cos)
     }
-    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])> {
+    fn albedo_table(&self) -> Option<(&'static dyn DirectionalAlbedo, [f64; 2])> {
         let roughness = self.ndf.roughness()?;
         Some((albedotable::table(&self.ndf, &self.masking)?, roughness))
     }

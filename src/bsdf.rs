@@ -4,9 +4,13 @@
 //! shading frame (normal +z); light flows from `-wi` to `wo`. For [`TransportMode::Radiance`] `wi` points
 //! to the light and `wo` to the viewer. `eval` excludes the cosine foreshortening; `sample(wo, u)`
 //! draws `wi`; `pdf(wi, wo)` is a solid-angle density over `wi`.
+//!
+//! Beside the trait: the microfacet lobe a model may expose ([`MicrofacetLobe`]), and the
+//! record with which a model registers ([`ModelRegistration`]), whose parameter names print
+//! a model.
 
 use crate::math::DVec3;
-use crate::params::ParamValue;
+use crate::params::{ParamSpec, ParamValue, Params};
 use crate::spectrum::Spectrum;
 use std::fmt;
 
@@ -220,7 +224,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
 
     /// The single-scattering microfacet reflection lobe this model is, for a wrapper that
     /// restores the energy such a lobe loses (`EnergyCompensated`); `None` for any other model.
-    fn microfacet_lobe(&self) -> Option<&dyn crate::models::microfacet::MicrofacetLobe> {
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
         None
     }
 
@@ -241,8 +245,32 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
     /// Write the model in BBM's string form; the default prints `Name(p = v, ...)` from the
     /// registered parameter table.
     fn write_string(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        crate::params::write_model_string(f, self.name(), &self.param_values())
+        write_model_string(f, self.name(), &self.param_values())
     }
+}
+
+/// What a wrapper that restores the energy a single-scattering microfacet lobe loses
+/// (models/energycompensated.rs) needs from it; models give it through
+/// [`Bsdf::microfacet_lobe`].
+pub trait MicrofacetLobe: Send + Sync + fmt::Debug {
+    /// D G / (4 i.z o.z): the lobe with Fresnel 1 and albedo 1 (0 unless both directions
+    /// are above the horizon).
+    fn white(&self, wi: DVec3, wo: DVec3) -> f64;
+    /// The reflectance of one microfacet at the cosine `cos`: albedo times Fresnel.
+    fn facet_reflectance(&self, cos: f64) -> Spectrum;
+    /// The roughness (αx, αy) and the directional albedo of the lobe's NDF and masking
+    /// family (a table built on first use); `None` where the family has none.
+    fn albedo_table(&self) -> Option<(&'static dyn DirectionalAlbedo, [f64; 2])>;
+}
+
+/// The directional albedo of a family of microfacet lobes with Fresnel 1 whose shape one
+/// roughness α sets: E(α, μ) for a view at cosine μ, and its cosine-weighted average
+/// E_avg(α) = 2 ∫₀¹ E(α, μ) μ dμ (models/albedotable.rs tabulates them).
+pub trait DirectionalAlbedo: Send + Sync + fmt::Debug {
+    /// E(α, μ).
+    fn e(&self, alpha: f64, mu: f64) -> f64;
+    /// E_avg(α).
+    fn e_avg(&self, alpha: f64) -> f64;
 }
 
 impl fmt::Display for dyn Bsdf + '_ {
@@ -255,6 +283,116 @@ impl fmt::Display for dyn Bsdf + '_ {
 pub fn to_bsdf_string(b: &dyn Bsdf) -> String {
     format!("{b}")
 }
+
+/// Print `Name(p1 = v1, p2 = v2)` using the registered parameter names of `name`.
+pub fn write_model_string(
+    f: &mut fmt::Formatter<'_>,
+    name: &str,
+    values: &[ParamValue],
+) -> fmt::Result {
+    let specs = registered_params(name);
+    write!(f, "{name}(")?;
+    let mut first = true;
+    for (i, v) in values.iter().enumerate() {
+        // A computed value is not given: leaving it out keeps it computed after parsing.
+        if v.is_computed() && specs.get(i).is_some() {
+            continue;
+        }
+        if !first {
+            f.write_str(", ")?;
+        }
+        first = false;
+        match specs.get(i) {
+            Some(s) => write!(f, "{} = {v}", s.name)?,
+            None => write!(f, "{v}")?,
+        }
+    }
+    f.write_str(")")
+}
+
+/// The parameter table of the model registered as `name` (none for a name no model
+/// registers). A linear walk over the records, not the sorted [`crate::registry::Registry`],
+/// which stands a floor above; the registry refuses a name registered twice.
+fn registered_params(name: &str) -> &'static [ParamSpec] {
+    inventory::iter::<ModelRegistration>
+        .into_iter()
+        .find(|m| m.name == name)
+        .map_or(&[], |m| m.params)
+}
+
+/// An error a model constructor reports (e.g. a Merl file that cannot be read).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ModelError(pub String);
+
+/// Builds a model from resolved parameters (and child models, for composites).
+pub type BuildFn = fn(&Params, Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>;
+
+/// The registration record of one model: what a model file submits (`inventory::submit!`)
+/// beside its [`Bsdf`] implementation; [`crate::registry::Registry`] collects them.
+pub struct ModelRegistration {
+    pub name: &'static str,
+    /// One line for `bbm list`.
+    pub description: &'static str,
+    /// The paper, for `bbm list NAME`.
+    pub citation: &'static str,
+    pub params: &'static [ParamSpec],
+    pub build: BuildFn,
+    /// The model takes child models as arguments (Aggregate): its positional arguments are
+    /// models, its named ones the parameters of its table.
+    pub takes_children: bool,
+    /// A composite's example instance (a BSDF string), for `bbm list` and the registry-wide
+    /// tests and checks; empty for a plain model (its defaults are its example).
+    pub example: &'static str,
+    /// False for a model that is non-reciprocal by design (the reciprocity check says so).
+    pub reciprocal: bool,
+    /// False for a model whose sampling is not meant to follow its eval (placeholder sampling).
+    pub importance_samples_eval: bool,
+    /// Anisotropic parameters exist (random tests vary them independently).
+    pub anisotropic: bool,
+    /// The model transmits light (a BTDF, [`crate::bsdf::Bsdf::interior_ior`] its medium):
+    /// the checks then test generalised reciprocity, run over the whole sphere and report
+    /// reflected and transmitted energy apart.
+    pub transmission: bool,
+}
+
+impl ModelRegistration {
+    /// Defaults for the optional fields; use with struct update syntax.
+    pub const DEFAULT: ModelRegistration = ModelRegistration {
+        name: "",
+        description: "",
+        citation: "",
+        params: &[],
+        build: |_, _| Err(ModelError("no constructor".into())),
+        takes_children: false,
+        example: "",
+        reciprocal: true,
+        importance_samples_eval: true,
+        anisotropic: false,
+        transmission: false,
+    };
+
+    /// Build this model with its default parameters (fails for a required parameter).
+    pub fn build_default(&self) -> Result<Box<dyn Bsdf>, ModelError> {
+        if self.params.iter().any(|p| p.default.is_none()) {
+            return Err(ModelError(format!(
+                "{} has a required parameter",
+                self.name
+            )));
+        }
+        (self.build)(&Params::defaults(self.params), vec![])
+    }
+}
+
+impl std::fmt::Debug for ModelRegistration {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ModelRegistration")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+inventory::collect!(ModelRegistration);
 
 #[cfg(test)]
 mod tests {

@@ -8,6 +8,7 @@
 #![deny(clippy::disallowed_macros)]
 
 pub mod bsdf;
+pub mod bsdf_arg;
 pub mod importer;
 pub mod math;
 pub mod params;

@@ -4,11 +4,9 @@
 
 use crate::error::{Error, Result};
 
-/// Deepest nesting of brackets in a BSDF description: models in models, lists in lists (the
-/// string syntax's `()`, `[]` and `{}`; JSON's objects and arrays). Composite models are
-/// built, printed and evaluated recursively; this keeps the recursion far from the end of
-/// any thread's stack.
-pub const MAX_NESTING: usize = 100;
+/// Deepest nesting of brackets in a BSDF description (the importer's own limit, listed here
+/// with the others).
+pub use crate::importer::depth::MAX_NESTING;
 
 /// Most worker threads (`--threads`).
 pub const MAX_THREADS: usize = 512;

@@ -537,36 +537,6 @@ impl Params {
     }
 }
 
-/// Print `Name(p1 = v1, p2 = v2)` using the registered parameter names of `name`.
-pub fn write_model_string(
-    f: &mut fmt::Formatter<'_>,
-    name: &str,
-    values: &[ParamValue],
-) -> fmt::Result {
-    let specs = crate::registry::Registry::global()
-        .ok()
-        .and_then(|r| r.get(name))
-        .map(|r| r.params)
-        .unwrap_or(&[]);
-    write!(f, "{name}(")?;
-    let mut first = true;
-    for (i, v) in values.iter().enumerate() {
-        // A computed value is not given: leaving it out keeps it computed after parsing.
-        if v.is_computed() && specs.get(i).is_some() {
-            continue;
-        }
-        if !first {
-            f.write_str(", ")?;
-        }
-        first = false;
-        match specs.get(i) {
-            Some(s) => write!(f, "{} = {v}", s.name)?,
-            None => write!(f, "{v}")?,
-        }
-    }
-    f.write_str(")")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,13 +1,15 @@
 //! What a model file needs, in one import.
 
-pub use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
+pub use crate::bsdf::{
+    Bsdf, BsdfSample, Component, DirectionalAlbedo, MicrofacetLobe, ModelError, ModelRegistration,
+    TransportMode,
+};
 pub use crate::math::frame::Frame;
 pub use crate::math::spherical;
 pub use crate::math::{
     div_by_product, halfway, reflect, reflect_z, safe_sqrt, saturate, sign, DVec2, DVec3, EPS,
 };
 pub use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params, FLT_MAX};
-pub use crate::registry::{ModelError, ModelRegistration};
 pub use crate::spectrum::Spectrum;
 pub use std::f64::consts::PI;
 

@@ -1,91 +1,14 @@
 //! The model registry: every model file submits a const [`ModelRegistration`] with
 //! `inventory::submit!`; the registry is built once, sorted by name, and rejects duplicates.
+//! It answers the questions asked of a model's registration, of its children's too
+//! ([`declared_transmission`] and the other `declared_*`).
+//!
+//! The registration record itself stands beside the [`Bsdf`] trait (src/bsdf.rs), which
+//! prints a model with the parameter names its record gives.
 
 use crate::bsdf::Bsdf;
-use crate::params::{ParamSpec, Params};
+pub use crate::bsdf::{BuildFn, ModelError, ModelRegistration};
 use std::sync::OnceLock;
-
-/// An error a model constructor reports (e.g. a Merl file that cannot be read).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct ModelError(pub String);
-
-/// Builds a model from resolved parameters (and child models, for composites).
-pub type BuildFn = fn(&Params, Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError>;
-
-/// The registration record of one model.
-pub struct ModelRegistration {
-    pub name: &'static str,
-    /// One line for `bbm list`.
-    pub description: &'static str,
-    /// The paper, for `bbm list NAME`.
-    pub citation: &'static str,
-    pub params: &'static [ParamSpec],
-    pub build: BuildFn,
-    /// The model takes child models as arguments (Aggregate): its positional arguments are
-    /// models, its named ones the parameters of its table.
-    pub takes_children: bool,
-    /// A composite's example instance (a BSDF string), for `bbm list` and the registry-wide
-    /// tests and checks; empty for a plain model (its defaults are its example).
-    pub example: &'static str,
-    /// False for a model that is non-reciprocal by design (the reciprocity check says so).
-    pub reciprocal: bool,
-    /// False for a model whose sampling is not meant to follow its eval (placeholder sampling).
-    pub importance_samples_eval: bool,
-    /// Anisotropic parameters exist (random tests vary them independently).
-    pub anisotropic: bool,
-    /// The model transmits light (a BTDF, [`crate::bsdf::Bsdf::interior_ior`] its medium):
-    /// the checks then test generalised reciprocity, run over the whole sphere and report
-    /// reflected and transmitted energy apart.
-    pub transmission: bool,
-}
-
-impl ModelRegistration {
-    /// Defaults for the optional fields; use with struct update syntax.
-    pub const DEFAULT: ModelRegistration = ModelRegistration {
-        name: "",
-        description: "",
-        citation: "",
-        params: &[],
-        build: |_, _| Err(ModelError("no constructor".into())),
-        takes_children: false,
-        example: "",
-        reciprocal: true,
-        importance_samples_eval: true,
-        anisotropic: false,
-        transmission: false,
-    };
-
-    /// Build this model's example: a composite's [`ModelRegistration::example`], else the
-    /// model with its default parameters (fails for a required parameter).
-    pub fn build_example(&self) -> Result<Box<dyn Bsdf>, ModelError> {
-        if self.example.is_empty() {
-            return self.build_default();
-        }
-        crate::importer::parse_bsdf(self.example).map_err(|e| ModelError(e.to_string()))
-    }
-
-    /// Build this model with its default parameters (fails for a required parameter).
-    pub fn build_default(&self) -> Result<Box<dyn Bsdf>, ModelError> {
-        if self.params.iter().any(|p| p.default.is_none()) {
-            return Err(ModelError(format!(
-                "{} has a required parameter",
-                self.name
-            )));
-        }
-        (self.build)(&Params::defaults(self.params), vec![])
-    }
-}
-
-impl std::fmt::Debug for ModelRegistration {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ModelRegistration")
-            .field("name", &self.name)
-            .finish()
-    }
-}
-
-inventory::collect!(ModelRegistration);
 
 /// A registry problem: raised once, when the registry is built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,6 +64,40 @@ impl Registry {
     pub fn suggest(&self, name: &str) -> Vec<&'static str> {
         suggest(name, self.names())
     }
+}
+
+/// A registration flag of a model and of all its children, all of which must declare it
+/// (a model not in the registry counts as declaring it).
+fn declared(b: &dyn Bsdf, flag: fn(&ModelRegistration) -> bool) -> bool {
+    let own = Registry::global()
+        .ok()
+        .and_then(|r| r.get(b.name()))
+        .is_none_or(flag);
+    own && b.children().iter().all(|c| declared(c.as_ref(), flag))
+}
+
+/// The registration flag of a model and of all its children (`reciprocal`).
+pub fn declared_reciprocal(b: &dyn Bsdf) -> bool {
+    declared(b, |m| m.reciprocal)
+}
+
+/// The registration flag of a model and of all its children (`importance_samples_eval`).
+pub fn declared_samples_eval(b: &dyn Bsdf) -> bool {
+    declared(b, |m| m.importance_samples_eval)
+}
+
+/// Whether the model or one of its children declares transmission (a BTDF): the checks then
+/// test generalised reciprocity, draw out directions over the whole sphere and report
+/// reflected and transmitted energy apart.
+pub fn declared_transmission(b: &dyn Bsdf) -> bool {
+    let own = Registry::global()
+        .ok()
+        .and_then(|r| r.get(b.name()))
+        .is_some_and(|m| m.transmission);
+    own || b
+        .children()
+        .iter()
+        .any(|c| declared_transmission(c.as_ref()))
 }
 
 /// Candidates within a small edit distance of `word`, best first.

@@ -85,7 +85,8 @@ fn every_fit_material_loads_and_is_finite_everywhere() {
 
 #[test]
 fn a_fit_file_on_disk_is_named_by_its_path() {
-    use bbm::importer::{source::load_bsdf, JsonImporter};
+    use bbm::bsdf_arg::load_bsdf;
+    use bbm::importer::JsonImporter;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("mine.fit");
     std::fs::write(
@@ -104,7 +105,8 @@ fn a_fit_file_on_disk_is_named_by_its_path() {
 
 #[test]
 fn shipped_materials_need_no_path() {
-    use bbm::importer::{source::load_bsdf, StringImporter};
+    use bbm::bsdf_arg::load_bsdf;
+    use bbm::importer::StringImporter;
     let f = shipped("ngan_ward").unwrap();
     let line = f.bsdf_string(f.get("alum-bronze").unwrap()).to_string();
     let by_name =

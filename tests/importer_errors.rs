@@ -5,7 +5,7 @@
 //! files are opened as fit files and each material is loaded. A file named `warning_*` must
 //! import, with warnings; every other file must fail.
 
-use bbm::importer::source::load_bsdf;
+use bbm::bsdf_arg::load_bsdf;
 use bbm::importer::{BsdfImporter, Imported, JsonImporter, StringImporter};
 use std::path::Path;
 

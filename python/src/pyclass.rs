@@ -56,7 +56,7 @@ pub fn parse(py: Python<'_>, text: &str, importer: Option<&str>) -> PyResult<Py<
     let imp =
         select_importer_from_env(importer).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let imported = py
-        .detach(|| bbm::importer::source::load_bsdf(text, imp))
+        .detach(|| bbm::bsdf_arg::load_bsdf(text, imp))
         .py_err(py)?;
     warn(py, &imported.warnings)?;
     wrap(py, Node::Native(Arc::from(imported.bsdf)))

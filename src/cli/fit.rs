@@ -304,7 +304,7 @@ fn check_model(
     importer: &'static dyn BsdfImporter,
     fixed: &[String],
 ) -> Result<String> {
-    let imported = crate::importer::source::load_bsdf(model, importer)?;
+    let imported = crate::bsdf_arg::load_bsdf(model, importer)?;
     let tree = ModelTree::from_bsdf(imported.bsdf.as_ref())?;
     ParamSpace::new(tree, fixed).map_err(|e| match e {
         Error::Usage(m) => Error::Usage(format!("{m} (model `{model}`)")),

@@ -7,7 +7,12 @@
 //! bracket too deep.
 
 use super::error::{Diagnostic, ImportError, Span};
-use crate::limits::MAX_NESTING;
+
+/// Deepest nesting of brackets in a BSDF description: models in models, lists in lists (the
+/// string syntax's `()`, `[]` and `{}`; JSON's objects and arrays). Composite models are
+/// built, printed and evaluated recursively; this keeps the recursion far from the end of
+/// any thread's stack.
+pub const MAX_NESTING: usize = 100;
 
 /// Which syntax a text is in (what a string and a comment look like).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

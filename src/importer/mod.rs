@@ -6,12 +6,11 @@ pub mod depth;
 pub mod error;
 pub mod json;
 pub mod resolve;
-pub mod source;
 pub mod string;
 
 pub use error::{Diagnostic, ImportError, Span, Warning};
 
-use crate::bsdf::Bsdf;
+use crate::bsdf::{Bsdf, ModelError, ModelRegistration};
 use crate::registry::Registry;
 
 /// A model parsed from text, with the warnings raised on the way.
@@ -150,6 +149,16 @@ pub fn select_importer_from_env(
 /// Import a model from a string with the default string importer (convenience for tests).
 pub fn parse_bsdf(text: &str) -> Result<Box<dyn Bsdf>, ImportError> {
     StringImporter.import(text).map(|i| i.bsdf)
+}
+
+/// Build a model's example: a composite's [`ModelRegistration::example`] (a description the
+/// importer reads), else the model with its default parameters (fails for a required
+/// parameter).
+pub fn build_example(m: &ModelRegistration) -> Result<Box<dyn Bsdf>, ModelError> {
+    if m.example.is_empty() {
+        return m.build_default();
+    }
+    parse_bsdf(m.example).map_err(|e| ModelError(e.to_string()))
 }
 
 #[cfg(test)]

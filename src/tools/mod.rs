@@ -21,7 +21,7 @@ impl Context {
     /// Load a BSDF argument (`STRING`, `@FILE` or `FILE.fit:MATERIAL`), printing its warnings to
     /// stderr unless quiet.
     pub fn load_bsdf(&self, arg: &str) -> crate::error::Result<Imported> {
-        let imported = crate::importer::source::load_bsdf(arg, self.importer)?;
+        let imported = crate::bsdf_arg::load_bsdf(arg, self.importer)?;
         for w in &imported.warnings {
             crate::console::note_text(&w.to_string());
         }

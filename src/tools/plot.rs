@@ -212,7 +212,7 @@ impl Batch<'_> {
                     &mut s.f,
                 );
                 // A BTDF's lower half is transmission: its cosine is |cos θ|.
-                let transmission = crate::tools::check::declared_transmission(self.bsdf);
+                let transmission = crate::registry::declared_transmission(self.bsdf);
                 for ((&k, dir), v) in s.idx.iter().zip(&s.wi).zip(&s.f) {
                     let cos = if transmission { dir.z.abs() } else { dir.z };
                     for (sum, c) in self.sums[k].iter_mut().zip((*v * cos).0) {

@@ -52,7 +52,7 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
     let wo = spherical::from_angles(0.0, view_deg.to_radians());
     let chunks = draws.div_ceil(CHUNK);
     let purpose = PURPOSE ^ view_deg.to_bits();
-    let transmits = crate::tools::check::declared_transmission(b);
+    let transmits = crate::registry::declared_transmission(b);
     let lost = |s: &crate::bsdf::BsdfSample| {
         let d = s.direction;
         if transmits {

@@ -138,9 +138,8 @@ pub fn parameter_sets(reg: &'static ModelRegistration) -> Vec<(String, Vec<Param
 /// Lambertian and a GGX.
 fn children_for(registry: &Registry, reg: &ModelRegistration) -> Result<Vec<Box<dyn Bsdf>>> {
     if !reg.example.is_empty() {
-        let example = reg
-            .build_example()
-            .map_err(|e| Error::Usage(e.to_string()))?;
+        let example =
+            crate::importer::build_example(reg).map_err(|e| Error::Usage(e.to_string()))?;
         return example
             .children()
             .iter()

@@ -11,7 +11,8 @@
 
 use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use crate::math::{warp, DVec3};
-use crate::registry::{ModelRegistration, Registry};
+/// The registry flags the checks read.
+pub use crate::registry::{declared_reciprocal, declared_samples_eval, declared_transmission};
 use crate::spectrum::Spectrum;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -166,40 +167,6 @@ pub(crate) fn trial_directions(seed: u64, tag: u64, count: usize, sphere: bool) 
     (0..count)
         .map(|t| out_direction(sphere, u2(&mut stream(seed, tag, t as u64))))
         .collect()
-}
-
-/// A registration flag of a model and of all its children, all of which must declare it
-/// (a model not in the registry counts as declaring it).
-fn declared(b: &dyn Bsdf, flag: fn(&ModelRegistration) -> bool) -> bool {
-    let own = Registry::global()
-        .ok()
-        .and_then(|r| r.get(b.name()))
-        .is_none_or(flag);
-    own && b.children().iter().all(|c| declared(c.as_ref(), flag))
-}
-
-/// The registration flag of a model and of all its children (`reciprocal`).
-pub fn declared_reciprocal(b: &dyn Bsdf) -> bool {
-    declared(b, |m| m.reciprocal)
-}
-
-/// The registration flag of a model and of all its children (`importance_samples_eval`).
-pub fn declared_samples_eval(b: &dyn Bsdf) -> bool {
-    declared(b, |m| m.importance_samples_eval)
-}
-
-/// Whether the model or one of its children declares transmission (a BTDF): the checks then
-/// test generalised reciprocity, draw out directions over the whole sphere and report
-/// reflected and transmitted energy apart.
-pub fn declared_transmission(b: &dyn Bsdf) -> bool {
-    let own = Registry::global()
-        .ok()
-        .and_then(|r| r.get(b.name()))
-        .is_some_and(|m| m.transmission);
-    own || b
-        .children()
-        .iter()
-        .any(|c| declared_transmission(c.as_ref()))
 }
 
 /// Out directions over the sphere: asked for (`sampleSphere`), or a model with transmission.

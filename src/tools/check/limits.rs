@@ -3,6 +3,7 @@
 //! allocation failure or running for days. Counts are multiplied with overflow checks.
 
 use super::common::UNIT;
+pub use super::sample::CELLS_PER_PASS;
 use super::sample::{default_pdf_samples, grid_for};
 use super::Options;
 use crate::error::{Error, Result};
@@ -24,8 +25,6 @@ pub const MAX_ERRORS: usize = 10_000;
 /// The memory a run may need at most (its estimate, before it starts), whatever the system
 /// has; below that, what the system can give (`crate::limits::available_memory`).
 pub const MEMORY_LIMIT: u64 = 16_000_000_000;
-/// Chi-square cells (bins times trials) held at once; trials run in passes that fit.
-pub const CELLS_PER_PASS: usize = 1 << 21;
 
 /// Bytes per chi-square cell held in a pass: observed and expected counts, their errors, the
 /// bin's integral estimate and its integral description.

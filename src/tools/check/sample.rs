@@ -78,6 +78,9 @@ pub fn default_pdf_samples(bins: usize) -> usize {
     }
 }
 
+/// Chi-square cells (bins times trials) held at once; trials run in passes that fit.
+pub const CELLS_PER_PASS: usize = 1 << 21;
+
 /// The largest initial cubature grid of a bin (also for the finer re-integrations).
 pub const MAX_GRID: usize = 1024;
 
@@ -570,7 +573,7 @@ pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckReport> {
     let mut summary = Summary::default();
     let mut worst: Option<(Trial, Vec<f64>)> = None;
     // Trials in passes small enough to hold every bin of every trial of the pass.
-    let pass = (super::limits::CELLS_PER_PASS / bins.count().max(1)).max(1);
+    let pass = (CELLS_PER_PASS / bins.count().max(1)).max(1);
     let indexed: Vec<(usize, DVec3)> = dirs.into_iter().enumerate().collect();
     for part in indexed.chunks(pass) {
         for (tr, observed) in run_trials(b, part, &run, alpha) {

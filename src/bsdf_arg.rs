@@ -1,10 +1,13 @@
-//! Where a BSDF description comes from: the argument itself, `@FILE` (the description is the
-//! file's contents, read with the selected importer) or `FILE.fit:MATERIAL` /
-//! `NAME:MATERIAL` (a material of a fit file on disk or shipped with bbm, see
-//! [`crate::fits`]; fit files always use the string syntax).
+//! The command-line forms of a BSDF argument: the description itself, `@FILE` (the
+//! description is the file's contents, read with the selected importer) or
+//! `FILE.fit:MATERIAL` / `NAME:MATERIAL` (a material of a fit file on disk or shipped with
+//! bbm, see [`crate::fits`]; fit files always use the string syntax).
+//!
+//! One floor above the importer and the fit files, which it chooses between: the importer
+//! reads descriptions and knows neither files nor fits.
 
-use super::{BsdfImporter, ImportError, Imported};
 use crate::error::Error;
+use crate::importer::{BsdfImporter, ImportError, Imported};
 
 /// Load a BSDF from a command-line argument with the given importer.
 pub fn load_bsdf(arg: &str, importer: &dyn BsdfImporter) -> Result<Imported, Error> {
