@@ -15,6 +15,7 @@ pub mod params;
 pub mod prelude;
 pub mod registry;
 pub mod spectrum;
+pub mod stream;
 
 #[path = "../models/mod.rs"]
 pub mod models;

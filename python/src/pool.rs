@@ -12,7 +12,7 @@ use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// Queries per work unit (and per call into a Python-defined model's method).
-pub const WORK_UNIT: usize = 1 << 14;
+pub use bbm::stream::PYTHON_UNIT as WORK_UNIT;
 
 static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
 

@@ -13,6 +13,7 @@
 use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::math::DVec3;
+use crate::stream::{EVAL_UNIT_LINES, EVAL_UNIT_PAIRS};
 use crate::tools::Context;
 use std::io::{BufRead, Write};
 
@@ -193,11 +194,6 @@ pub fn eval_line(
     nums.map(format_f64).join(" ")
 }
 
-/// Lines read and evaluated together (parsed in parallel, printed in input order).
-const EVAL_CHUNK: usize = 1 << 14;
-/// Pairs per batch call (the batches of a chunk run in parallel).
-const EVAL_BATCH: usize = 1 << 13;
-
 /// The output lines of a batch of pairs: one `eval_batch`, `pdf_batch` and
 /// `reflectance_batch` call each.
 pub fn eval_lines(
@@ -239,9 +235,9 @@ pub fn eval_stream(
     let mut first = 1;
     loop {
         // A line that cannot be read ends the input after the lines before it.
-        let mut chunk = Vec::with_capacity(EVAL_CHUNK);
+        let mut chunk = Vec::with_capacity(EVAL_UNIT_LINES);
         let mut unreadable = None;
-        for line in lines.by_ref().take(EVAL_CHUNK) {
+        for line in lines.by_ref().take(EVAL_UNIT_LINES) {
             match line {
                 Ok(l) => chunk.push(l),
                 Err(e) => unreadable = Some(e),
@@ -269,7 +265,7 @@ pub fn eval_stream(
             }
         }
         let text: Vec<Vec<String>> = pairs
-            .par_chunks(EVAL_BATCH)
+            .par_chunks(EVAL_UNIT_PAIRS)
             .map(|b| eval_lines(bsdf, b, unit, component))
             .collect();
         for t in text.iter().flatten() {

@@ -16,21 +16,21 @@
 //!   agree, the `pdf` and `sample` images agree up to noise.
 //!
 //! Every value is multiplied by `scale`. Randomness: one xoshiro256++ stream per image row
-//! (eval, pdf) or per chunk of [`SAMPLE_CHUNK`] draws (sample), seeded from the run's seed and
-//! the unit's index; sample counts are integers summed exactly, so the image is bit-identical
-//! for any number of threads. The model is asked in batches: `eval_batch` / `pdf_batch` of up
-//! to [`UNIT_QUERIES`] queries (units of whole rows), `sample_batch` per chunk of draws.
+//! (eval, pdf) or per chunk of [`PLOT_SAMPLE_UNIT`] draws (sample), seeded from the run's seed
+//! and the unit's index ([`crate::stream::for_plot`]); sample counts are integers summed
+//! exactly, so the image is bit-identical for any number of threads. The model is asked in
+//! batches: `eval_batch` / `pdf_batch` of up to [`PLOT_UNIT_QUERIES`] queries (units of whole
+//! rows), `sample_batch` per chunk of draws.
 
 use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::Result;
 use crate::image::{Image, ImageFormat};
 use crate::math::small_angle::{AngleBase, SMALL_ANGLE};
 use crate::math::{spherical, DVec3, EPS};
+use crate::stream::{MIN_IMAGE_UNITS, PLOT_SAMPLE_UNIT, PLOT_UNIT_QUERIES};
 use crate::tools::progress::Progress;
 use crate::tools::scratch::{with_scratch, Scratch};
 use crate::tools::Context;
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::PathBuf;
@@ -101,28 +101,9 @@ pub struct PlotConfig {
 /// The seed used when `--seed` is not given.
 pub const DEFAULT_SEED: u64 = 1;
 
-/// Draws per work unit of the sample plot.
-pub const SAMPLE_CHUNK: u64 = 1 << 16;
-
 /// Stream purposes (kept apart so that different uses of one seed never share numbers).
 pub const STREAM_PLOT_ROWS: u64 = 1;
 pub const STREAM_PLOT_SAMPLES: u64 = 2;
-
-#[inline]
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// The random stream of work unit `index` of a given `purpose` under `seed`: a xoshiro256++
-/// generator whose state is derived (SplitMix64) from the three numbers. Streams depend on
-/// the work unit only, never on the thread that runs it.
-pub fn rng_stream(seed: u64, purpose: u64, index: u64) -> Xoshiro256PlusPlus {
-    let h = splitmix64(splitmix64(splitmix64(seed) ^ purpose) ^ index);
-    Xoshiro256PlusPlus::seed_from_u64(h)
-}
 
 /// Plot a BSDF.
 pub fn plot(bsdf: &dyn Bsdf, o: &PlotOptions, progress: &Progress) -> Image {
@@ -142,7 +123,7 @@ pub fn plot(bsdf: &dyn Bsdf, o: &PlotOptions, progress: &Progress) -> Image {
 pub fn progress_units(o: &PlotOptions) -> u64 {
     match o.kind {
         PlotKind::Eval | PlotKind::Pdf => o.height as u64,
-        PlotKind::Sample => total_draws(o).div_ceil(SAMPLE_CHUNK),
+        PlotKind::Sample => total_draws(o).div_ceil(PLOT_SAMPLE_UNIT),
     }
 }
 
@@ -152,15 +133,12 @@ fn total_draws(o: &PlotOptions) -> u64 {
         .saturating_mul(o.height as u64)
 }
 
-/// Queries per work unit of the eval and pdf plots and the largest batch call (a unit of rows
-/// asks in batches of [`Bsdf::preferred_batch`]).
-pub const UNIT_QUERIES: usize = 1 << 16;
-
 fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
     let w = o.width;
     let per_row = (w as u64).saturating_mul(o.samples);
-    let rows = ((UNIT_QUERIES as u64 / per_row.max(1)) as usize)
-        .min(o.height / crate::tools::render::MIN_UNITS)
+    // A unit of rows asks in batches of [`Bsdf::preferred_batch`].
+    let rows = ((PLOT_UNIT_QUERIES as u64 / per_row.max(1)) as usize)
+        .min(o.height / MIN_IMAGE_UNITS)
         .max(1);
     img.pixels_mut()
         .par_chunks_mut(w * rows)
@@ -171,7 +149,7 @@ fn plot_pixels(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pro
         });
 }
 
-/// The jittered queries of one unit of rows, asked in batches of [`UNIT_QUERIES`] and summed
+/// The jittered queries of one unit of rows, asked in batches of [`PLOT_UNIT_QUERIES`] and summed
 /// per pixel in sample order (the same sums as one query at a time). The queries live in the
 /// thread's scratch vectors: pixel in `idx`, direction in `wi`, sin θ in `p2`.
 struct Batch<'a> {
@@ -180,7 +158,7 @@ struct Batch<'a> {
     s: &'a mut Scratch,
     /// The unit's pixels, summed into (zero at the start).
     sums: &'a mut [[f64; 3]],
-    /// Queries per batch call: what the model prefers, at most [`UNIT_QUERIES`].
+    /// Queries per batch call: what the model prefers, at most [`PLOT_UNIT_QUERIES`].
     size: usize,
 }
 
@@ -309,15 +287,15 @@ fn plot_rows(bsdf: &dyn Bsdf, o: &PlotOptions, y0: usize, block: &mut [[f64; 3]]
             o,
             s,
             sums: block,
-            size: bsdf.preferred_batch().clamp(64, UNIT_QUERIES),
+            size: bsdf.preferred_batch().clamp(64, PLOT_UNIT_QUERIES),
         };
         for row in 0..batch.sums.len() / o.width {
             let y = y0 + row;
             let base = AngleBase::new(angles.dtheta * y as f64);
-            let mut rng = rng_stream(o.seed, STREAM_PLOT_ROWS, y as u64);
+            let mut rng = crate::stream::for_plot(o.seed, STREAM_PLOT_ROWS, y as u64);
             for x in 0..o.width {
                 for _ in 0..o.samples {
-                    let xi = [rng.gen::<f64>(), rng.gen::<f64>()];
+                    let xi = crate::stream::uniform_pair(&mut rng);
                     let (dir, sin_theta) = angles.direction(x, y, &base, xi);
                     if o.mask_zero && dir.z <= 0.0 {
                         continue;
@@ -345,15 +323,15 @@ fn written_zeros(n: usize) -> Vec<u64> {
 fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Progress) {
     let (w, h) = (o.width, o.height);
     let total = total_draws(o);
-    let chunks = total.div_ceil(SAMPLE_CHUNK);
+    let chunks = total.div_ceil(PLOT_SAMPLE_UNIT);
     let counts = (0..chunks)
         .into_par_iter()
         .fold(
             || written_zeros(w * h),
             |mut hist, chunk| {
-                let mut rng = rng_stream(o.seed, STREAM_PLOT_SAMPLES, chunk);
-                let start = chunk * SAMPLE_CHUNK;
-                let n = ((start + SAMPLE_CHUNK).min(total) - start) as usize;
+                let mut rng = crate::stream::for_plot(o.seed, STREAM_PLOT_SAMPLES, chunk);
+                let start = chunk * PLOT_SAMPLE_UNIT;
+                let n = ((start + PLOT_SAMPLE_UNIT).min(total) - start) as usize;
                 with_scratch(|sc| {
                     sc.uniforms(&mut rng, n);
                     sc.same_wo(o.view, n);
@@ -524,6 +502,8 @@ pub fn run(cfg: &PlotConfig, ctx: &Context) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     /// pixel_of_fast bins every direction as pixel_of does: random ones, ones at and next to
     /// the bin edges (in φ and θ, a few ulps and a guard band away), the poles, the lower
@@ -612,17 +592,6 @@ mod tests {
         // the poles clamp into the image
         assert_eq!(pixel_of(-DVec3::Z, w, h).1, h - 1);
         assert_eq!(pixel_of(DVec3::Z, w, h).1, 0);
-    }
-
-    #[test]
-    fn streams_differ_by_unit_and_purpose() {
-        let a: u64 = rng_stream(1, 1, 0).gen();
-        let b: u64 = rng_stream(1, 1, 1).gen();
-        let c: u64 = rng_stream(1, 2, 0).gen();
-        let d: u64 = rng_stream(2, 1, 0).gen();
-        let a2: u64 = rng_stream(1, 1, 0).gen();
-        assert_eq!(a, a2);
-        assert!(a != b && a != c && a != d && b != c);
     }
 
     #[test]

@@ -19,6 +19,7 @@ use crate::error::Result;
 use crate::image::{Image, ImageFormat};
 use crate::math::frame::Frame;
 use crate::math::DVec3;
+use crate::stream::{MIN_IMAGE_UNITS, RENDER_UNIT_PIXELS};
 use crate::tools::progress::Progress;
 use crate::tools::scratch::with_scratch;
 use crate::tools::Context;
@@ -82,13 +83,6 @@ pub fn shade(bsdf: &dyn Bsdf, n: DVec3, light: DVec3) -> [f64; 3] {
     v.0
 }
 
-/// Pixels per work unit at most: a unit of whole rows is shaded with one `eval_batch`.
-pub const UNIT_PIXELS: usize = 1 << 16;
-
-/// Work units an image is split into at least (when it has the rows): the cost of a row
-/// varies across the sphere, and a few large units leave a core idle at the end.
-pub const MIN_UNITS: usize = 32;
-
 /// Render the sphere (units of rows in parallel, one `eval_batch` per unit; no randomness, so
 /// any thread count gives the same image).
 pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress) -> Image {
@@ -97,7 +91,7 @@ pub fn render_sphere(bsdf: &dyn Bsdf, opts: &RenderOptions, progress: &Progress)
     if w == 0 || h == 0 {
         return img;
     }
-    let rows = (UNIT_PIXELS / w).min(h / MIN_UNITS).max(1);
+    let rows = (RENDER_UNIT_PIXELS / w).min(h / MIN_IMAGE_UNITS).max(1);
     img.pixels_mut()
         .par_chunks_mut(w * rows)
         .enumerate()

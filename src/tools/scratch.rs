@@ -33,7 +33,7 @@ impl Scratch {
     pub fn uniforms(&mut self, rng: &mut Xoshiro256PlusPlus, n: usize) {
         self.u.clear();
         self.u
-            .extend((0..n).map(|_| crate::tools::check::common::u2(rng)));
+            .extend((0..n).map(|_| crate::stream::uniform_pair(rng)));
     }
 }
 

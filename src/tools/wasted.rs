@@ -11,7 +11,7 @@
 
 use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::math::spherical;
-use rand::Rng;
+use crate::stream::WASTED_UNIT_DRAWS;
 use rayon::prelude::*;
 
 /// The views of the validation report, in degrees from the normal.
@@ -19,9 +19,6 @@ pub const VIEWS_DEG: [f64; 2] = [10.0, 60.0];
 
 /// Stream purpose of the draws (apart from the plot's purposes).
 const PURPOSE: u64 = 0x5741_5354_4544;
-
-/// Draws per work unit.
-const CHUNK: usize = 4096;
 
 /// The outcome of `draws` samples at one view.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,7 +47,7 @@ impl Waste {
 /// Draw `draws` samples of `b` at the view `view_deg` from the normal and count the waste.
 pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
     let wo = spherical::from_angles(0.0, view_deg.to_radians());
-    let chunks = draws.div_ceil(CHUNK);
+    let chunks = draws.div_ceil(WASTED_UNIT_DRAWS);
     let purpose = PURPOSE ^ view_deg.to_bits();
     let transmits = crate::registry::declared_transmission(b);
     let lost = |s: &crate::bsdf::BsdfSample| {
@@ -64,9 +61,11 @@ pub fn wasted(b: &dyn Bsdf, view_deg: f64, draws: usize, seed: u64) -> Waste {
     let (none, below) = (0..chunks)
         .into_par_iter()
         .map(|c| {
-            let n = CHUNK.min(draws - c * CHUNK);
-            let mut rng = crate::tools::plot::rng_stream(seed, purpose, c as u64);
-            let u: Vec<[f64; 2]> = (0..n).map(|_| [rng.gen(), rng.gen()]).collect();
+            let n = WASTED_UNIT_DRAWS.min(draws - c * WASTED_UNIT_DRAWS);
+            let mut rng = crate::stream::for_plot(seed, purpose, c as u64);
+            let u: Vec<[f64; 2]> = (0..n)
+                .map(|_| crate::stream::uniform_pair(&mut rng))
+                .collect();
             let mut out = vec![None; n];
             b.sample_batch(
                 &vec![wo; n],

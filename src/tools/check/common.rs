@@ -5,22 +5,21 @@
 //! A work unit is [`UNIT`] samples. Each has its own xoshiro256++ stream, derived from the run's
 //! seed, the stream's purpose (a [`tag`]) and the unit's key (trial or direction, and unit
 //! index), and asks the model one batch per kind of query (`sample_batch`, `eval_batch`, ...):
-//! a model with a fixed price per call (a Python BSDF) pays it per 65,536 samples. Units run in
+//! a model with a fixed price per call (a Python BSDF) pays it per 16,384 samples. Units run in
 //! parallel; their results are merged in unit order, so every figure is bit-identical for any
-//! thread count.
+//! thread count. The streams and the unit's size are src/stream.rs's.
 
 use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use crate::math::{warp, DVec3};
 /// The registry flags the checks read.
 pub use crate::registry::{declared_reciprocal, declared_samples_eval, declared_transmission};
 use crate::spectrum::Spectrum;
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// Samples per work unit.
-pub const UNIT: usize = 1 << 14;
+/// The checks' work unit and streams, under the names the checks use.
+pub use crate::stream::CHECK_UNIT as UNIT;
+pub(crate) use crate::stream::{for_check as stream, uniform_pair as u2, unit_key as key};
 
 /// The number of units of `n` samples.
 pub(crate) fn unit_count(n: usize) -> usize {
@@ -30,23 +29,6 @@ pub(crate) fn unit_count(n: usize) -> usize {
 /// The samples of unit `k` of `n`.
 pub(crate) fn unit_range(n: usize, k: usize) -> Range<usize> {
     k * UNIT..((k + 1) * UNIT).min(n)
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The random stream of one work unit: (base seed, what it is for, which one).
-pub(crate) fn stream(seed: u64, tag: u64, key: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(splitmix(seed ^ splitmix(tag ^ splitmix(key))))
-}
-
-/// The key of unit `unit` of trial (or direction) `trial`.
-pub(crate) fn key(trial: usize, unit: usize) -> u64 {
-    ((trial as u64) << 32) | unit as u64
 }
 
 /// Stream tags (one per use). A confirmation run of a suspect result uses its tag with
@@ -63,11 +45,6 @@ pub(crate) mod tag {
     pub const SAMPLE_DIR: u64 = 0x900;
     pub const SAMPLE: u64 = 0xA00;
     pub const CONFIRM: u64 = 0x1_0000;
-}
-
-#[inline]
-pub(crate) fn u2(rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
-    [rng.gen::<f64>(), rng.gen::<f64>()]
 }
 
 /// Run `job(k)` for every k in 0..count in parallel and pass the results to `merge` in order

@@ -19,7 +19,7 @@
 
 use crate::math::DVec3;
 use crate::models::merl;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
 
@@ -205,7 +205,7 @@ fn stratified_hemisphere(n: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<DVec3> {
 }
 
 fn stratified(n: usize, seed: u64) -> Samples {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5eed_f17d_1e57_0001);
+    let mut rng = crate::stream::for_fit_directions(seed);
     let inc = stratified_hemisphere(n, &mut rng);
     let out = stratified_hemisphere(n, &mut rng);
     let w = (2.0 * PI / (n * n) as f64).powi(2);

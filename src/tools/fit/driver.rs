@@ -15,8 +15,7 @@ use super::space::{ModelTree, ParamSpace};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::importer::{BsdfImporter, StringImporter};
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::Rng;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -280,8 +279,7 @@ fn start_point(problem: &Problem, seed: u64, k: usize) -> Vec<f64> {
     if k == 0 {
         return z0;
     }
-    let mut rng =
-        Xoshiro256PlusPlus::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let mut rng = crate::stream::for_fit_start(seed, k);
     problem
         .moving
         .iter()

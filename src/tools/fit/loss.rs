@@ -26,10 +26,8 @@ use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::math::DVec3;
 use crate::spectrum::Spectrum;
+use crate::stream::FIT_UNIT_PAIRS;
 use rayon::prelude::*;
-
-/// Pairs per work unit: the unit of parallel work and of the batch calls into the models.
-pub const CHUNK: usize = 4096;
 
 /// Which loss.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
@@ -159,9 +157,9 @@ pub struct Target {
 
 /// The half-open index ranges of the work units over `n` items.
 pub fn chunks(n: usize) -> impl IndexedParallelIterator<Item = std::ops::Range<usize>> {
-    (0..n.div_ceil(CHUNK))
+    (0..n.div_ceil(FIT_UNIT_PAIRS))
         .into_par_iter()
-        .map(move |c| c * CHUNK..((c + 1) * CHUNK).min(n))
+        .map(move |c| c * FIT_UNIT_PAIRS..((c + 1) * FIT_UNIT_PAIRS).min(n))
 }
 
 /// Evaluate a model on every pair, one batch call per work unit.
