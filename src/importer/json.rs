@@ -165,48 +165,11 @@ fn model(src: &str, v: &Json, path: &str) -> Result<ModelExpr, ImportError> {
         )
         .into_help("e.g. {\"model\": \"GGX\", \"roughness\": 0.2}"));
     };
-    let mut name: Option<(&str, Span)> = None;
-    let mut models: Option<(&Json, Span)> = None;
-    let mut args = vec![];
-    for (k, kspan, val) in members {
-        let here = format!("{path}.{}", quote(k));
-        match k.as_str() {
-            "model" => {
-                if name.is_some() {
-                    return Err(err(
-                        src,
-                        &here,
-                        "key \"model\" is given twice".into(),
-                        *kspan,
-                    ));
-                }
-                let Json::Str(n, s) = val else {
-                    return Err(err(
-                        src,
-                        &here,
-                        format!("\"model\" takes a model name, found {}", describe(val)),
-                        val.span(),
-                    ));
-                };
-                name = Some((n, *s));
-            }
-            "models" => {
-                if models.is_some() {
-                    return Err(err(
-                        src,
-                        &here,
-                        "key \"models\" is given twice".into(),
-                        *kspan,
-                    ));
-                }
-                models = Some((val, *kspan));
-            }
-            _ => args.push(Arg {
-                name: Some((k.clone(), *kspan)),
-                value: value(src, val, &here)?,
-            }),
-        }
-    }
+    let Members {
+        name,
+        models,
+        mut args,
+    } = members_of(src, members, path)?;
     let Some((name, name_span)) = name else {
         return Err(err(
             src,
@@ -217,42 +180,8 @@ fn model(src: &str, v: &Json, path: &str) -> Result<ModelExpr, ImportError> {
         .into_help("every model object names its model, e.g. {\"model\": \"GGX\"}"));
     };
     if let Some((list, kspan)) = models {
-        let here = format!("{path}.models");
-        let takes_children = crate::registry::Registry::global()
-            .ok()
-            .and_then(|r| r.get(name))
-            .is_none_or(|r| r.takes_children);
-        if !takes_children {
-            return Err(err(
-                src,
-                &here,
-                format!("`{}` does not take child models", quote(name)),
-                kspan,
-            )
-            .into_help("only composite models such as Aggregate take \"models\": [...]"));
-        }
-        let Json::Array(items, _) = list else {
-            return Err(err(
-                src,
-                &here,
-                format!(
-                    "\"models\" takes an array of models, found {}",
-                    describe(list)
-                ),
-                list.span(),
-            ));
-        };
         // The children come first, as positional arguments.
-        let children = items
-            .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                Ok(Arg {
-                    name: None,
-                    value: Expr::Model(model(src, m, &format!("{here}[{i}]"))?),
-                })
-            })
-            .collect::<Result<Vec<_>, ImportError>>()?;
+        let children = children(src, name, list, kspan, &format!("{path}.models"))?;
         args.splice(0..0, children);
     }
     Ok(ModelExpr {
@@ -261,6 +190,101 @@ fn model(src: &str, v: &Json, path: &str) -> Result<ModelExpr, ImportError> {
         args,
         span: *span,
     })
+}
+
+/// The keys of a model object: `"model"`, `"models"` and the parameters (in order).
+struct Members<'j> {
+    name: Option<(&'j str, Span)>,
+    models: Option<(&'j Json<'j>, Span)>,
+    args: Vec<Arg>,
+}
+
+fn members_of<'j>(
+    src: &str,
+    members: &'j [(String, Span, Json<'j>)],
+    path: &str,
+) -> Result<Members<'j>, ImportError> {
+    let mut m = Members {
+        name: None,
+        models: None,
+        args: vec![],
+    };
+    for (k, kspan, val) in members {
+        let here = format!("{path}.{}", quote(k));
+        let twice = || err(src, &here, format!("key {k:?} is given twice"), *kspan);
+        match k.as_str() {
+            "model" => {
+                if m.name.is_some() {
+                    return Err(twice());
+                }
+                let Json::Str(n, s) = val else {
+                    return Err(err(
+                        src,
+                        &here,
+                        format!("\"model\" takes a model name, found {}", describe(val)),
+                        val.span(),
+                    ));
+                };
+                m.name = Some((n, *s));
+            }
+            "models" => {
+                if m.models.is_some() {
+                    return Err(twice());
+                }
+                m.models = Some((val, *kspan));
+            }
+            _ => m.args.push(Arg {
+                name: Some((k.clone(), *kspan)),
+                value: value(src, val, &here)?,
+            }),
+        }
+    }
+    Ok(m)
+}
+
+/// The child models of `"models": [...]` (at `path`) of the model `name`, as positional
+/// arguments.
+fn children(
+    src: &str,
+    name: &str,
+    list: &Json,
+    kspan: Span,
+    path: &str,
+) -> Result<Vec<Arg>, ImportError> {
+    let takes_children = crate::registry::Registry::global()
+        .ok()
+        .and_then(|r| r.get(name))
+        .is_none_or(|r| r.takes_children);
+    if !takes_children {
+        return Err(err(
+            src,
+            path,
+            format!("`{}` does not take child models", quote(name)),
+            kspan,
+        )
+        .into_help("only composite models such as Aggregate take \"models\": [...]"));
+    }
+    let Json::Array(items, _) = list else {
+        return Err(err(
+            src,
+            path,
+            format!(
+                "\"models\" takes an array of models, found {}",
+                describe(list)
+            ),
+            list.span(),
+        ));
+    };
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            Ok(Arg {
+                name: None,
+                value: Expr::Model(model(src, m, &format!("{path}[{i}]"))?),
+            })
+        })
+        .collect()
 }
 
 fn describe(v: &Json) -> String {

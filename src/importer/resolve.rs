@@ -1,9 +1,9 @@
 //! Turn a syntax tree into a model: look up the model, match arguments to its parameter
 //! table, convert values to their kinds, and build it.
 
-use super::ast::{Expr, ModelExpr};
+use super::ast::{Arg, Expr, ModelExpr};
 use super::error::{Diagnostic, ImportError, Span, Warning};
-use crate::bsdf::Bsdf;
+use crate::bsdf::{Bsdf, ModelRegistration};
 use crate::params::{ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::Registry;
 use crate::text::quote;
@@ -35,28 +35,47 @@ impl<'a> Resolver<'a> {
         Diagnostic::new(msg, source, self.spans.then_some(span))
     }
 
-    /// Build the model a tree describes.
+    /// Build the model a tree describes: look it up, build its children, bind its
+    /// arguments to its parameters, fill in the defaults, construct.
     pub fn build(&mut self, m: &ModelExpr) -> Result<Box<dyn Bsdf>, ImportError> {
-        let reg = self.registry.get(&m.name).ok_or_else(|| {
+        let reg = self.lookup(m)?;
+        let (children, own) = self.children(m, reg)?;
+        let slots = self.bind(m, reg.params, own)?;
+        let values = self.with_defaults(m, reg.params, slots)?;
+        (reg.build)(&Params::new(reg.params, values), children).map_err(|e| {
+            self.diag(format!("cannot build `{}`: {e}", m.name), m.span)
+                .into()
+        })
+    }
+
+    /// The registration of the model a tree names.
+    fn lookup(&self, m: &ModelExpr) -> Result<&'static ModelRegistration, ImportError> {
+        self.registry.get(&m.name).ok_or_else(|| {
             let mut d = self.diag(format!("unknown model `{}`", quote(&m.name)), m.name_span);
             if let Some(s) = self.registry.suggest(&m.name).first() {
                 d = d.with_help(format!("did you mean `{s}`?"));
             }
             let names: Vec<_> = self.registry.names().collect();
             d.with_help(format!("known models: {}", names.join(", ")))
-        })?;
+                .into()
+        })
+    }
 
-        // A composite's positional arguments are its child models; named ones are its own
-        // parameters (if its table has any).
+    /// A composite's positional arguments are its child models (built here); named ones are
+    /// its own parameters (if its table has any). Every argument of a plain model is its own.
+    fn children<'m>(
+        &mut self,
+        m: &'m ModelExpr,
+        reg: &ModelRegistration,
+    ) -> Result<(Vec<Box<dyn Bsdf>>, Vec<&'m Arg>), ImportError> {
+        if !reg.takes_children {
+            return Ok((vec![], m.args.iter().collect()));
+        }
         let mut children = vec![];
-        let mut own: Vec<&super::ast::Arg> = vec![];
+        let mut own = vec![];
         for a in &m.args {
-            if !reg.takes_children {
-                own.push(a);
-                continue;
-            }
-            if let Some((n, s)) = &a.name {
-                if reg.params.is_empty() {
+            match &a.name {
+                Some((n, s)) if reg.params.is_empty() => {
                     return Err(self
                         .diag(
                             format!(
@@ -68,26 +87,11 @@ impl<'a> Resolver<'a> {
                         )
                         .into());
                 }
-                own.push(a);
-                continue;
-            }
-            match &a.value {
-                Expr::Model(child) => children.push(self.build(child)?),
-                v => {
-                    let mut d = self.diag(
-                        format!("`{}` takes models, found {}", m.name, v.describe()),
-                        v.span(),
-                    );
-                    if let Expr::Text(t, _) = v {
-                        if self.registry.get(t).is_some() {
-                            d = d.with_help(format!("a model needs parentheses: `{t}()`"));
-                        }
-                    }
-                    return Err(d.into());
-                }
+                Some(_) => own.push(a),
+                None => children.push(self.child(m, &a.value)?),
             }
         }
-        if reg.takes_children && children.is_empty() {
+        if children.is_empty() {
             let example = if reg.example.is_empty() {
                 format!("{}(Lambertian(), GGX(roughness = 0.2))", m.name)
             } else {
@@ -98,8 +102,34 @@ impl<'a> Resolver<'a> {
                 .with_help(format!("e.g. {example}"))
                 .into());
         }
+        Ok((children, own))
+    }
 
-        let specs = reg.params;
+    /// A composite's positional argument, which must be a model.
+    fn child(&mut self, m: &ModelExpr, v: &Expr) -> Result<Box<dyn Bsdf>, ImportError> {
+        let Expr::Model(child) = v else {
+            let mut d = self.diag(
+                format!("`{}` takes models, found {}", m.name, v.describe()),
+                v.span(),
+            );
+            if let Expr::Text(t, _) = v {
+                if self.registry.get(t).is_some() {
+                    d = d.with_help(format!("a model needs parentheses: `{t}()`"));
+                }
+            }
+            return Err(d.into());
+        };
+        self.build(child)
+    }
+
+    /// Each argument in the slot of its parameter, converted to the parameter's kind (a value
+    /// outside its bounds is warned about and kept), with the span that gave it.
+    fn bind(
+        &mut self,
+        m: &ModelExpr,
+        specs: &[ParamSpec],
+        own: Vec<&Arg>,
+    ) -> Result<Vec<Option<(ParamValue, Span)>>, ImportError> {
         let mut slots: Vec<Option<(ParamValue, Span)>> = vec![None; specs.len()];
         let mut seen_named: Option<&str> = None;
         let mut positional = 0usize;
@@ -107,99 +137,132 @@ impl<'a> Resolver<'a> {
             let (index, span) = match &a.name {
                 Some((n, s)) => {
                     seen_named = Some(n);
-                    let i = specs.iter().position(|p| p.name == n).ok_or_else(|| {
-                        let mut d = self.diag(
-                            format!("unknown parameter `{}` for model `{}`", quote(n), m.name),
-                            *s,
-                        );
-                        if let Some(best) =
-                            super::super::registry::suggest(n, specs.iter().map(|p| p.name)).first()
-                        {
-                            d = d.with_help(format!("did you mean `{best}`?"));
-                        }
-                        d.with_help(valid_list(specs))
-                    })?;
-                    (i, *s)
+                    (self.named_index(m, specs, n, *s)?, *s)
                 }
                 None => {
-                    if let Some(named) = seen_named {
-                        return Err(self
-                            .diag(
-                                format!("positional argument after the named argument `{named}`"),
-                                a.value.span(),
-                            )
-                            .with_help(
-                                "give every argument after a named one by name \
-                                 (BBM silently drops such an argument)",
-                            )
-                            .with_help(valid_list(specs))
-                            .into());
-                    }
-                    if positional >= specs.len() {
-                        return Err(self
-                            .diag(
-                                format!(
-                                    "too many arguments for `{}`: it takes at most {}",
-                                    m.name,
-                                    specs.len()
-                                ),
-                                a.value.span(),
-                            )
-                            .with_help(valid_list(specs))
-                            .into());
-                    }
+                    self.check_positional(m, specs, seen_named, positional, &a.value)?;
                     positional += 1;
                     (positional - 1, a.value.span())
                 }
             };
             if let Some((_, first)) = &slots[index] {
-                let (line, col) = self.diag("", *first).line_col(first.start);
-                let mut d = self.diag(
-                    format!("parameter `{}` is given twice", specs[index].name),
-                    span,
-                );
-                if self.spans {
-                    d = d.with_help(format!("first given at {line}:{col}"));
-                }
-                return Err(d
-                    .with_help("give each parameter once (BBM keeps the last value)")
-                    .into());
+                return Err(self.given_twice(&specs[index], *first, span));
             }
             let v = self.convert(&specs[index], &a.value)?;
             if !specs[index].in_bounds(&v) {
-                let bounds = bounds_text(&specs[index]).unwrap_or_default();
-                self.warnings.push(Warning(
-                    self.diag(
-                        format!(
-                            "`{} = {v}` is outside its bounds {bounds} for `{}`",
-                            specs[index].name, m.name
-                        ),
-                        a.value.span(),
-                    )
-                    .with_help("the value is used as given"),
-                ));
+                self.warn_out_of_bounds(m, &specs[index], &v, a.value.span());
             }
             slots[index] = Some((v, span));
         }
-        let mut values = Vec::with_capacity(specs.len());
-        for (s, slot) in specs.iter().zip(slots) {
-            match (slot, &s.default) {
-                (Some((v, _)), _) => values.push(v),
-                (None, Some(d)) => values.push(d.clone()),
-                (None, None) => {
-                    return Err(self
-                        .diag(
-                            format!("`{}` needs the parameter `{}`", m.name, s.name),
-                            m.span,
-                        )
-                        .into())
-                }
+        Ok(slots)
+    }
+
+    /// The index of the parameter a named argument names.
+    fn named_index(
+        &self,
+        m: &ModelExpr,
+        specs: &[ParamSpec],
+        name: &str,
+        span: Span,
+    ) -> Result<usize, ImportError> {
+        specs.iter().position(|p| p.name == name).ok_or_else(|| {
+            let mut d = self.diag(
+                format!("unknown parameter `{}` for model `{}`", quote(name), m.name),
+                span,
+            );
+            if let Some(best) = crate::registry::suggest(name, specs.iter().map(|p| p.name)).first()
+            {
+                d = d.with_help(format!("did you mean `{best}`?"));
             }
-        }
-        (reg.build)(&Params::new(specs, values), children).map_err(|e| {
-            self.diag(format!("cannot build `{}`: {e}", m.name), m.span)
-                .into()
+            d.with_help(valid_list(specs)).into()
         })
+    }
+
+    /// Refuse a positional argument after a named one, or beyond the parameter table
+    /// (`positional` arguments came before it).
+    fn check_positional(
+        &self,
+        m: &ModelExpr,
+        specs: &[ParamSpec],
+        seen_named: Option<&str>,
+        positional: usize,
+        value: &Expr,
+    ) -> Result<(), ImportError> {
+        if let Some(named) = seen_named {
+            return Err(self
+                .diag(
+                    format!("positional argument after the named argument `{named}`"),
+                    value.span(),
+                )
+                .with_help(
+                    "give every argument after a named one by name \
+                     (BBM silently drops such an argument)",
+                )
+                .with_help(valid_list(specs))
+                .into());
+        }
+        if positional >= specs.len() {
+            return Err(self
+                .diag(
+                    format!(
+                        "too many arguments for `{}`: it takes at most {}",
+                        m.name,
+                        specs.len()
+                    ),
+                    value.span(),
+                )
+                .with_help(valid_list(specs))
+                .into());
+        }
+        Ok(())
+    }
+
+    /// The error of a parameter given a second time (at `span`; first at `first`).
+    fn given_twice(&self, spec: &ParamSpec, first: Span, span: Span) -> ImportError {
+        let (line, col) = self.diag("", first).line_col(first.start);
+        let mut d = self.diag(format!("parameter `{}` is given twice", spec.name), span);
+        if self.spans {
+            d = d.with_help(format!("first given at {line}:{col}"));
+        }
+        d.with_help("give each parameter once (BBM keeps the last value)")
+            .into()
+    }
+
+    fn warn_out_of_bounds(&mut self, m: &ModelExpr, spec: &ParamSpec, v: &ParamValue, span: Span) {
+        let bounds = bounds_text(spec).unwrap_or_default();
+        let d = self.diag(
+            format!(
+                "`{} = {v}` is outside its bounds {bounds} for `{}`",
+                spec.name, m.name
+            ),
+            span,
+        );
+        self.warnings
+            .push(Warning(d.with_help("the value is used as given")));
+    }
+
+    /// The value of every parameter: given, else its default (a parameter without one must
+    /// be given).
+    fn with_defaults(
+        &self,
+        m: &ModelExpr,
+        specs: &[ParamSpec],
+        slots: Vec<Option<(ParamValue, Span)>>,
+    ) -> Result<Vec<ParamValue>, ImportError> {
+        specs
+            .iter()
+            .zip(slots)
+            .map(|(s, slot)| match (slot, &s.default) {
+                (Some((v, _)), _) => Ok(v),
+                (None, Some(d)) => Ok(d.clone()),
+                (None, None) => Err(self
+                    .diag(
+                        format!("`{}` needs the parameter `{}`", m.name, s.name),
+                        m.span,
+                    )
+                    .into()),
+            })
+            .collect()
     }
 
     fn numbers(&self, spec: &ParamSpec, e: &Expr, n: usize) -> Result<Vec<f64>, ImportError> {
