@@ -8,6 +8,9 @@ use crate::params::{ParamKind, ParamSpec, ParamValue, Params};
 use crate::registry::Registry;
 use crate::text::quote;
 
+/// A composite's child models, and the arguments that are the model's own parameters.
+type ChildrenAndOwn<'m> = (Vec<Box<dyn Bsdf>>, Vec<&'m Arg>);
+
 /// Resolves syntax trees against the registry, collecting warnings.
 pub struct Resolver<'a> {
     pub source: &'a str,
@@ -67,7 +70,7 @@ impl<'a> Resolver<'a> {
         &mut self,
         m: &'m ModelExpr,
         reg: &ModelRegistration,
-    ) -> Result<(Vec<Box<dyn Bsdf>>, Vec<&'m Arg>), ImportError> {
+    ) -> Result<ChildrenAndOwn<'m>, ImportError> {
         if !reg.takes_children {
             return Ok((vec![], m.args.iter().collect()));
         }
