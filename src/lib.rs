@@ -8,12 +8,14 @@
 #![deny(clippy::disallowed_macros)]
 
 pub mod bsdf;
+pub mod bsdf_arg;
 pub mod importer;
 pub mod math;
 pub mod params;
 pub mod prelude;
 pub mod registry;
 pub mod spectrum;
+pub mod stream;
 
 #[path = "../models/mod.rs"]
 pub mod models;
