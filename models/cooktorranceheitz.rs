@@ -27,7 +27,7 @@ const PARAMS: &[ParamSpec] = &[
 ];
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, HeightCorrelated, Cook<T>, T> {
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Beckmann<T>, HeightCorrelated, Cook<T>, T> {
     let [ax, ay] = p.vec2_of("roughness");
     Microfacet {
         name: "CookTorranceHeitz",

@@ -19,7 +19,7 @@ use crate::models::ndf::beckmann::Beckmann;
 use crate::prelude::*;
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, Uncorrelated, Cook<T>, T> {
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Beckmann<T>, Uncorrelated, Cook<T>, T> {
     Microfacet {
         name: "CookTorranceWalter",
         values: p.params().values().to_vec(),

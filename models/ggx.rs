@@ -18,7 +18,7 @@ use crate::prelude::*;
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("GGX α"), ETA];
 
 /// The model over the number type `T`.
-fn ggx<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
+fn ggx<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
     Microfacet {
         name: "GGX",
         values: p.params().values().to_vec(),

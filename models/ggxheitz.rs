@@ -24,7 +24,7 @@ use crate::prelude::*;
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS_XY.describe("GGX (αx, αy)"), ETA];
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Ggx<T>, HeightCorrelated, Cook<T>, T> {
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, HeightCorrelated, Cook<T>, T> {
     let [ax, ay] = p.vec2_of("roughness");
     Microfacet {
         name: "GGXHeitz",

@@ -19,7 +19,7 @@ pub struct Lambertian<T = f64> {
 }
 
 impl<T: Real> Lambertian<T> {
-    fn new(p: &impl ParamsOf<T>) -> Self {
+    fn new(p: &dyn ParamsOf<T>) -> Self {
         Lambertian {
             albedo: p.rgb_of("albedo"),
         }

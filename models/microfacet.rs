@@ -11,25 +11,11 @@
 use crate::generic::BsdfOf;
 use crate::math::rgb::Rgb;
 use crate::math::{Real, V3};
-use crate::models::albedotable::{self, AlbedoTable};
+use crate::models::albedotable;
 use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::{Distribution, Ndf};
 use crate::prelude::*;
-
-/// What a wrapper that restores the energy a single-scattering microfacet lobe loses
-/// (models/energycompensated.rs) needs from it; models give it through
-/// [`Bsdf::microfacet_lobe`].
-pub trait MicrofacetLobe: Send + Sync + std::fmt::Debug {
-    /// D G / (4 i.z o.z): the lobe with Fresnel 1 and albedo 1 (0 unless both directions
-    /// are above the horizon).
-    fn white(&self, wi: DVec3, wo: DVec3) -> f64;
-    /// The reflectance of one microfacet at the cosine `cos`: albedo times Fresnel.
-    fn facet_reflectance(&self, cos: f64) -> Spectrum;
-    /// The roughness (αx, αy) and the directional-albedo table of the lobe's NDF and masking
-    /// family (built on first use); `None` where the family has none.
-    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])>;
-}
 
 /// Walter et al.'s normalisation constant (the 4 of 4 i.z o.z).
 pub const WALTER: f64 = 4.0;
@@ -242,7 +228,7 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
     fn facet_reflectance(&self, cos: f64) -> Spectrum {
         Spectrum::from(self.albedo) * self.fresnel.eval(cos)
     }
-    fn albedo_table(&self) -> Option<(&'static AlbedoTable, [f64; 2])> {
+    fn albedo_table(&self) -> Option<(&'static dyn DirectionalAlbedo, [f64; 2])> {
         let roughness = self.ndf.roughness()?;
         Some((albedotable::table(&self.ndf, &self.masking)?, roughness))
     }

@@ -31,7 +31,7 @@ const PARAMS: &[ParamSpec] = &[
 ];
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &impl ParamsOf<T>) -> Microfacet<Beckmann<T>, VGroove, Schlick<T>, T> {
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Beckmann<T>, VGroove, Schlick<T>, T> {
     Microfacet {
         name: "NganCookTorrance",
         values: p.params().values().to_vec(),

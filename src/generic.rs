@@ -7,35 +7,11 @@
 //! names the constructor at [`Grad`] in `differentiable`. Sampling stays on f64: a sampled
 //! direction has no derivative that a user asks for, and the samplers' batch paths are tuned.
 
+pub use crate::bsdf::{BsdfOf, GradBuildFn, ParamsOf};
 use crate::bsdf::{Component, TransportMode};
 use crate::math::dual::Grad;
 use crate::math::rgb::Rgb;
-use crate::math::{Real, V3};
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
-use crate::registry::ModelError;
-
-/// A model's eval and pdf over the number type `T` (see the module docs).
-pub trait BsdfOf<T: Real>: Send + Sync {
-    /// [`crate::Bsdf::eval`] over `T`.
-    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T>;
-    /// [`crate::Bsdf::pdf`] over `T`.
-    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T;
-    /// [`crate::Bsdf::reflectance`] over `T` (a mixture's weights, hence its pdf, depend on it).
-    fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T>;
-}
-
-/// A model's parameters read as numbers of type `T`: the plain values ([`Params`], for f64)
-/// or the values seeded as dual-number inputs ([`Lift`], for derivatives).
-pub trait ParamsOf<T: Real> {
-    /// The parameter table and values.
-    fn params(&self) -> &Params;
-    /// One number.
-    fn scalar_of(&self, name: &str) -> T;
-    /// An RGB triple.
-    fn rgb_of(&self, name: &str) -> Rgb<T>;
-    /// Two numbers.
-    fn vec2_of(&self, name: &str) -> [T; 2];
-}
 
 impl ParamsOf<f64> for Params {
     fn params(&self) -> &Params {
@@ -126,11 +102,6 @@ impl ParamsOf<Grad> for Lift<'_> {
         [n[0], n[1]]
     }
 }
-
-/// The constructor of a model over dual numbers, from its lifted parameters and its children
-/// (for composites) over dual numbers.
-pub type GradBuildFn =
-    fn(&Lift, Vec<Box<dyn BsdfOf<Grad>>>) -> Result<Box<dyn BsdfOf<Grad>>, ModelError>;
 
 /// [`crate::Bsdf::eval`] of a model given as [`BsdfOf<f64>`] (the f64 instance of its one code).
 #[inline(always)]

@@ -8,6 +8,7 @@
 #![deny(clippy::disallowed_macros)]
 
 pub mod bsdf;
+pub mod bsdf_arg;
 pub mod generic;
 pub mod grad;
 pub mod importer;
@@ -16,6 +17,7 @@ pub mod params;
 pub mod prelude;
 pub mod registry;
 pub mod spectrum;
+pub mod stream;
 
 #[path = "../models/mod.rs"]
 pub mod models;

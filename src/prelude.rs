@@ -1,6 +1,9 @@
 //! What a model file needs, in one import.
 
-pub use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
+pub use crate::bsdf::{
+    Bsdf, BsdfSample, Component, DirectionalAlbedo, MicrofacetLobe, ModelError, ModelRegistration,
+    TransportMode,
+};
 pub use crate::math::frame::Frame;
 pub use crate::math::rgb::Rgb;
 pub use crate::math::spherical;
@@ -9,7 +12,6 @@ pub use crate::math::{
 };
 pub use crate::math::{Mask, Real, V3};
 pub use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params, FLT_MAX};
-pub use crate::registry::{ModelError, ModelRegistration};
 pub use crate::spectrum::Spectrum;
 pub use std::f64::consts::PI;
 

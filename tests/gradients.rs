@@ -146,7 +146,7 @@ fn differentiable_models() -> Vec<Box<dyn Bsdf>> {
         .models()
         .iter()
         .filter(|r| r.differentiable.is_some())
-        .map(|r| r.build_example().expect("example"))
+        .map(|r| bbm::importer::build_example(r).expect("example"))
         .collect()
 }
 
@@ -254,7 +254,7 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
         .iter()
         .find(|r| r.differentiable.is_none() && r.params.iter().all(|p| p.default.is_some()))
         .expect("a model without derivatives");
-    let b = plain.build_example().unwrap();
+    let b = bbm::importer::build_example(plain).unwrap();
     let e = Differentiable::new(b.as_ref()).err().expect("an error");
     assert!(e.to_string().contains("has no derivatives"), "{e}");
     let b = bbm::parse_bsdf("GGX()").unwrap();
