@@ -216,6 +216,7 @@ fn render_plot_and_eval_make_few_large_batch_calls() {
     let mut out = Vec::new();
     bbm::tools::eval::eval_stream(
         &m,
+        None,
         TransportMode::Radiance,
         Component::ALL,
         input.as_bytes(),

@@ -147,3 +147,38 @@ fn malformed_lines_are_errors_naming_the_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("sideways"));
 }
+
+#[test]
+fn grad_prints_the_derivative_columns_named_in_a_header() {
+    let input = "0.6 0 0.8 0 0.6 0.8\n0 0.28 0.96 0.6 0 0.8\n";
+    let out = stdout(&ok(eval(
+        "Aggregate(Lambertian(), GGX())",
+        &["--grad"],
+        input,
+    )));
+    let mut lines = out.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("# columns: eval_r"), "{header}");
+    let names: Vec<&str> = header.split_whitespace().skip(2).collect();
+    assert!(names.contains(&"d(eval_g)/d(GGX.roughness)"), "{header}");
+    assert!(
+        names.contains(&"d(pdf)/d(Lambertian.albedo[r])"),
+        "{header}"
+    );
+    assert!(names.contains(&"d(eval_b)/d(wo.z)"), "{header}");
+    let rows = numbers(&lines.collect::<Vec<_>>().join("\n"));
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r.len() == names.len()));
+    // The values are those of a plain run.
+    let plain = numbers(&stdout(&ok(eval(
+        "Aggregate(Lambertian(), GGX())",
+        &[],
+        input,
+    ))));
+    assert_eq!(rows[0][..7], plain[0][..]);
+    // A model without derivatives is an input error before any output.
+    let out = eval("Phong()", &["--grad"], input);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no derivatives"));
+    assert!(out.stdout.is_empty());
+}

@@ -236,6 +236,10 @@ pub struct EvalArgs {
     /// The lobes to evaluate
     #[arg(long, value_enum, default_value_t = ComponentArg::All)]
     pub component: ComponentArg,
+    /// Also print the exact derivatives of eval and pdf with respect to every parameter and
+    /// direction component, after the values (the columns named in a header comment)
+    #[arg(long)]
+    pub grad: bool,
 }
 
 /// Options of `bbm install-links`.
@@ -486,6 +490,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
                 ComponentArg::Diffuse => Component::DIFFUSE,
                 ComponentArg::Specular => Component::SPECULAR,
             },
+            grad: a.grad,
         }),
         Commands::Fit(a) => Job::Fit(fit::validate(a, importer, cli.global.seed)?),
         Commands::List(a) => Job::List(a),

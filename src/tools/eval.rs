@@ -12,6 +12,7 @@
 
 use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
+use crate::grad::Differentiable;
 use crate::math::DVec3;
 use crate::stream::{EVAL_UNIT_LINES, EVAL_UNIT_PAIRS};
 use crate::tools::Context;
@@ -23,7 +24,25 @@ pub struct EvalConfig {
     pub bsdf: String,
     pub unit: TransportMode,
     pub component: Component,
+    /// Also print the exact derivatives of eval and pdf ([`crate::grad`]).
+    pub grad: bool,
 }
+
+/// The header comment of `eval --grad`: the name of every column.
+pub fn grad_header(d: &Differentiable) -> String {
+    let mut cols: Vec<String> = BASE_COLUMNS.iter().map(|c| c.to_string()).collect();
+    for input in d.inputs() {
+        for of in ["eval_r", "eval_g", "eval_b", "pdf"] {
+            cols.push(format!("d({of})/d({input})"));
+        }
+    }
+    format!("# columns: {}", cols.join(" "))
+}
+
+/// The columns every output line starts with.
+const BASE_COLUMNS: [&str; 7] = [
+    "eval_r", "eval_g", "eval_b", "pdf", "refl_r", "refl_g", "refl_b",
+];
 
 /// Format an f64 in the shortest form that round-trips (plain decimal for moderate
 /// magnitudes, exponent form otherwise).
@@ -220,10 +239,47 @@ pub fn eval_lines(
         .collect()
 }
 
+/// [`eval_lines`] followed on each line by the derivatives of eval (r, g, b) and pdf with
+/// respect to every input of `d`, in the order of [`grad_header`].
+pub fn grad_lines(
+    d: &Differentiable,
+    bsdf: &dyn Bsdf,
+    pairs: &[(DVec3, DVec3)],
+    unit: TransportMode,
+    c: Component,
+) -> Result<Vec<String>> {
+    let wi: Vec<DVec3> = pairs.iter().map(|p| p.0).collect();
+    let wo: Vec<DVec3> = pairs.iter().map(|p| p.1).collect();
+    let (n, m) = (pairs.len(), d.inputs().len());
+    let (mut e, mut de) = (vec![crate::Spectrum::ZERO; n], vec![[0.0; 3]; n * m]);
+    let (mut p, mut dp) = (vec![0.0; n], vec![0.0; n * m]);
+    let grad_err = |e: crate::grad::GradError| Error::Input(e.to_string());
+    d.eval(&wi, &wo, c, unit, &mut e, &mut de)
+        .map_err(grad_err)?;
+    d.pdf(&wi, &wo, c, unit, &mut p, &mut dp)
+        .map_err(grad_err)?;
+    let base = eval_lines(bsdf, pairs, unit, c);
+    Ok(base
+        .into_iter()
+        .enumerate()
+        .map(|(k, line)| {
+            let rows = (0..m).map(|j| {
+                let [r, g, b] = de[k * m + j];
+                [r, g, b, dp[k * m + j]].map(format_f64).join(" ")
+            });
+            std::iter::once(line)
+                .chain(rows)
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect())
+}
+
 /// Evaluate every line of `input`, writing results to `out` in input order. Stops at the
 /// first malformed line (the lines before it are printed, nothing after).
 pub fn eval_stream(
     bsdf: &dyn Bsdf,
+    grad: Option<&Differentiable>,
     unit: TransportMode,
     component: Component,
     input: impl BufRead,
@@ -232,6 +288,9 @@ pub fn eval_stream(
     use rayon::prelude::*;
     let werr = crate::console::output_error;
     let mut lines = BoundedLines::new(input, crate::limits::MAX_INPUT_LINE);
+    if let Some(d) = grad {
+        writeln!(out, "{}", grad_header(d)).map_err(werr)?;
+    }
     let mut first = 1;
     loop {
         // A line that cannot be read ends the input after the lines before it.
@@ -266,8 +325,11 @@ pub fn eval_stream(
         }
         let text: Vec<Vec<String>> = pairs
             .par_chunks(EVAL_UNIT_PAIRS)
-            .map(|b| eval_lines(bsdf, b, unit, component))
-            .collect();
+            .map(|b| match grad {
+                Some(d) => grad_lines(d, bsdf, b, unit, component),
+                None => Ok(eval_lines(bsdf, b, unit, component)),
+            })
+            .collect::<Result<_>>()?;
         for t in text.iter().flatten() {
             writeln!(out, "{t}").map_err(werr)?;
         }
@@ -282,10 +344,16 @@ pub fn eval_stream(
 /// Run `eval` on stdin and stdout.
 pub fn run(cfg: &EvalConfig, ctx: &Context) -> Result<()> {
     let imported = ctx.load_bsdf(&cfg.bsdf)?;
+    let bsdf = imported.bsdf.as_ref();
+    let grad = match cfg.grad {
+        true => Some(Differentiable::new(bsdf).map_err(|e| Error::Input(e.to_string()))?),
+        false => None,
+    };
     let stdin = std::io::stdin();
     let mut out = crate::console::Stdout::new();
     let r = eval_stream(
-        imported.bsdf.as_ref(),
+        bsdf,
+        grad.as_ref(),
         cfg.unit,
         cfg.component,
         stdin.lock(),
@@ -396,6 +464,7 @@ mod tests {
         let mut out = Vec::new();
         eval_stream(
             b.as_ref(),
+            None,
             TransportMode::Radiance,
             Component::ALL,
             input.as_bytes(),
@@ -415,6 +484,7 @@ mod tests {
         let mut out = Vec::new();
         let e = eval_stream(
             b.as_ref(),
+            None,
             TransportMode::Radiance,
             Component::ALL,
             "0 0 1 0 0 1\n1 2\n".as_bytes(),
@@ -426,6 +496,7 @@ mod tests {
         let mut out = Vec::new();
         let e = eval_stream(
             b.as_ref(),
+            None,
             TransportMode::Radiance,
             Component::ALL,
             &b"0 0 1 0 0 1\n0 0 1 0 0 \xff\n"[..],
@@ -434,5 +505,47 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("input line 2: not UTF-8"), "{e}");
         assert_eq!(String::from_utf8(out).unwrap().lines().count(), 1);
+    }
+
+    #[test]
+    fn grad_prints_named_derivative_columns_after_the_values() {
+        let b = crate::parse_bsdf("GGX(roughness = 0.3)").unwrap();
+        let d = Differentiable::new(b.as_ref()).unwrap();
+        let input = "0.6 0 0.8 0 0.6 0.8\n";
+        let (mut plain, mut with) = (Vec::new(), Vec::new());
+        let rad = TransportMode::Radiance;
+        eval_stream(
+            b.as_ref(),
+            None,
+            rad,
+            Component::ALL,
+            input.as_bytes(),
+            &mut plain,
+        )
+        .unwrap();
+        eval_stream(
+            b.as_ref(),
+            Some(&d),
+            rad,
+            Component::ALL,
+            input.as_bytes(),
+            &mut with,
+        )
+        .unwrap();
+        let with = String::from_utf8(with).unwrap();
+        let mut lines = with.lines();
+        let header: Vec<&str> = lines.next().unwrap().split_whitespace().skip(2).collect();
+        let row: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+        assert_eq!(header.len(), row.len());
+        assert_eq!(header.len(), 7 + 4 * d.inputs().len());
+        // The value columns are those of a plain run, to the digit.
+        assert_eq!(row[..7].join(" "), String::from_utf8(plain).unwrap().trim());
+        let k = header
+            .iter()
+            .position(|h| *h == "d(pdf)/d(GGX.roughness)")
+            .unwrap();
+        assert!(row[k].parse::<f64>().unwrap() != 0.0);
+        let lambert = crate::parse_bsdf("Phong()").unwrap();
+        assert!(Differentiable::new(lambert.as_ref()).is_err());
     }
 }
