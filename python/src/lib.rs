@@ -7,6 +7,7 @@
 
 mod arrays;
 mod errors;
+mod grad;
 mod node;
 mod pool;
 mod pyclass;

@@ -184,6 +184,35 @@ impl PyBsdf {
 
 #[pymethods]
 impl PyBsdf {
+    /// eval_grad(wi, wo, component="all", unit="radiance") -> (values (N, 3), derivatives
+    /// (N, P, 3), names): eval and its exact derivatives with respect to the P inputs named
+    /// in `names` (the parameters `bbm fit` moves, then wi.x .. wo.z).
+    #[pyo3(signature = (wi, wo, component = "all", unit = "radiance"))]
+    fn eval_grad<'py>(
+        &self,
+        py: Python<'py>,
+        wi: &Bound<'py, PyAny>,
+        wo: &Bound<'py, PyAny>,
+        component: &str,
+        unit: &str,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Vec<String>)> {
+        crate::grad::eval_grad(py, &self.node, wi, wo, component, unit)
+    }
+
+    /// pdf_grad(wi, wo, component="all", unit="radiance") -> (values (N,), derivatives
+    /// (N, P), names): the pdf and its exact derivatives (inputs as in `eval_grad`).
+    #[pyo3(signature = (wi, wo, component = "all", unit = "radiance"))]
+    fn pdf_grad<'py>(
+        &self,
+        py: Python<'py>,
+        wi: &Bound<'py, PyAny>,
+        wo: &Bound<'py, PyAny>,
+        component: &str,
+        unit: &str,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Vec<String>)> {
+        crate::grad::pdf_grad(py, &self.node, wi, wo, component, unit)
+    }
+
     /// eval(wi, wo, component="all", unit="radiance") -> (N, 3) (or (3,) for single
     /// directions): the BSDF without the cosine, for transport from -wi to wo.
     #[pyo3(signature = (wi, wo, component = "all", unit = "radiance"))]
