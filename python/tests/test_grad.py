@@ -14,10 +14,6 @@ def directions(n, seed):
     return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], 1)
 
 
-def central(f, x, h):
-    return (f(x + h) - f(x - h)) / (2 * h)
-
-
 def test_eval_and_pdf_derivatives_match_differences_in_roughness_and_directions():
     wi, wo = directions(16, 1), directions(16, 2)
     b = bbm.parse("GGX(roughness = 0.3, eta = 1.5)")
