@@ -19,7 +19,7 @@
 use bbm::bsdf::{Bsdf, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::tools::check::defects::{Broken, Defect};
-use bbm::tools::check::{run_check, CheckReport, Options, Status};
+use bbm::tools::check::{run_check, CheckResult, Options, Status};
 
 fn model(s: &str) -> Box<dyn Bsdf> {
     bbm::parse_bsdf(s).unwrap_or_else(|e| panic!("{s}: {e}"))
@@ -29,13 +29,13 @@ fn broken(s: &str, d: Defect) -> Box<dyn Bsdf> {
     Box::new(Broken::new(model(s), d))
 }
 
-fn run(check: &str, b: &dyn Bsdf, o: &Options) -> CheckReport {
+fn run(check: &str, b: &dyn Bsdf, o: &Options) -> CheckResult {
     let r = run_check(check, b, o).unwrap();
     println!("{}\n{}", r.bsdf, r.text());
     r
 }
 
-fn status(r: &CheckReport, criterion: &str) -> Status {
+fn status(r: &CheckResult, criterion: &str) -> Status {
     r.criteria
         .iter()
         .find(|c| c.name == criterion)
@@ -53,7 +53,7 @@ fn assert_passes(check: &str, b: &dyn Bsdf, o: &Options) {
     );
 }
 
-fn assert_fails(check: &str, criterion: &str, b: &dyn Bsdf, o: &Options) -> CheckReport {
+fn assert_fails(check: &str, criterion: &str, b: &dyn Bsdf, o: &Options) -> CheckResult {
     let r = run(check, b, o);
     assert_eq!(
         status(&r, criterion),

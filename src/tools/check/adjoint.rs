@@ -3,13 +3,13 @@
 
 use super::common::{declared_reciprocal, evals, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
-use super::{CheckReport, Options};
+use super::{CheckResult, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
 use serde_json::json;
 
 /// adjoint: f(i, o, Radiance) = f(o, i, Importance).
-pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
+pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
     let accs = diff_run(samples, o.seed, tag::ADJOINT, &|wi, wo| {
@@ -35,7 +35,7 @@ pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckReport {
         reciprocal,
         &[("adjoint", a)],
     );
-    CheckReport {
+    CheckResult {
         check: "adjoint",
         bsdf: to_bsdf_string(b),
         lines,

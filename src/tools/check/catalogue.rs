@@ -3,7 +3,7 @@
 //! roughness parameters, and an anisotropic one where it has a 2-vector roughness), and the
 //! validation report (Markdown or JSON) built from the results.
 
-use super::{CheckReport, Options, Outcome, Status, CHECKS};
+use super::{CheckResult, Options, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::format::fmt_g;
@@ -220,7 +220,7 @@ pub fn configs(
 
 /// The results of a catalogue run.
 #[derive(Clone, Debug)]
-pub struct Catalogue {
+pub struct CatalogueReport {
     pub seed: u64,
     /// Overall significance and the per-criterion level after Šidák over the catalogue.
     pub significance: f64,
@@ -236,7 +236,7 @@ pub struct Row {
     pub model: String,
     pub label: String,
     pub bsdf: String,
-    pub reports: Vec<CheckReport>,
+    pub reports: Vec<CheckResult>,
     /// Wasted samples at the report's views (crate::tools::wasted).
     pub wasted: Vec<Waste>,
 }
@@ -250,10 +250,10 @@ impl Row {
     }
 }
 
-impl Catalogue {
+impl CatalogueReport {
     /// A catalogue of one model (for `bbm check all BSDF --report`).
-    pub fn single(bsdf: &str, model: &str, opts: &Options, reports: Vec<CheckReport>) -> Self {
-        Catalogue {
+    pub fn single(bsdf: &str, model: &str, opts: &Options, reports: Vec<CheckResult>) -> Self {
+        CatalogueReport {
             seed: opts.seed,
             significance: opts.significance,
             per_criterion: opts.significance,
@@ -412,7 +412,7 @@ impl Catalogue {
                 s.push('\n');
             }
         }
-        let notes: Vec<(&Row, &CheckReport, &super::Criterion)> = self
+        let notes: Vec<(&Row, &CheckResult, &super::Criterion)> = self
             .rows
             .iter()
             .flat_map(|r| {
@@ -541,7 +541,7 @@ pub fn options_for(check: &str, o: &Options) -> Options {
 }
 
 /// Every check on one model with the `all` options.
-pub fn run_model(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckReport>> {
+pub fn run_model(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckResult>> {
     CHECKS
         .iter()
         .map(|c| super::run_check(c, bsdf, &options_for(c, opts)))
@@ -550,7 +550,11 @@ pub fn run_model(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckReport>> {
 
 /// Run the whole catalogue. `opts.significance` is the overall level; each statistical
 /// criterion gets the Šidák share.
-pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Result<Catalogue> {
+pub fn run_catalogue(
+    opts: &Options,
+    data_file: Option<&str>,
+    quiet: bool,
+) -> Result<CatalogueReport> {
     let registry = Registry::global()?;
     let (cfgs, skipped) = configs(registry, data_file)?;
     let per = sidak(opts.significance, (STATISTICAL.len() * cfgs.len()).max(1));
@@ -591,7 +595,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
         }
         rows.push(row);
     }
-    Ok(Catalogue {
+    Ok(CatalogueReport {
         seed: opts.seed,
         significance: opts.significance,
         per_criterion: per,
@@ -658,7 +662,7 @@ pub fn validate_catalogue(opts: &Options) -> Result<()> {
 
 /// Write a report: `.md` Markdown, `.json` JSON (to a temporary file, then renamed; nothing
 /// is left behind on failure).
-pub fn write_report(cat: &Catalogue, path: &Path) -> Result<()> {
+pub fn write_report(cat: &CatalogueReport, path: &Path) -> Result<()> {
     check_report_path(path)?;
     let text = if report_format(path)? {
         cat.markdown()

@@ -19,13 +19,13 @@ pub mod pdf_int;
 pub mod plot;
 pub mod reciprocity;
 pub mod reflectance;
-pub mod report;
 pub mod sample;
 mod symmetry;
+pub mod verdict;
 
 pub use common::{declared_reciprocal, declared_samples_eval, declared_transmission};
-pub use report::{summary_table, CheckReport, Criterion, Outcome, Status, EXIT_INCONCLUSIVE};
 pub use symmetry::RECIPROCITY_TOLERANCE;
+pub use verdict::{summary_table, CheckResult, Criterion, Outcome, Status, EXIT_INCONCLUSIVE};
 
 use crate::bsdf::Bsdf;
 use crate::error::{Error, Result};
@@ -173,7 +173,7 @@ pub fn canonical_check(name: &str) -> Option<&'static str> {
 }
 
 /// Run one check by name. Its options are checked first (bounds, memory; see `limits.rs`).
-pub fn run_check(name: &str, bsdf: &dyn Bsdf, opts: &Options) -> Result<CheckReport> {
+pub fn run_check(name: &str, bsdf: &dyn Bsdf, opts: &Options) -> Result<CheckResult> {
     let check = canonical_check(name).ok_or_else(|| unknown_test(name))?;
     if check == "all" {
         return Err(Error::Usage("`all` is not a single test".into()));
@@ -190,7 +190,7 @@ pub fn run_check(name: &str, bsdf: &dyn Bsdf, opts: &Options) -> Result<CheckRep
 }
 
 /// Every check on one model, in BBM's order.
-pub fn run_all(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckReport>> {
+pub fn run_all(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckResult>> {
     CHECKS.iter().map(|c| run_check(c, bsdf, opts)).collect()
 }
 
@@ -434,7 +434,7 @@ fn run_all_cli(args: &CheckArgs, bsdf: &dyn Bsdf, opts: &Options) -> Result<i32>
     let reports = catalogue::run_model(bsdf, opts)?;
     let outcome = Outcome::of(reports.iter().map(|r| r.outcome()));
     if let Some(path) = &args.report {
-        let cat = catalogue::Catalogue::single(&name, bsdf.name(), opts, reports.clone());
+        let cat = catalogue::CatalogueReport::single(&name, bsdf.name(), opts, reports.clone());
         catalogue::write_report(&cat, path)?;
     }
     let text = if args.json {

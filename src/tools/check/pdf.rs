@@ -7,7 +7,7 @@ use super::common::{
     declared_transmission, key, ordered, out_direction, over_sphere, pdf_into, sample_into, stream,
     tag, u2, unit_count, unit_range,
 };
-use super::{CheckReport, Criterion, Options};
+use super::{CheckResult, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::DVec3;
@@ -212,7 +212,7 @@ fn run(b: &dyn Bsdf, o: &Options, samples: usize, max_error: usize) -> (PdfAcc, 
 
 /// pdf: pdf ≥ 0, sample().pdf = pdf(), and no sampled direction below the horizon with
 /// non-zero pdf (with `checkBelowHorizon`).
-pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckReport {
+pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let max_error = o.max_error.unwrap_or(10);
     let below_check = below_checked(b, o);
@@ -230,7 +230,7 @@ pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckReport {
     let mis = acc.mismatch[0] + acc.mismatch[1];
     let bel = acc.below_with_pdf[0] + acc.below_with_pdf[1];
     let n = samples as f64;
-    CheckReport {
+    CheckResult {
         check: "pdf",
         bsdf: to_bsdf_string(b),
         lines,

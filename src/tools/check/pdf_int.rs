@@ -8,7 +8,7 @@ use super::common::{
     tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
-use super::{CheckReport, Criterion, Options};
+use super::{CheckResult, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
@@ -115,7 +115,7 @@ fn exceeds(m: &McIntegral, z: f64) -> bool {
 }
 
 /// pdfInt: ∫pdf ≤ 1, by Monte Carlo (two-stage rule) and by cubature.
-pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckReport {
+pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let trials = o.trials.unwrap_or(10);
     let m = 2 * trials;
@@ -158,7 +158,7 @@ pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckReport {
             "cubature": {"integral": cub[k].0, "error": cub[k].1, "below_horizon": cub[k].2},
         }));
     }
-    CheckReport {
+    CheckResult {
         check: "pdfInt",
         bsdf: to_bsdf_string(b),
         lines,

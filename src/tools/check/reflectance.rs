@@ -14,7 +14,7 @@ use super::common::{
     tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::cubature_queries;
-use super::{CheckReport, Criterion, Options};
+use super::{CheckResult, Criterion, Options};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_vec3};
 use crate::math::cubature::{integrate, Integral, Point, Tolerance};
@@ -448,7 +448,7 @@ impl Tests {
 
 /// reflectance: albedo ≤ 1 and agreement of the estimators, with the two-stage rule for the
 /// Monte Carlo comparisons.
-pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
+pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let ntheta = o.theta.unwrap_or(1);
     let dom = Domain::of(b);
@@ -502,7 +502,7 @@ pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckReport {
         tally.add(out, &est[t], confirm, (&cub[t], cub_t[t]), refl[t], stages);
     }
     let samples_eval = declared_samples_eval(b);
-    CheckReport {
+    CheckResult {
         check: "reflectance",
         bsdf: to_bsdf_string(b),
         summary: format!(

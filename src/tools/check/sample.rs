@@ -20,7 +20,7 @@ use super::common::{
     key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions, unit_count,
     unit_range, with_scratch, Scratch, Stage,
 };
-use super::{CheckReport, Criterion, Options, Status};
+use super::{CheckResult, Criterion, Options, Status};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::error::Result;
 use crate::format::{fmt_g, fmt_vec3};
@@ -542,7 +542,7 @@ fn run_trials(
 }
 
 /// The `sample` check.
-pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckReport> {
+pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckResult> {
     let bins = Bins {
         theta: o.theta.unwrap_or(10),
         phi: o.phi.unwrap_or(20),
@@ -592,7 +592,7 @@ pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckReport> {
             if failed { " (the worst trial)" } else { "" }
         ));
     }
-    Ok(CheckReport {
+    Ok(CheckResult {
         check: "sample",
         bsdf: to_bsdf_string(b),
         lines,

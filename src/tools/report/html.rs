@@ -5,7 +5,7 @@
 
 use super::{Figures, Subject, WrittenRow};
 use crate::bsdf::Bsdf;
-use crate::tools::check::{CheckReport, Status};
+use crate::tools::check::{CheckResult, Status};
 use std::fmt::Write;
 
 /// Text for HTML (element content and attribute values).
@@ -90,7 +90,7 @@ pub fn citations(b: &dyn Bsdf) -> Vec<String> {
 
 /// A check's verdict: PASS, FAIL, or (when nothing failed but something could not be
 /// judged) INCONCLUSIVE.
-pub fn verdict(r: &CheckReport) -> &'static str {
+pub fn verdict(r: &CheckResult) -> &'static str {
     if r.passed() {
         "PASS"
     } else if r.criteria.iter().any(|c| c.status == Status::Fail) {

@@ -25,7 +25,7 @@ use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::image::colormap::ColorMap;
 use crate::image::{DisplayOptions, Image, Layout, Transform};
-use crate::tools::check::CheckReport;
+use crate::tools::check::CheckResult;
 use crate::tools::plot::{PlotKind, PlotOptions};
 use crate::tools::progress::Progress;
 use crate::tools::render::RenderOptions;
@@ -170,7 +170,7 @@ pub struct Figures {
     pub polar: Vec<Vec<polar::Curve>>,
     /// Per BSDF.
     pub albedo: Vec<Vec<albedo::AlbedoPoint>>,
-    pub checks: Vec<Vec<CheckReport>>,
+    pub checks: Vec<Vec<CheckResult>>,
     pub wasted: Vec<Vec<Waste>>,
 }
 
@@ -496,7 +496,7 @@ pub fn json(subjects: &[Subject], f: &Figures, rows: &[WrittenRow]) -> serde_jso
                 "converged": p.converged, "evaluations": p.evals,
                 "reflectance": p.reflectance,
             })).collect::<Vec<_>>(),
-            "checks": f.checks[k].iter().map(CheckReport::json).collect::<Vec<_>>(),
+            "checks": f.checks[k].iter().map(CheckResult::json).collect::<Vec<_>>(),
             "wasted": crate::tools::wasted::json(&f.wasted[k]),
             "images": rows.iter().map(|r| json!({"row": r.key, "file": r.files[k]})).collect::<Vec<_>>(),
         })

@@ -121,7 +121,7 @@ impl Criterion {
 
 /// The result of one check on one model.
 #[derive(Clone, Debug, Serialize)]
-pub struct CheckReport {
+pub struct CheckResult {
     pub check: &'static str,
     pub bsdf: String,
     /// The figures, in BBM's wording.
@@ -133,7 +133,7 @@ pub struct CheckReport {
     pub figures: serde_json::Value,
 }
 
-impl CheckReport {
+impl CheckResult {
     pub fn outcome(&self) -> Outcome {
         Outcome::of(self.criteria.iter().map(|c| match c.status {
             Status::Fail => Outcome::Fail,
@@ -177,7 +177,7 @@ impl CheckReport {
 }
 
 /// A plain-text table: one row per check with its verdict and key figure.
-pub fn summary_table(reports: &[CheckReport]) -> String {
+pub fn summary_table(reports: &[CheckResult]) -> String {
     let mut s = format!("{:<12} {:<12} {}\n", "test", "result", "figure");
     for r in reports {
         s.push_str(&format!(
@@ -194,8 +194,8 @@ pub fn summary_table(reports: &[CheckReport]) -> String {
 mod tests {
     use super::*;
 
-    fn report(statuses: &[Status]) -> CheckReport {
-        CheckReport {
+    fn report(statuses: &[Status]) -> CheckResult {
+        CheckResult {
             check: "x",
             bsdf: String::new(),
             lines: vec![],
