@@ -412,7 +412,7 @@ mod tests {
 
     #[test]
     fn the_full_model_passes_every_check() {
-        use crate::tools::check::{run_check, Options};
+        use crate::tools::check::{run_check, AllOptions};
         let b = disney(FULL);
         for check in [
             "sample",
@@ -422,7 +422,7 @@ mod tests {
             "reflectance",
             "adjoint",
         ] {
-            let r = run_check(check, b.as_ref(), &Options::default()).unwrap();
+            let r = run_check(check, b.as_ref(), &AllOptions::default()).unwrap();
             assert!(r.passed(), "{check}: {}", r.text());
         }
     }

@@ -29,6 +29,32 @@ pub enum ParamKind {
 }
 
 impl ParamKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [ParamKind; 8] = [
+        ParamKind::Scalar,
+        ParamKind::Vec2,
+        ParamKind::Rgb,
+        ParamKind::Complex,
+        ParamKind::ComplexRgb,
+        ParamKind::RgbPair,
+        ParamKind::Text,
+        ParamKind::Bool,
+    ];
+
+    /// The kind's identifier in data (the Python package's `Param.kind`).
+    pub fn id(self) -> &'static str {
+        match self {
+            ParamKind::Scalar => "scalar",
+            ParamKind::Vec2 => "vec2",
+            ParamKind::Rgb => "rgb",
+            ParamKind::Complex => "complex",
+            ParamKind::ComplexRgb => "complex_rgb",
+            ParamKind::RgbPair => "rgb_pair",
+            ParamKind::Text => "text",
+            ParamKind::Bool => "bool",
+        }
+    }
+
     pub fn describe(self) -> &'static str {
         match self {
             ParamKind::Scalar => "scalar",

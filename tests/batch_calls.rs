@@ -7,7 +7,7 @@
 use bbm::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::params::ParamValue;
-use bbm::tools::check::{run_check, Options, CHECKS};
+use bbm::tools::check::{run_check, AllOptions, CHECKS};
 use bbm::tools::progress::Progress;
 use bbm::Spectrum;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
@@ -139,7 +139,7 @@ fn checks_make_few_large_batch_calls() {
     let m = Counting::new("GGX()");
     let mut total = 0;
     for check in CHECKS {
-        let o = bbm::tools::check::catalogue::options_for(check, &Options::default());
+        let o = AllOptions::default().for_all();
         let r = run_check(check, &m, &o).unwrap();
         let (calls, queries) = m.take(check);
         println!(
@@ -168,7 +168,7 @@ fn a_confirmation_run_costs_a_few_calls_more() {
         batches: AtomicUsize::new(0),
         queries: AtomicUsize::new(0),
     };
-    let r = run_check("sample", &m, &Options::default()).unwrap();
+    let r = run_check("sample", &m, &AllOptions::default()).unwrap();
     assert!(r.failed());
     let calls = m.batches.load(Relaxed);
     println!("sample with every trial confirmed: {calls} batch calls");

@@ -11,33 +11,25 @@
 
 use bbm::math::stats::sidak;
 use bbm::tools::check::catalogue::{
-    configs, known_failure, options_for, KNOWN_FAILURES, STATISTICAL,
+    configs, known_failure, CatalogueOptions, KNOWN_FAILURES, STATISTICAL,
 };
 use bbm::tools::check::defects::{Broken, Defect};
-use bbm::tools::check::{run_check, Options, CHECKS};
+use bbm::tools::check::{run_check, AllOptions, CHECKS};
 use bbm::Registry;
 
 /// The suite's strength: 20,000 samples for the Monte Carlo checks (2 out directions for
 /// reflectance, 3 trials for pdfInt) and 50,000 samples x 3 trials, 10 x 20 bins, ~600 pdf
 /// evaluations per bin for the chi-square test.
-fn suite_options(significance: f64) -> Options {
-    Options {
-        samples: Some(20_000),
-        theta: Some(2),
-        trials: Some(3),
-        pdf_samples: Some(612),
-        significance,
-        seed: 2026,
-        ..Options::default()
-    }
-}
-
-fn sample_options(o: &Options) -> Options {
-    Options {
-        samples: Some(50_000),
-        theta: None,
-        ..o.clone()
-    }
+fn suite_options(significance: f64) -> AllOptions {
+    let mut o = AllOptions::default()
+        .with_seed_and_significance(2026, significance)
+        .with_samples(Some(20_000))
+        .with_trials(Some(3));
+    o.reflectance.directions = Some(2);
+    // The chi-square test at its own sample count and BBM's bins.
+    o.sample.samples = Some(50_000);
+    o.sample.pdf_samples = Some(612);
+    o
 }
 
 #[test]
@@ -56,14 +48,7 @@ fn every_check_passes_on_every_registered_model() {
     for c in &cfgs {
         let reports: Vec<_> = CHECKS
             .iter()
-            .map(|&name| {
-                let opts = match name {
-                    // The chi-square test at its own sample count and BBM's bins.
-                    "sample" => sample_options(&o),
-                    _ => options_for(name, &o),
-                };
-                run_check(name, c.bsdf.as_ref(), &opts).unwrap()
-            })
+            .map(|&name| run_check(name, c.bsdf.as_ref(), &o.for_all()).unwrap())
             .collect();
         let line: Vec<String> = reports
             .iter()
@@ -114,7 +99,7 @@ fn suite_strength_catches_planted_defects() {
     let (cfgs, _) = configs(registry, None).unwrap();
     let per = sidak(0.01, STATISTICAL.len() * cfgs.len().max(1));
     let o = suite_options(per);
-    let so = sample_options(&o);
+    let so = &o;
     let m = |s: &str| bbm::parse_bsdf(s).unwrap();
     for (base, other) in [
         ("GGX()", "GGX(roughness = 0.105)"),
@@ -126,20 +111,18 @@ fn suite_strength_catches_planted_defects() {
         ),
     ] {
         let scaled = Broken::new(m(base), Defect::PdfScale(1.02));
-        let r = run_check("sample", &scaled, &so).unwrap();
+        let r = run_check("sample", &scaled, so).unwrap();
         assert!(!r.passed(), "{}", r.text());
         let rough = Broken::new(m(base), Defect::SampleFrom(m(other)));
-        let r = run_check("sample", &rough, &so).unwrap();
+        let r = run_check("sample", &rough, so).unwrap();
         assert!(!r.passed(), "{}", r.text());
         let asym = Broken::new(m(base), Defect::Asymmetry(1e-6));
         assert!(!run_check("reciprocity", &asym, &o).unwrap().passed());
         let mis = Broken::new(m(base), Defect::SamplePdfScale(1.0001));
         assert!(!run_check("pdf", &mis, &o).unwrap().passed());
         let below = Broken::new(m(base), Defect::BelowHorizon(0.01));
-        let po = Options {
-            check_below_horizon: true,
-            ..o.clone()
-        };
+        let mut po = o.clone();
+        po.pdf.check_below_horizon = true;
         assert!(!run_check("pdf", &below, &po).unwrap().passed());
         // A dielectric scatters nearly all the energy it receives: 10% more is a gain.
         if base.starts_with("WalterDielectric") {
@@ -153,7 +136,7 @@ fn suite_strength_catches_planted_defects() {
     let fine = Broken::new(m("GGX()"), Defect::RadianceForImportance);
     assert!(run_check("adjoint", &fine, &o).unwrap().passed());
     let lamb = Broken::new(m("Lambertian()"), Defect::PdfScale(1.02));
-    assert!(!run_check("sample", &lamb, &so).unwrap().passed());
+    assert!(!run_check("sample", &lamb, so).unwrap().passed());
     assert!(!run_check("reflectance", &lamb, &o).unwrap().passed());
     let gain = Broken::new(m("Lambertian()"), Defect::EvalScale(3.0));
     assert!(!run_check("reflectance", &gain, &o).unwrap().passed());
@@ -166,8 +149,12 @@ fn suite_strength_catches_planted_defects() {
 #[ignore]
 fn write_validation_report() {
     use bbm::tools::check::catalogue::{run_catalogue, write_report};
-    let o = Options::default();
-    let cat = run_catalogue(&o, std::env::var("BBM_MERL_FILE").ok().as_deref(), false).unwrap();
+    let o = CatalogueOptions {
+        significance: 0.01,
+        data_file: std::env::var("BBM_MERL_FILE").ok(),
+        ..CatalogueOptions::default()
+    };
+    let cat = run_catalogue(&o, false).unwrap();
     let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
     write_report(&cat, &docs.join("validation.md")).unwrap();
     write_report(&cat, &docs.join("validation.json")).unwrap();

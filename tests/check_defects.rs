@@ -19,7 +19,7 @@
 use bbm::bsdf::{Bsdf, Component, TransportMode};
 use bbm::math::DVec3;
 use bbm::tools::check::defects::{Broken, Defect};
-use bbm::tools::check::{run_check, CheckResult, Options, Status};
+use bbm::tools::check::{run_check, AllOptions, CheckResult, Status};
 
 fn model(s: &str) -> Box<dyn Bsdf> {
     bbm::parse_bsdf(s).unwrap_or_else(|e| panic!("{s}: {e}"))
@@ -29,7 +29,7 @@ fn broken(s: &str, d: Defect) -> Box<dyn Bsdf> {
     Box::new(Broken::new(model(s), d))
 }
 
-fn run(check: &str, b: &dyn Bsdf, o: &Options) -> CheckResult {
+fn run(check: &str, b: &dyn Bsdf, o: &AllOptions) -> CheckResult {
     let r = run_check(check, b, o).unwrap();
     println!("{}\n{}", r.bsdf, r.text());
     r
@@ -43,7 +43,7 @@ fn status(r: &CheckResult, criterion: &str) -> Status {
         .status
 }
 
-fn assert_passes(check: &str, b: &dyn Bsdf, o: &Options) {
+fn assert_passes(check: &str, b: &dyn Bsdf, o: &AllOptions) {
     let r = run(check, b, o);
     assert!(
         r.passed(),
@@ -53,7 +53,7 @@ fn assert_passes(check: &str, b: &dyn Bsdf, o: &Options) {
     );
 }
 
-fn assert_fails(check: &str, criterion: &str, b: &dyn Bsdf, o: &Options) -> CheckResult {
+fn assert_fails(check: &str, criterion: &str, b: &dyn Bsdf, o: &AllOptions) -> CheckResult {
     let r = run(check, b, o);
     assert_eq!(
         status(&r, criterion),
@@ -68,10 +68,8 @@ fn assert_fails(check: &str, criterion: &str, b: &dyn Bsdf, o: &Options) -> Chec
 
 #[test]
 fn reflectance_catches_energy_gain_and_wrong_sample_weights() {
-    let o = Options {
-        theta: Some(3),
-        ..Options::default()
-    };
+    let mut o = AllOptions::default();
+    o.reflectance.directions = Some(3);
     for m in ["Lambertian()", "GGX(roughness = 0.3)"] {
         assert_passes("reflectance", model(m).as_ref(), &o);
     }
@@ -99,7 +97,7 @@ fn reflectance_catches_energy_gain_and_wrong_sample_weights() {
 
 #[test]
 fn reciprocity_and_adjoint_catch_broken_symmetry() {
-    let o = Options::default();
+    let o = AllOptions::default();
     for m in ["Lambertian()", "GGX()", "GGX(roughness = 0.5)"] {
         assert_passes("reciprocity", model(m).as_ref(), &o);
         assert_passes("adjoint", model(m).as_ref(), &o);
@@ -112,10 +110,9 @@ fn reciprocity_and_adjoint_catch_broken_symmetry() {
         assert_fails("reciprocity", "reciprocity", b.as_ref(), &o);
     }
     // A model declared non-reciprocal is reported, not failed, with the measured size.
-    let by_design = Options {
-        reciprocal: Some(false),
-        ..Options::default()
-    };
+    let mut by_design = AllOptions::default();
+    by_design.reciprocity.reciprocal = Some(false);
+    by_design.adjoint.reciprocal = Some(false);
     let r = run(
         "reciprocity",
         broken("GGX()", Defect::Asymmetry(1e-2)).as_ref(),
@@ -129,10 +126,8 @@ fn reciprocity_and_adjoint_catch_broken_symmetry() {
 
 #[test]
 fn pdf_check_catches_mismatch_negative_and_below_horizon() {
-    let o = Options {
-        check_below_horizon: true,
-        ..Options::default()
-    };
+    let mut o = AllOptions::default();
+    o.pdf.check_below_horizon = true;
     for m in ["Lambertian()", "GGX()", "GGX(roughness = 0.8)"] {
         assert_passes("pdf", model(m).as_ref(), &o);
     }
@@ -168,7 +163,7 @@ fn pdf_check_catches_mismatch_negative_and_below_horizon() {
 
 #[test]
 fn pdf_int_catches_a_pdf_that_integrates_above_one() {
-    let o = Options::default();
+    let o = AllOptions::default();
     for m in ["Lambertian()", "GGX(roughness = 0.5)"] {
         assert_passes("pdfInt", model(m).as_ref(), &o);
     }
@@ -190,11 +185,9 @@ fn pdf_int_catches_a_pdf_that_integrates_above_one() {
 /// pdf scale error, and passes the unbroken model.
 #[test]
 fn pdf_int_cubature_catches_a_scaled_pdf_on_a_sharp_lobe() {
-    let o = Options {
-        trials: Some(3),
-        samples: Some(20_000),
-        ..Options::default()
-    };
+    let o = AllOptions::default()
+        .with_samples(Some(20_000))
+        .with_trials(Some(3));
     let sharp = "GGX(roughness = 0.01)";
     assert_passes("pdfInt", model(sharp).as_ref(), &o);
     let r = assert_fails(
@@ -280,12 +273,9 @@ fn chi2_detects(
     scaled: Box<dyn Bsdf>,
     rough: Option<Box<dyn Bsdf>>,
 ) {
-    let o = Options::default();
+    let o = AllOptions::default();
     println!("== {name}");
-    let strict = Options {
-        significance: 1e-4,
-        ..Options::default()
-    };
+    let strict = AllOptions::default().with_seed_and_significance(0, 1e-4);
     assert_passes("sample", good.as_ref(), &strict);
     let r = run("sample", scaled.as_ref(), &o);
     assert!(
@@ -370,7 +360,7 @@ fn chi_square_detects_2pct_scale_and_5pct_roughness_on_catalogue_beckmann_models
 
 #[test]
 fn chi_square_fails_samples_in_empty_bins() {
-    let o = Options::default();
+    let o = AllOptions::default();
     let r = assert_fails(
         "sample",
         "zero bins",
@@ -384,11 +374,8 @@ fn chi_square_fails_samples_in_empty_bins() {
 fn chi_square_plot_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("chi2.png");
-    let o = Options {
-        trials: Some(2),
-        plot: Some(path.clone()),
-        ..Options::default()
-    };
+    let mut o = AllOptions::default().with_trials(Some(2));
+    o.sample.plot = Some(path.clone());
     let b = broken("GGX()", Defect::SampleFrom(model("GGX(roughness = 0.12)")));
     let r = run("sample", b.as_ref(), &o);
     assert!(!r.passed());
@@ -399,12 +386,10 @@ fn chi_square_plot_is_written() {
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let b = model("GGX(roughness = 0.3)");
-    let o = Options {
-        trials: Some(2),
-        samples: Some(20_000),
-        seed: 7,
-        ..Options::default()
-    };
+    let o = AllOptions::default()
+        .with_seed_and_significance(7, 0.01)
+        .with_samples(Some(20_000))
+        .with_trials(Some(2));
     let run_with = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -419,10 +404,7 @@ fn results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run_with(1), run_with(3));
     // A different seed gives different figures.
-    let o2 = Options {
-        seed: 8,
-        ..o.clone()
-    };
+    let o2 = o.clone().with_seed_and_significance(8, 0.01);
     assert_ne!(
         run_check("sample", b.as_ref(), &o)
             .unwrap()
@@ -456,19 +438,14 @@ fn wrappers_plant_only_their_defect() {
 /// (the Fresnel reflectance 0.04 at normal incidence for η = 1.5).
 #[test]
 fn btdf_checks_use_generalised_reciprocity_and_split_the_energy() {
-    let o = Options {
-        theta: Some(2),
-        samples: Some(50_000),
-        ..Options::default()
-    };
+    let mut o = AllOptions::default().with_samples(Some(50_000));
+    o.reflectance.directions = Some(2);
     let smooth = model("WalterDielectric(roughness = 0.02, eta = 1.5)");
     for check in ["reciprocity", "adjoint", "pdf", "pdfInt", "reflectance"] {
         assert_passes(check, smooth.as_ref(), &o);
     }
-    let below = Options {
-        check_below_horizon: true,
-        ..o.clone()
-    };
+    let mut below = o.clone();
+    below.pdf.check_below_horizon = true;
     assert_passes("pdf", smooth.as_ref(), &below);
     let r = run("reflectance", smooth.as_ref(), &o);
     let dirs = r.figures["directions"].as_array().unwrap();

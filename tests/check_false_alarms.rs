@@ -20,7 +20,7 @@ use bbm::math::stats::sidak;
 use bbm::math::{warp, DVec3};
 use bbm::tools::check::defects::{Broken, Defect};
 use bbm::tools::check::sample::{bin_integrals, histograms, statistic, Bins, Expected};
-use bbm::tools::check::{run_check, Options};
+use bbm::tools::check::{run_check, AllOptions};
 
 const BINS: Bins = Bins { theta: 10, phi: 20 };
 
@@ -145,10 +145,7 @@ fn planted_defects_fail_with_the_two_stage_rule() {
     println!("Lambertian 2% pdf scale, 100000 samples: per-trial power {one} (one stage), {two} (two stages; chi-square alone)");
     // Whole checks at the default strength and several seeds: every one fails.
     for seed in 1..=3 {
-        let o = Options {
-            seed,
-            ..Options::default()
-        };
+        let o = AllOptions::default().with_seed_and_significance(seed, 0.01);
         for b in [&rough(0.105) as &dyn Bsdf, &scaled] {
             let r = run_check("sample", b, &o).unwrap();
             assert!(r.failed(), "seed {seed}: {}", r.text());
@@ -171,12 +168,9 @@ fn monte_carlo_criteria_are_calibrated() {
         let b = model(m);
         let (mut suspect, mut failed) = ([0; 2], [0; 2]);
         for seed in 0..runs {
-            let o = Options {
-                seed,
-                significance: level,
-                trials: Some(1),
-                ..Options::default()
-            };
+            let o = AllOptions::default()
+                .with_seed_and_significance(seed, level)
+                .with_trials(Some(1));
             for (k, (check, mark)) in [("reflectance", "suspect:"), ("pdfInt", "above 1:")]
                 .into_iter()
                 .enumerate()

@@ -18,7 +18,8 @@ from __future__ import annotations
 from typing import Any, Union
 
 from . import _bbm
-from ._bbm import Aggregate, Bsdf, as_bsdf, get_num_threads, parse, plot, render_sphere, set_num_threads
+from ._bbm import (ALL, CHECKS, DIFFUSE, NONE, PARAM_KINDS, SPECULAR, Aggregate, Bsdf, as_bsdf,
+                   get_num_threads, parse, plot, render_sphere, set_num_threads)
 from ._types import CheckResult, CheckSuite, Criterion, ModelInfo, Param
 from .errors import BsdfError, BsdfSyntaxError, BsdfWarning
 
@@ -26,14 +27,12 @@ __all__ = [
     "Aggregate", "Bsdf", "BsdfError", "BsdfSyntaxError", "BsdfWarning", "CheckResult",
     "CheckSuite", "Criterion", "ModelInfo", "Param", "as_bsdf", "check", "get_num_threads",
     "models", "parse", "plot", "render_sphere", "set_num_threads", "CHECKS", "NONE", "DIFFUSE",
-    "SPECULAR", "ALL", "WORK_UNIT", "DERIVED_REFLECTANCE_STRATA",
+    "SPECULAR", "ALL", "PARAM_KINDS", "WORK_UNIT", "DERIVED_REFLECTANCE_STRATA",
 ]
 
-#: The checks of ``bbm check``, in BBM's order (``"all"`` runs them all).
-CHECKS = ("reflectance", "reciprocity", "adjoint", "pdf", "pdfInt", "sample")
-
-#: Lobe codes of ``Bsdf.sample``'s third result.
-NONE, DIFFUSE, SPECULAR, ALL = 0, 1, 2, 3
+# From the library: CHECKS (the checks of ``bbm check``, in BBM's order; ``"all"`` runs them
+# all), the lobe codes NONE, DIFFUSE, SPECULAR, ALL of ``Bsdf.sample``'s third result, and
+# PARAM_KINDS (the values of ``Param.kind``).
 
 #: Queries per work unit (one call of a Python-defined model's method).
 WORK_UNIT: int = _bbm.WORK_UNIT

@@ -23,6 +23,7 @@ NONE: int
 DIFFUSE: int
 SPECULAR: int
 ALL: int
+PARAM_KINDS: tuple[str, ...]
 WORK_UNIT: int
 DERIVED_REFLECTANCE_STRATA: int
 

@@ -47,25 +47,35 @@ class ModelInfo:
 
 @dataclass(frozen=True)
 class Criterion:
-    """One judged (``pass``/``fail``) or reported (``info``) criterion of a check."""
+    """One judged (``pass``/``fail``/``inconclusive``) or reported (``info``) criterion of a
+    check. Its line and verdict are the library's (as ``bbm check`` prints them)."""
 
     name: str
     status: str
     rule: str
     measured: str
     value: Optional[float] = None
+    _line: str = field(repr=False, compare=False, default="")
+    _passed: bool = field(repr=False, compare=False, default=False)
+
+    @staticmethod
+    def _from(d: dict, verdict: dict) -> "Criterion":
+        return Criterion(**d, _line=verdict["line"], _passed=verdict["passed"])
 
     @property
     def passed(self) -> bool:
-        return self.status != "fail"
+        """Passed or only reported (an inconclusive criterion has not passed)."""
+        return self._passed
 
     def line(self) -> str:
-        return f"{self.status.upper()} {self.name}: {self.rule}; measured {self.measured}"
+        """The CLI's line: ``STATUS name: rule; measured value``."""
+        return self._line
 
 
 @dataclass(frozen=True)
 class CheckResult:
-    """The result of one check: the same data as ``bbm check TEST BSDF --json``."""
+    """The result of one check: the same data as ``bbm check TEST BSDF --json``, with the
+    CLI's text and verdict."""
 
     check: str
     bsdf: str
@@ -75,18 +85,24 @@ class CheckResult:
     summary: str
     figures: Any
     raw: dict = field(repr=False, compare=False, default_factory=dict)
+    #: ``"pass"``, ``"fail"`` or ``"inconclusive"`` (the CLI's exit codes 0, 1, 3).
+    outcome: str = "pass"
+    _text: str = field(repr=False, compare=False, default="")
 
     @staticmethod
-    def _from(d: dict) -> "CheckResult":
+    def _from(env: dict) -> "CheckResult":
+        d = env["json"]
         return CheckResult(
             check=d["check"],
             bsdf=d["bsdf"],
             passed=bool(d["passed"]),
-            criteria=tuple(Criterion(**c) for c in d["criteria"]),
+            criteria=tuple(Criterion._from(c, v) for c, v in zip(d["criteria"], env["criteria"])),
             lines=tuple(d["lines"]),
             summary=d["summary"],
             figures=d["figures"],
             raw=d,
+            outcome=d["outcome"],
+            _text=env["text"],
         )
 
     def criterion(self, name: str) -> Criterion:
@@ -103,10 +119,9 @@ class CheckResult:
 
     @property
     def text(self) -> str:
-        """The CLI's text: figures, one line per criterion, the verdict."""
-        out = [*self.lines, *(c.line() for c in self.criteria)]
-        out.append(f"{'PASS' if self.passed else 'FAIL'} {self.check}")
-        return "\n".join(out) + "\n"
+        """The CLI's text (after its ``Using BSDF`` line): figures, one line per criterion,
+        the verdict."""
+        return self._text
 
     def json(self) -> dict:
         """The ``--json`` object."""
@@ -124,11 +139,16 @@ class CheckSuite:
     passed: bool
     checks: tuple[CheckResult, ...]
     raw: dict = field(repr=False, compare=False, default_factory=dict)
+    #: ``"pass"``, ``"fail"`` or ``"inconclusive"``.
+    outcome: str = "pass"
+    _text: str = field(repr=False, compare=False, default="")
 
     @staticmethod
-    def _from(d: dict) -> "CheckSuite":
+    def _from(env: dict) -> "CheckSuite":
+        d = env["json"]
         return CheckSuite(d["bsdf"], bool(d["passed"]),
-                          tuple(CheckResult._from(c) for c in d["checks"]), d)
+                          tuple(CheckResult._from(c) for c in env["checks"]), d,
+                          d["outcome"], env["text"])
 
     def __getitem__(self, name: str) -> CheckResult:
         for c in self.checks:
@@ -136,13 +156,19 @@ class CheckSuite:
                 return c
         raise KeyError(name)
 
+    @property
+    def text(self) -> str:
+        """The CLI's text of ``check all`` (after its ``Using BSDF`` line): every check's
+        text under its name, then the summary table."""
+        return self._text
+
     def json(self) -> dict:
         return self.raw
 
     def __str__(self) -> str:
-        return "".join(f"== {c.check} ==\n{c.text}" for c in self.checks)
+        return self.text
 
 
 def _check_result(text: str) -> Union[CheckResult, CheckSuite]:
-    d = json.loads(text)
-    return CheckSuite._from(d) if "checks" in d else CheckResult._from(d)
+    env = json.loads(text)
+    return CheckSuite._from(env) if "checks" in env else CheckResult._from(env)

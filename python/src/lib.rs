@@ -3,7 +3,8 @@
 //! converts arrays and values, releases the GIL around the Rust work, runs it on a rayon pool
 //! of fixed work units, and adapts Python objects into [`bbm::Bsdf`]s
 //! ([`python_bsdf::PythonBsdf`]). The Python side (`bbm/__init__.py`) re-exports it with
-//! result classes, exceptions and typed stubs.
+//! result classes, exceptions and typed stubs; its constants (the checks, the lobe codes, the
+//! parameter kinds) come from the library through this module.
 
 mod arrays;
 mod errors;
@@ -15,6 +16,7 @@ mod tools;
 mod values;
 
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
 #[pymodule]
 fn _bbm(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -28,6 +30,14 @@ fn _bbm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tools::check, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::get_num_threads, m)?)?;
+    let py = m.py();
+    m.add("CHECKS", PyTuple::new(py, bbm::tools::check::CHECKS)?)?;
+    m.add("NONE", bbm::bsdf::Component::NONE.bits())?;
+    m.add("DIFFUSE", bbm::bsdf::Component::DIFFUSE.bits())?;
+    m.add("SPECULAR", bbm::bsdf::Component::SPECULAR.bits())?;
+    m.add("ALL", bbm::bsdf::Component::ALL.bits())?;
+    let kinds = bbm::params::ParamKind::ALL.map(|k| k.id());
+    m.add("PARAM_KINDS", PyTuple::new(py, kinds)?)?;
     m.add("WORK_UNIT", pool::WORK_UNIT)?;
     m.add(
         "DERIVED_REFLECTANCE_STRATA",

@@ -1,13 +1,17 @@
-//! The tools as functions: the library's `render_sphere`, `plot` and checks, with the CLI's
-//! validation, on any BSDF-like argument; images come back as `(height, width, 3)` float64
-//! arrays (row 0 at the top), check results as the data of the CLI's `--json`.
+//! The tools as functions: the library's `render_sphere`, `plot` and checks on any BSDF-like
+//! argument, with the options structs the CLI builds (each validates itself); images come
+//! back as `(height, width, 3)` float64 arrays (row 0 at the top), check results as the
+//! CLI's `--json` data with the CLI's text and verdicts beside it.
 
 use crate::arrays::unit_vector;
 use crate::errors::IntoPy;
 use crate::node::run;
 use crate::pyclass::node_of;
 use bbm::image::Image;
-use bbm::tools::check::{canonical_check, catalogue, run_check, CheckArgs, Options};
+use bbm::tools::check::{
+    canonical_check, catalogue, run_check, suite_json, suite_text, AdjointOptions, AllOptions,
+    CheckResult, PdfIntOptions, PdfOptions, ReciprocityOptions, ReflectanceOptions, SampleOptions,
+};
 use bbm::tools::plot::{PlotKind, PlotOptions};
 use bbm::tools::progress::Progress;
 use bbm::tools::render::RenderOptions;
@@ -35,16 +39,15 @@ pub fn render_sphere<'py>(
     light: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let node = node_of(bsdf)?;
-    bbm::cli::check_size(width, height).py_err(py)?;
-    let light = match light {
-        Some(l) => unit_vector(py, l, "light")?,
-        None => bbm::math::DVec3::Z,
-    };
-    let opts = RenderOptions {
+    let mut opts = RenderOptions {
         width,
         height,
-        light,
+        light: bbm::math::DVec3::Z,
     };
+    opts.validate().py_err(py)?;
+    if let Some(l) = light {
+        opts.light = unit_vector(py, l, "light")?;
+    }
     let img = run(py, &node, "render_sphere", true, |b| {
         bbm::tools::render::render_sphere(b, &opts, &Progress::hidden())
     })?;
@@ -93,15 +96,102 @@ pub fn plot<'py>(
         mask_zero,
         seed,
     };
-    bbm::cli::check_plot_options(&opts).py_err(py)?;
+    opts.validate().py_err(py)?;
     let img = run(py, &node, "plot", true, |b| {
         bbm::tools::plot::plot(b, &opts, &Progress::hidden())
     })?;
     image_out(py, &img)
 }
 
-/// check(bsdf, test, **options) -> JSON text of the result (wrapped by `bbm.check` into
-/// `CheckResult` / `CheckSuite`). Options are the CLI's, validated by the library.
+/// Every check's options from the Python keywords (the CLI's, with Python names): each
+/// check takes those it knows (`theta`: reflectance's out directions, sample's θ bins).
+#[allow(clippy::too_many_arguments)]
+fn check_options(
+    samples: Option<usize>,
+    theta: Option<usize>,
+    phi: Option<usize>,
+    trials: Option<usize>,
+    pdf_samples: Option<usize>,
+    max_error: Option<usize>,
+    flags: [bool; 4],
+    significance: f64,
+    seed: u64,
+    plot: Option<PathBuf>,
+    reciprocal: Option<bool>,
+) -> AllOptions {
+    let [importance_sampling, check_below_horizon, sample_sphere, include_zero_pdf_samples] = flags;
+    AllOptions {
+        reflectance: ReflectanceOptions {
+            samples,
+            directions: theta,
+            importance_sampling,
+            significance,
+            seed,
+        },
+        reciprocity: ReciprocityOptions {
+            samples,
+            reciprocal,
+            seed,
+        },
+        adjoint: AdjointOptions {
+            samples,
+            reciprocal,
+            seed,
+        },
+        pdf: PdfOptions {
+            samples,
+            max_error,
+            check_below_horizon,
+            sample_sphere,
+            seed,
+        },
+        pdf_int: PdfIntOptions {
+            samples,
+            trials,
+            sample_sphere,
+            significance,
+            seed,
+        },
+        sample: SampleOptions {
+            samples,
+            theta_bins: theta,
+            phi_bins: phi,
+            trials,
+            pdf_samples,
+            sample_sphere,
+            include_zero_pdf_samples,
+            significance,
+            seed,
+            plot,
+        },
+    }
+}
+
+/// What `bbm.CheckResult` wraps: the CLI's `--json` object, the CLI's text (after its
+/// `Using BSDF` line) and each criterion's line and verdict, all as the library makes them.
+fn result_envelope(r: &CheckResult) -> serde_json::Value {
+    serde_json::json!({
+        "json": r.json(),
+        "text": r.text(),
+        "criteria": r.criteria.iter().map(|c| serde_json::json!({
+            "line": c.line(), "passed": c.passed(),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// What `bbm.CheckSuite` wraps: `check all --json`, the text of `check all` and each check's
+/// envelope.
+fn suite_envelope(bsdf: &str, results: &[CheckResult]) -> serde_json::Value {
+    serde_json::json!({
+        "json": suite_json(bsdf, results),
+        "text": suite_text(results),
+        "checks": results.iter().map(result_envelope).collect::<Vec<_>>(),
+    })
+}
+
+/// check(bsdf, test, **options) -> JSON text of the result's envelope (wrapped by
+/// `bbm.check` into `CheckResult` / `CheckSuite`). Options are the CLI's, validated by the
+/// library.
 #[pyfunction]
 #[pyo3(signature = (bsdf, test, *, samples = None, theta = None, phi = None, trials = None, pdf_samples = None, max_error = None, importance_sampling = false, check_below_horizon = false, sample_sphere = false, include_zero_pdf_samples = false, significance = 0.01, seed = 1, plot = None, reciprocal = None))]
 #[allow(clippy::too_many_arguments)]
@@ -125,23 +215,26 @@ pub fn check(
     reciprocal: Option<bool>,
 ) -> PyResult<String> {
     let node = node_of(bsdf)?;
-    let args = CheckArgs {
+    let flags = [
+        importance_sampling,
+        check_below_horizon,
+        sample_sphere,
+        include_zero_pdf_samples,
+    ];
+    let opts = check_options(
         samples,
         theta,
         phi,
         trials,
         pdf_samples,
         max_error,
-        importance_sampling: Some(importance_sampling),
-        check_below_horizon: Some(check_below_horizon),
-        sample_sphere: Some(sample_sphere),
-        include_zero_pdf_samples: Some(include_zero_pdf_samples),
-        significance: Some(significance),
+        flags,
+        significance,
+        seed,
         plot,
-        ..CheckArgs::default()
-    };
-    let mut opts = Options::from_args(&args, seed).py_err(py)?;
-    opts.reciprocal = reciprocal;
+        reciprocal,
+    );
+    opts.check_values().py_err(py)?;
     let name = test.to_string();
     let all = canonical_check(test) == Some("all");
     let json = run(
@@ -150,17 +243,11 @@ pub fn check(
         "check",
         true,
         move |b| -> bbm::error::Result<serde_json::Value> {
-            let bsdf_name = bbm::bsdf::to_bsdf_string(b);
             if all {
-                let reports = catalogue::run_model(b, &opts)?;
-                let passed = reports.iter().all(|r| r.passed());
-                Ok(serde_json::json!({
-                    "bsdf": bsdf_name,
-                    "passed": passed,
-                    "checks": reports.iter().map(|r| r.json()).collect::<Vec<_>>(),
-                }))
+                let results = catalogue::run_model(b, &opts)?;
+                Ok(suite_envelope(&bbm::bsdf::to_bsdf_string(b), &results))
             } else {
-                Ok(run_check(&name, b, &opts)?.json())
+                Ok(result_envelope(&run_check(&name, b, &opts)?))
             }
         },
     )?

@@ -1,6 +1,6 @@
 //! Parameter values and the registry, to and from Python.
 
-use bbm::params::{format_number, ParamKind, ParamSpec, ParamValue};
+use bbm::params::{format_number, ParamSpec, ParamValue};
 use bbm::registry::Registry;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -29,19 +29,6 @@ fn opt_value<'py>(py: Python<'py>, v: &Option<ParamValue>) -> PyResult<Bound<'py
     }
 }
 
-fn kind_name(k: ParamKind) -> &'static str {
-    match k {
-        ParamKind::Scalar => "scalar",
-        ParamKind::Vec2 => "vec2",
-        ParamKind::Rgb => "rgb",
-        ParamKind::Complex => "complex",
-        ParamKind::ComplexRgb => "complex_rgb",
-        ParamKind::RgbPair => "rgb_pair",
-        ParamKind::Text => "text",
-        ParamKind::Bool => "bool",
-    }
-}
-
 /// One parameter table entry (and, when given, its value) as a dict for `bbm.Param`.
 pub fn param_dict<'py>(
     py: Python<'py>,
@@ -50,7 +37,7 @@ pub fn param_dict<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("name", s.name)?;
-    d.set_item("kind", kind_name(s.kind))?;
+    d.set_item("kind", s.kind.id())?;
     d.set_item(
         "value",
         match value {

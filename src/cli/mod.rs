@@ -1,24 +1,28 @@
 //! The `bbm` command line: clap definitions, BBM's argument style (see [`legacy`]),
-//! validation into the tools' configurations, and running them.
+//! translation into the tools' own options (each validates itself), and running them. Every
+//! clap type of `bbm` is in this module.
 //!
 //! [`parse`] turns argv into an [`Invocation`] (every option checked, the output format
 //! resolved from the file extension, before any work starts); [`run`] runs it and returns
 //! the process exit code. `main` only prints errors ([`print_error`]) and exits with
 //! [`exit_code`].
 
+pub mod check;
 pub mod fit;
 pub mod legacy;
+pub mod list;
+pub mod report;
 
 use crate::bsdf::{Component, TransportMode};
 use crate::error::{Error, Result};
 use crate::image::ImageFormat;
 use crate::math::DVec3;
-use crate::tools::check::CheckArgs;
 use crate::tools::eval::EvalConfig;
-use crate::tools::list::ListArgs;
 use crate::tools::plot::{PlotConfig, PlotKind, PlotOptions};
 use crate::tools::render::{RenderConfig, RenderOptions};
+use check::CheckArgs;
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use list::ListArgs;
 use std::ffi::OsString;
 use std::path::PathBuf;
 
@@ -85,7 +89,7 @@ pub enum Commands {
     #[command(alias = "checkBsdf")]
     Check(CheckArgs),
     /// A self-contained HTML report on one or more BSDFs, side by side
-    Report(crate::tools::report::ReportArgs),
+    Report(report::ReportArgs),
     /// Evaluate a BSDF on direction pairs read from stdin
     Eval(EvalArgs),
     /// Fit a model's parameters to a measurement, a fitted material or another model
@@ -345,7 +349,7 @@ pub enum Job {
     Report(crate::tools::report::ReportConfig),
     Eval(EvalConfig),
     Fit(crate::tools::fit::FitConfig),
-    List(ListArgs),
+    List(crate::tools::list::ListOptions),
     InstallLinks { dir: PathBuf, force: bool },
 }
 
@@ -372,56 +376,6 @@ pub fn parse(argv: Vec<OsString>) -> std::result::Result<Invocation, ParseError>
     validate(cli).map_err(ParseError::Invalid)
 }
 
-use crate::limits::{MAX_PIXELS, MAX_PLOT_QUERIES};
-
-/// Check an image size: positive and at most [`MAX_PIXELS`] pixels.
-pub fn check_size(width: usize, height: usize) -> Result<()> {
-    if width == 0 || height == 0 {
-        return Err(Error::Usage(format!(
-            "the image size must be positive, got {width} x {height}"
-        )));
-    }
-    if width.saturating_mul(height) > MAX_PIXELS {
-        return Err(Error::Usage(format!(
-            "the image size {width} x {height} exceeds {MAX_PIXELS} pixels"
-        )));
-    }
-    Ok(())
-}
-
-/// Check plot options before any work: the size, at least one sample, a finite scale and at
-/// most [`MAX_PLOT_QUERIES`] BSDF queries. The library entry point of the CLI's validation
-/// (the Python package calls it too).
-pub fn check_plot_options(o: &PlotOptions) -> Result<()> {
-    check_size(o.width, o.height)?;
-    if o.samples == 0 {
-        return Err(Error::Usage("--samples must be at least 1".into()));
-    }
-    if !o.scale.is_finite() {
-        return Err(Error::Usage(format!(
-            "--scale must be finite, got {}",
-            o.scale
-        )));
-    }
-    check_plot_work(o.samples, o.width, o.height)
-}
-
-/// Refuse a plot of more than [`MAX_PLOT_QUERIES`] BSDF queries.
-fn check_plot_work(samples: u64, width: usize, height: usize) -> Result<()> {
-    let queries = samples
-        .checked_mul(width as u64)
-        .and_then(|n| n.checked_mul(height as u64));
-    match queries {
-        Some(q) if q <= MAX_PLOT_QUERIES => Ok(()),
-        _ => Err(Error::Usage(format!(
-            "--samples {samples} for a {width} x {height} plot makes {} BSDF queries, more \
-             than the {MAX_PLOT_QUERIES} bbm runs in one plot; use fewer samples or a \
-             smaller image",
-            queries.map_or("over 1.8e19".to_string(), |q| format!("{q}"))
-        ))),
-    }
-}
-
 /// Check a parsed command line: sizes, vectors, the output format and the importer, so that
 /// no work starts on an invocation that must fail.
 pub fn validate(cli: Cli) -> Result<Invocation> {
@@ -431,7 +385,12 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
     let job = match cli.command {
         Commands::RenderSphere(a) => {
             let format = ImageFormat::from_path(&a.output)?;
-            check_size(a.width, a.height)?;
+            let options = RenderOptions {
+                width: a.width,
+                height: a.height,
+                light: a.light.unit(),
+            };
+            options.validate()?;
             let display =
                 a.display
                     .resolve(format, &a.output, crate::image::DisplayOptions::TRUE_COLOUR)?;
@@ -440,11 +399,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
                 output: a.output,
                 format,
                 display,
-                options: RenderOptions {
-                    width: a.width,
-                    height: a.height,
-                    light: a.light.unit(),
-                },
+                options,
             })
         }
         Commands::Plot(a) => {
@@ -459,7 +414,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
                 mask_zero: a.mask_zero,
                 seed: cli.global.seed,
             };
-            check_plot_options(&options)?;
+            options.validate()?;
             let display = a.display.resolve(
                 format,
                 &a.output,
@@ -474,7 +429,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
             })
         }
         Commands::Check(a) => Job::Check(a),
-        Commands::Report(a) => Job::Report(crate::tools::report::ReportConfig::from_args(a)?),
+        Commands::Report(a) => Job::Report(a.config()?),
         Commands::Eval(a) => Job::Eval(EvalConfig {
             bsdf: a.bsdf,
             unit: match a.unit {
@@ -488,7 +443,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
             },
         }),
         Commands::Fit(a) => Job::Fit(fit::validate(a, importer, cli.global.seed)?),
-        Commands::List(a) => Job::List(a),
+        Commands::List(a) => Job::List(a.options()),
         Commands::InstallLinks(a) => Job::InstallLinks {
             dir: a.dir,
             force: a.force,
@@ -574,7 +529,7 @@ pub fn run(inv: &Invocation) -> Result<i32> {
     pool.install(|| match &inv.job {
         Job::Render(c) => crate::tools::render::run(c, &ctx).map(|_| 0),
         Job::Plot(c) => crate::tools::plot::run(c, &ctx).map(|_| 0),
-        Job::Check(a) => crate::tools::check::run_cli(a, &ctx),
+        Job::Check(a) => check::run_cli(a, &ctx),
         Job::Report(c) => crate::tools::report::run(c, &ctx).map(|_| 0),
         Job::Eval(c) => crate::tools::eval::run(c, &ctx).map(|_| 0),
         Job::Fit(c) => crate::tools::fit::run(c, &ctx),

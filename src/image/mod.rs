@@ -241,6 +241,22 @@ fn encode_exr(img: &Image) -> Result<Vec<u8>> {
     Ok(cursor.into_inner())
 }
 
+/// Check an image size: positive and at most [`crate::limits::MAX_PIXELS`] pixels.
+pub fn check_size(width: usize, height: usize) -> Result<()> {
+    use crate::limits::MAX_PIXELS;
+    if width == 0 || height == 0 {
+        return Err(Error::Usage(format!(
+            "the image size must be positive, got {width} x {height}"
+        )));
+    }
+    if width.saturating_mul(height) > MAX_PIXELS {
+        return Err(Error::Usage(format!(
+            "the image size {width} x {height} exceeds {MAX_PIXELS} pixels"
+        )));
+    }
+    Ok(())
+}
+
 /// The memory an image of `width × height` pixels takes while it is made and written in
 /// `format`: its f64 pixels and the encoding.
 pub fn memory_needed(width: usize, height: usize, format: ImageFormat) -> u64 {

@@ -14,27 +14,37 @@ use crate::params::ParamSpec;
 use crate::registry::{ModelRegistration, Registry};
 use std::io::Write;
 
-/// Options of `bbm list`.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct ListArgs {
-    /// Show one model in detail.
+/// What `bbm list` lists: one model in detail (`name`), the materials of a fit file (`fits`:
+/// a shipped name or a path ending in `.fit`; `Some("")`: the shipped fit files), or, with
+/// neither, every model.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ListOptions {
     pub name: Option<String>,
-    /// List the materials of a fit file: a shipped name (e.g. `ngan_ward`) or a path ending in
-    /// `.fit`. Without a value, list the shipped fit files.
-    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "")]
     pub fits: Option<String>,
 }
 
-/// Print the listing to `out`.
-pub fn run(args: &ListArgs, out: &mut dyn Write) -> Result<()> {
-    let text = match (&args.fits, &args.name) {
-        (Some(_), Some(_)) => {
+/// The name of [`ListOptions`] from when the tool took the clap arguments (kept for the
+/// code that names it so).
+pub type ListArgs = ListOptions;
+
+impl ListOptions {
+    /// A model name and a fit file at once is an error.
+    pub fn validate(&self) -> Result<()> {
+        if self.name.is_some() && self.fits.is_some() {
             return Err(Error::Usage(
                 "give either a model name or --fits, not both".into(),
-            ))
+            ));
         }
-        (Some(f), None) if f.is_empty() => list_fit_files(),
-        (Some(f), None) => list_fit(f)?,
+        Ok(())
+    }
+}
+
+/// Print the listing to `out`.
+pub fn run(options: &ListOptions, out: &mut dyn Write) -> Result<()> {
+    options.validate()?;
+    let text = match (&options.fits, &options.name) {
+        (Some(f), _) if f.is_empty() => list_fit_files(),
+        (Some(f), _) => list_fit(f)?,
         (None, Some(n)) => describe_model(Registry::global()?, n)?,
         (None, None) => list_models(Registry::global()?),
     };
@@ -267,39 +277,12 @@ mod tests {
         assert!(e.contains("did you mean `Lambertian`?"), "{e}");
     }
 
-    #[derive(clap::Parser)]
-    struct Cli {
-        #[command(flatten)]
-        list: ListArgs,
-    }
-
-    fn parse(args: &[&str]) -> ListArgs {
-        use clap::Parser;
-        Cli::try_parse_from(std::iter::once("list").chain(args.iter().copied()))
-            .unwrap()
-            .list
-    }
-
-    #[test]
-    fn command_line_forms() {
-        let a = parse(&[]);
-        assert_eq!((a.name, a.fits), (None, None));
-        let a = parse(&["GGX"]);
-        assert_eq!((a.name.as_deref(), a.fits), (Some("GGX"), None));
-        let a = parse(&["--fits"]);
-        assert_eq!((a.name, a.fits.as_deref()), (None, Some("")));
-        let a = parse(&["--fits", "ngan_ward"]);
-        assert_eq!((a.name, a.fits.as_deref()), (None, Some("ngan_ward")));
-        let a = parse(&["--fits=dir/my.fit"]);
-        assert_eq!(a.fits.as_deref(), Some("dir/my.fit"));
-    }
-
     #[test]
     fn options_conflict() {
-        let args = ListArgs {
+        let both = ListOptions {
             name: Some("GGX".into()),
             fits: Some("ngan_ward".into()),
         };
-        assert!(run(&args, &mut Vec::new()).is_err());
+        assert!(run(&both, &mut Vec::new()).is_err());
     }
 }

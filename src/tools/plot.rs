@@ -22,8 +22,9 @@
 //! to [`UNIT_QUERIES`] queries (units of whole rows), `sample_batch` per chunk of draws.
 
 use crate::bsdf::{Bsdf, Component, TransportMode};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::image::{Image, ImageFormat};
+use crate::limits::MAX_PLOT_QUERIES;
 use crate::math::small_angle::{AngleBase, SMALL_ANGLE};
 use crate::math::{spherical, DVec3, EPS};
 use crate::tools::progress::Progress;
@@ -84,6 +85,38 @@ impl PlotOptions {
             mask_zero: false,
             seed: DEFAULT_SEED,
         }
+    }
+
+    /// Check the options before any work: the size, at least one sample, a finite scale and
+    /// at most [`MAX_PLOT_QUERIES`] BSDF queries.
+    pub fn validate(&self) -> Result<()> {
+        crate::image::check_size(self.width, self.height)?;
+        if self.samples == 0 {
+            return Err(Error::Usage("--samples must be at least 1".into()));
+        }
+        if !self.scale.is_finite() {
+            return Err(Error::Usage(format!(
+                "--scale must be finite, got {}",
+                self.scale
+            )));
+        }
+        check_plot_work(self.samples, self.width, self.height)
+    }
+}
+
+/// Refuse a plot of more than [`MAX_PLOT_QUERIES`] BSDF queries.
+fn check_plot_work(samples: u64, width: usize, height: usize) -> Result<()> {
+    let queries = samples
+        .checked_mul(width as u64)
+        .and_then(|n| n.checked_mul(height as u64));
+    match queries {
+        Some(q) if q <= MAX_PLOT_QUERIES => Ok(()),
+        _ => Err(Error::Usage(format!(
+            "--samples {samples} for a {width} x {height} plot makes {} BSDF queries, more \
+             than the {MAX_PLOT_QUERIES} bbm runs in one plot; use fewer samples or a \
+             smaller image",
+            queries.map_or("over 1.8e19".to_string(), |q| format!("{q}"))
+        ))),
     }
 }
 

@@ -34,6 +34,13 @@ pub struct RenderOptions {
     pub light: DVec3,
 }
 
+impl RenderOptions {
+    /// Check the options before any work: the image size.
+    pub fn validate(&self) -> crate::error::Result<()> {
+        crate::image::check_size(self.width, self.height)
+    }
+}
+
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {

@@ -3,13 +3,13 @@
 
 use super::common::{declared_reciprocal, evals, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
-use super::{CheckResult, Options};
+use super::{AdjointOptions, CheckResult};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
 use serde_json::json;
 
 /// adjoint: f(i, o, Radiance) = f(o, i, Importance).
-pub fn adjoint(b: &dyn Bsdf, o: &Options) -> CheckResult {
+pub fn adjoint(b: &dyn Bsdf, o: &AdjointOptions) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
     let accs = diff_run(samples, o.seed, tag::ADJOINT, &|wi, wo| {

@@ -3,7 +3,8 @@
 //! roughness parameters, and an anisotropic one where it has a 2-vector roughness), and the
 //! validation report (Markdown or JSON) built from the results.
 
-use super::{CheckResult, Options, Outcome, Status, CHECKS};
+use super::options::ALL_THETA;
+use super::{AllOptions, CheckResult, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::format::fmt_g;
@@ -218,7 +219,43 @@ pub fn configs(
     Ok((out, skipped))
 }
 
-/// The results of a catalogue run.
+/// The options of a validation report (`check all --all-models`, or `check all BSDF
+/// --report`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CatalogueOptions {
+    /// The checks' options, before `all`'s own defaults; their seed and significance are
+    /// replaced by the two below.
+    pub checks: AllOptions,
+    /// The seed of every check.
+    pub seed: u64,
+    /// The overall significance: each statistical criterion of a catalogue run gets its
+    /// Šidák share.
+    pub significance: f64,
+    /// Data file for the models that need one (Merl); without it they are skipped.
+    pub data_file: Option<String>,
+}
+
+impl Default for CatalogueOptions {
+    fn default() -> Self {
+        CatalogueOptions {
+            checks: AllOptions::default(),
+            seed: 0,
+            significance: super::options::DEFAULT_SIGNIFICANCE,
+            data_file: None,
+        }
+    }
+}
+
+impl CatalogueOptions {
+    /// The significance, then every check's bounds at the catalogue's options, before any
+    /// work.
+    pub fn validate(&self) -> Result<()> {
+        super::options::check_significance(self.significance)?;
+        self.checks.for_all().check_bounds()
+    }
+}
+
+/// The results of a catalogue run: the validation report (Markdown or JSON).
 #[derive(Clone, Debug)]
 pub struct CatalogueReport {
     pub seed: u64,
@@ -226,7 +263,7 @@ pub struct CatalogueReport {
     pub significance: f64,
     pub per_criterion: f64,
     /// The options the checks ran with (before the catalogue correction).
-    pub options: Options,
+    pub options: AllOptions,
     pub rows: Vec<Row>,
     pub skipped: Vec<Skipped>,
 }
@@ -252,12 +289,17 @@ impl Row {
 
 impl CatalogueReport {
     /// A catalogue of one model (for `bbm check all BSDF --report`).
-    pub fn single(bsdf: &str, model: &str, opts: &Options, reports: Vec<CheckResult>) -> Self {
+    pub fn single(
+        bsdf: &str,
+        model: &str,
+        opts: &CatalogueOptions,
+        reports: Vec<CheckResult>,
+    ) -> Self {
         CatalogueReport {
             seed: opts.seed,
             significance: opts.significance,
             per_criterion: opts.significance,
-            options: opts.clone(),
+            options: opts.checks.clone(),
             rows: vec![Row {
                 model: model.into(),
                 label: "given".into(),
@@ -506,61 +548,46 @@ Its values fail the energy check in these places (bbm follows the papers; see de
   Bagher(alpha = 0.4) reflects more light than it receives.
 ";
 
-fn strength_text(o: &Options) -> String {
+fn strength_text(o: &AllOptions) -> String {
+    let samples = |s: Option<usize>| s.unwrap_or(100_000);
     format!(
         "reflectance {} samples at {} out directions; reciprocity and adjoint {} pairs; pdf {} \
          samples (checkBelowHorizon); pdfInt {} samples x {} trials; sample {} samples x {} \
          trials, {} x {} bins, {} pdf evaluations per bin at least",
-        o.samples.unwrap_or(100_000),
-        o.theta.unwrap_or(ALL_THETA),
-        o.samples.unwrap_or(100_000),
-        o.samples.unwrap_or(100_000),
-        o.samples.unwrap_or(100_000),
-        o.trials.unwrap_or(10),
-        o.samples.unwrap_or(100_000),
-        o.trials.unwrap_or(10),
-        o.theta.unwrap_or(10),
-        o.phi.unwrap_or(20),
-        o.pdf_samples.unwrap_or(4096)
+        samples(o.reflectance.samples),
+        o.reflectance.directions.unwrap_or(ALL_THETA),
+        samples(o.reciprocity.samples),
+        samples(o.pdf.samples),
+        samples(o.pdf_int.samples),
+        o.pdf_int.trials.unwrap_or(10),
+        samples(o.sample.samples),
+        o.sample.trials.unwrap_or(10),
+        o.sample.theta_bins.unwrap_or(10),
+        o.sample.phi_bins.unwrap_or(20),
+        o.sample.pdf_samples.unwrap_or(4096)
     )
 }
 
-/// Out directions of the reflectance check in catalogue runs (0°, 22.5°, 45°, 67.5°).
-pub const ALL_THETA: usize = 4;
-
-/// The options of one check in `all` runs: the user's options where given, else BBM's
-/// defaults, except reflectance at [`ALL_THETA`] directions and pdf with checkBelowHorizon.
-pub fn options_for(check: &str, o: &Options) -> Options {
-    let mut x = o.clone();
-    match check {
-        "reflectance" => x.theta = Some(o.theta.unwrap_or(ALL_THETA)),
-        "pdf" => x.check_below_horizon = true,
-        _ => {}
-    }
-    x
-}
-
-/// Every check on one model with the `all` options.
-pub fn run_model(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckResult>> {
+/// Every check on one model with the `all` options ([`AllOptions::for_all`]).
+pub fn run_model(bsdf: &dyn Bsdf, opts: &AllOptions) -> Result<Vec<CheckResult>> {
+    let all = opts.for_all();
     CHECKS
         .iter()
-        .map(|c| super::run_check(c, bsdf, &options_for(c, opts)))
+        .map(|c| super::run_check(c, bsdf, &all))
         .collect()
 }
 
-/// Run the whole catalogue. `opts.significance` is the overall level; each statistical
-/// criterion gets the Šidák share.
-pub fn run_catalogue(
-    opts: &Options,
-    data_file: Option<&str>,
-    quiet: bool,
-) -> Result<CatalogueReport> {
+/// Run the whole catalogue: each statistical criterion at the Šidák share of
+/// `opts.significance`, no plots.
+pub fn run_catalogue(opts: &CatalogueOptions, quiet: bool) -> Result<CatalogueReport> {
     let registry = Registry::global()?;
-    let (cfgs, skipped) = configs(registry, data_file)?;
+    let (cfgs, skipped) = configs(registry, opts.data_file.as_deref())?;
     let per = sidak(opts.significance, (STATISTICAL.len() * cfgs.len()).max(1));
-    let mut o = opts.clone();
-    o.significance = per;
-    o.plot = None;
+    let mut o = opts
+        .checks
+        .clone()
+        .with_seed_and_significance(opts.seed, per);
+    o.sample.plot = None;
     let mut rows = vec![];
     for c in &cfgs {
         let reports = run_model(c.bsdf.as_ref(), &o)?;
@@ -571,7 +598,7 @@ pub fn run_catalogue(
             reports,
             wasted: wasted::wasted_at_views(
                 c.bsdf.as_ref(),
-                opts.samples.unwrap_or(100_000),
+                opts.checks.sample.samples.unwrap_or(100_000),
                 opts.seed,
             ),
         };
@@ -599,7 +626,7 @@ pub fn run_catalogue(
         seed: opts.seed,
         significance: opts.significance,
         per_criterion: per,
-        options: opts.clone(),
+        options: opts.checks.clone(),
         rows,
         skipped,
     })
@@ -650,14 +677,6 @@ pub fn check_data_file(file: &str) -> Result<()> {
         ))),
         Err(e) => Err(Error::io(path, e)),
     }
-}
-
-/// The bounds of every check at the catalogue's options, before any work.
-pub fn validate_catalogue(opts: &Options) -> Result<()> {
-    for c in CHECKS {
-        super::limits::validate(c, &options_for(c, opts))?;
-    }
-    Ok(())
 }
 
 /// Write a report: `.md` Markdown, `.json` JSON (to a temporary file, then renamed; nothing

@@ -203,8 +203,8 @@ pub fn declared_transmission(b: &dyn Bsdf) -> bool {
 }
 
 /// Out directions over the sphere: asked for (`sampleSphere`), or a model with transmission.
-pub(crate) fn over_sphere(b: &dyn Bsdf, o: &super::Options) -> bool {
-    o.sample_sphere || declared_transmission(b)
+pub(crate) fn over_sphere(b: &dyn Bsdf, sample_sphere: bool) -> bool {
+    sample_sphere || declared_transmission(b)
 }
 
 /// The index of refraction on the side of `d`: 1 above the surface, the model's

@@ -4,7 +4,6 @@
 
 use super::common::UNIT;
 use super::sample::{default_pdf_samples, grid_for};
-use super::Options;
 use crate::error::{Error, Result};
 use crate::limits::format_bytes;
 use crate::math::cubature::{CALL_POINTS, POINTS, REGION_BUDGET};
@@ -62,21 +61,35 @@ fn total_at_most(what: &str, v: u64, max: u64, fewer: &str) -> Result<()> {
     Ok(())
 }
 
+/// The counts of one check's options that its bounds are about (None: the check's default;
+/// each check's options fill in theirs, see `options.rs`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Counts {
+    pub samples: Option<usize>,
+    pub trials: Option<usize>,
+    pub pdf_samples: Option<usize>,
+    pub max_error: Option<usize>,
+    /// The reflectance check's out directions.
+    pub directions: Option<usize>,
+    /// The chi-square test's (θ, φ) bins.
+    pub bins: (Option<usize>, Option<usize>),
+}
+
 /// The bins of the chi-square test, after overflow and size checks.
-fn bins(o: &Options) -> Result<u64> {
-    let (t, p) = (o.theta.unwrap_or(10) as u64, o.phi.unwrap_or(20) as u64);
+fn bins(o: &Counts) -> Result<u64> {
+    let (t, p) = (o.bins.0.unwrap_or(10) as u64, o.bins.1.unwrap_or(20) as u64);
     product("theta x phi (the number of bins)", t, p)
 }
 
 /// Check a run's options against the bounds and its memory estimate against
 /// [`MEMORY_LIMIT`]. `check` is a single test's canonical name.
-pub fn validate(check: &str, o: &Options) -> Result<()> {
+pub fn validate(check: &str, o: &Counts) -> Result<()> {
     at_most("samples", o.samples, MAX_TOTAL_SAMPLES as usize)?;
     at_most("trials", o.trials, MAX_TRIALS)?;
     at_most("pdfSamples", o.pdf_samples, MAX_PDF_SAMPLES)?;
     at_most("maxError", o.max_error, MAX_ERRORS)?;
     if check == "reflectance" {
-        at_most("theta (out directions)", o.theta, MAX_DIRECTIONS)?;
+        at_most("theta (out directions)", o.directions, MAX_DIRECTIONS)?;
     }
     let need = memory_needed(check, o)?;
     let hint = if check == "sample" {
@@ -94,7 +107,7 @@ pub fn validate(check: &str, o: &Options) -> Result<()> {
     crate::limits::check_memory(&format!("check {check} with these options"), need, hint)?;
     let samples = o.samples.unwrap_or(100_000) as u64;
     let repeats = match check {
-        "reflectance" => o.theta.unwrap_or(1) as u64,
+        "reflectance" => o.directions.unwrap_or(1) as u64,
         "pdfInt" | "sample" => o.trials.unwrap_or(10) as u64,
         _ => 1,
     };
@@ -124,7 +137,7 @@ pub fn validate(check: &str, o: &Options) -> Result<()> {
 }
 
 /// The peak memory a run needs, estimated from its options (bytes).
-pub fn memory_needed(check: &str, o: &Options) -> Result<u64> {
+pub fn memory_needed(check: &str, o: &Counts) -> Result<u64> {
     let threads = rayon::current_num_threads().max(1) as u64;
     // Units being computed, and the results of the units of a block waiting to be merged.
     let units = threads * UNIT as u64 * SAMPLE_BYTES + 4 * threads * UNIT as u64 * 4;
@@ -136,7 +149,7 @@ pub fn memory_needed(check: &str, o: &Options) -> Result<u64> {
             units + calls + cubature_memory(integrals, 8, 100_000)
         }
         "reflectance" => {
-            let integrals = 128 * o.theta.unwrap_or(1) as u64;
+            let integrals = 128 * o.directions.unwrap_or(1) as u64;
             units + calls + cubature_memory(integrals, 3, 60_000)
         }
         "pdf" => units + 4 * threads * o.max_error.unwrap_or(10) as u64 * 200,
@@ -145,7 +158,7 @@ pub fn memory_needed(check: &str, o: &Options) -> Result<u64> {
 }
 
 /// The chi-square test's cells of one pass of trials and its cubature.
-fn sample_memory(o: &Options) -> Result<u64> {
+fn sample_memory(o: &Counts) -> Result<u64> {
     let nb = bins(o)?;
     let trials = o.trials.unwrap_or(10) as u64;
     let pass = (CELLS_PER_PASS as u64 / nb.max(1)).clamp(1, trials.max(1));
@@ -176,8 +189,8 @@ fn cubature_memory(integrals: u64, grid: u64, budget: u64) -> u64 {
 mod tests {
     use super::*;
 
-    fn opts(f: impl FnOnce(&mut Options)) -> Options {
-        let mut o = Options::default();
+    fn opts(f: impl FnOnce(&mut Counts)) -> Counts {
+        let mut o = Counts::default();
         f(&mut o);
         o
     }
@@ -190,14 +203,12 @@ mod tests {
             assert!(e.contains("samples"), "{check}: {e}");
         }
         let wrap = opts(|o| {
-            o.theta = Some(1 << 32);
-            o.phi = Some(1 << 32);
+            o.bins = (Some(1 << 32), Some(1 << 32));
         });
         let e = validate("sample", &wrap).unwrap_err().to_string();
         assert!(e.contains("overflows"), "{e}");
         let big = opts(|o| {
-            o.theta = Some(100_000);
-            o.phi = Some(100_000);
+            o.bins = (Some(100_000), Some(100_000));
         });
         let e = validate("sample", &big).unwrap_err().to_string();
         assert!(e.contains("of memory"), "{e}");
@@ -211,11 +222,10 @@ mod tests {
     #[test]
     fn legitimate_runs_are_accepted() {
         for check in super::super::CHECKS {
-            validate(check, &Options::default()).unwrap();
+            validate(check, &Counts::default()).unwrap();
         }
         let fine = opts(|o| {
-            o.theta = Some(1000);
-            o.phi = Some(1000);
+            o.bins = (Some(1000), Some(1000));
             o.samples = Some(10_000_000);
             o.trials = Some(1);
         });

@@ -7,7 +7,7 @@ use super::common::{
     declared_transmission, key, ordered, out_direction, over_sphere, pdf_into, sample_into, stream,
     tag, u2, unit_count, unit_range,
 };
-use super::{CheckResult, Criterion, Options};
+use super::{CheckResult, Criterion, PdfOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::DVec3;
@@ -178,14 +178,14 @@ fn judge(
 
 /// Whether directions below the horizon are failures: asked for (`checkBelowHorizon`), and
 /// not a model with transmission (which samples there by design).
-fn below_checked(b: &dyn Bsdf, o: &Options) -> bool {
+fn below_checked(b: &dyn Bsdf, o: &PdfOptions) -> bool {
     o.check_below_horizon && !declared_transmission(b)
 }
 
 /// Every unit in order, stopping at `max_error` failures exactly as a sequential run would:
 /// (the merged figures, whether the run stopped early).
-fn run(b: &dyn Bsdf, o: &Options, samples: usize, max_error: usize) -> (PdfAcc, bool) {
-    let (sphere, below) = (over_sphere(b, o), below_checked(b, o));
+fn run(b: &dyn Bsdf, o: &PdfOptions, samples: usize, max_error: usize) -> (PdfAcc, bool) {
+    let (sphere, below) = (over_sphere(b, o.sample_sphere), below_checked(b, o));
     let per_unit = |u: usize, budget: usize| {
         let q = queries(b, sphere, o.seed, u, unit_range(samples, u).len());
         scan(&q, budget, below, max_error)
@@ -212,7 +212,7 @@ fn run(b: &dyn Bsdf, o: &Options, samples: usize, max_error: usize) -> (PdfAcc, 
 
 /// pdf: pdf ≥ 0, sample().pdf = pdf(), and no sampled direction below the horizon with
 /// non-zero pdf (with `checkBelowHorizon`).
-pub fn pdf(b: &dyn Bsdf, o: &Options) -> CheckResult {
+pub fn pdf(b: &dyn Bsdf, o: &PdfOptions) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let max_error = o.max_error.unwrap_or(10);
     let below_check = below_checked(b, o);

@@ -8,7 +8,7 @@ use super::common::{
     tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
-use super::{CheckResult, Criterion, Options};
+use super::{CheckResult, Criterion, PdfIntOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
@@ -115,16 +115,20 @@ fn exceeds(m: &McIntegral, z: f64) -> bool {
 }
 
 /// pdfInt: ∫pdf ≤ 1, by Monte Carlo (two-stage rule) and by cubature.
-pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckResult {
+pub fn pdf_int(b: &dyn Bsdf, o: &PdfIntOptions) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let trials = o.trials.unwrap_or(10);
     let m = 2 * trials;
     let z = normal_quantile(1.0 - sidak(o.significance, m));
-    let dirs: Vec<(usize, DVec3)> =
-        trial_directions(o.seed, tag::PDF_INT_DIR, trials, over_sphere(b, o))
-            .into_iter()
-            .enumerate()
-            .collect();
+    let dirs: Vec<(usize, DVec3)> = trial_directions(
+        o.seed,
+        tag::PDF_INT_DIR,
+        trials,
+        over_sphere(b, o.sample_sphere),
+    )
+    .into_iter()
+    .enumerate()
+    .collect();
     let n = samples as f64;
     let mc = mc_integrals(b, &dirs, samples, o.seed, tag::PDF_INT);
     // Suspect trials are measured again on fresh samples.
@@ -140,7 +144,7 @@ pub fn pdf_int(b: &dyn Bsdf, o: &Options) -> CheckResult {
     let mut t = Tally::new(z);
     let mut lines = vec![format!(
         "Testing PDF integral with {samples} samples, for {trials} random directions sampled over the {}",
-        hemi_name(over_sphere(b, o))
+        hemi_name(over_sphere(b, o.sample_sphere))
     )];
     let mut trial_json = vec![];
     for (k, &(_, out)) in dirs.iter().enumerate() {

@@ -8,7 +8,7 @@
 
 use super::common::{declared_reciprocal, declared_transmission, evals, side_index, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
-use super::{CheckResult, Options};
+use super::{CheckResult, ReciprocityOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
 use crate::math::DVec3;
@@ -16,7 +16,7 @@ use crate::spectrum::Spectrum;
 use serde_json::json;
 
 /// reciprocity: f(i, o) = f(o, i).
-pub fn reciprocity(b: &dyn Bsdf, o: &Options) -> CheckResult {
+pub fn reciprocity(b: &dyn Bsdf, o: &ReciprocityOptions) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
     let reciprocal = o.reciprocal.unwrap_or_else(|| declared_reciprocal(b));
     let transmission = declared_transmission(b);

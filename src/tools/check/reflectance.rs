@@ -14,7 +14,7 @@ use super::common::{
     tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::cubature_queries;
-use super::{CheckResult, Criterion, Options};
+use super::{CheckResult, Criterion, ReflectanceOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, Component, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_vec3};
 use crate::math::cubature::{integrate, Integral, Point, Tolerance};
@@ -448,9 +448,9 @@ impl Tests {
 
 /// reflectance: albedo ≤ 1 and agreement of the estimators, with the two-stage rule for the
 /// Monte Carlo comparisons.
-pub fn reflectance(b: &dyn Bsdf, o: &Options) -> CheckResult {
+pub fn reflectance(b: &dyn Bsdf, o: &ReflectanceOptions) -> CheckResult {
     let samples = o.samples.unwrap_or(100_000);
-    let ntheta = o.theta.unwrap_or(1);
+    let ntheta = o.directions.unwrap_or(1);
     let dom = Domain::of(b);
     let ndirs = if dom.sphere { 2 * ntheta } else { ntheta };
     let m = 3 * ndirs;

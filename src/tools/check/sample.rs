@@ -20,7 +20,7 @@ use super::common::{
     key, ordered, over_sphere, pdf_into, sample_into, stream, tag, trial_directions, unit_count,
     unit_range, with_scratch, Scratch, Stage,
 };
-use super::{CheckResult, Criterion, Options, Status};
+use super::{CheckResult, Criterion, SampleOptions, Status};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::error::Result;
 use crate::format::{fmt_g, fmt_vec3};
@@ -542,10 +542,10 @@ fn run_trials(
 }
 
 /// The `sample` check.
-pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckResult> {
+pub fn sample(b: &dyn Bsdf, o: &SampleOptions) -> Result<CheckResult> {
     let bins = Bins {
-        theta: o.theta.unwrap_or(10),
-        phi: o.phi.unwrap_or(20),
+        theta: o.theta_bins.unwrap_or(10),
+        phi: o.phi_bins.unwrap_or(20),
     };
     let pdf_samples = o
         .pdf_samples
@@ -560,7 +560,12 @@ pub fn sample(b: &dyn Bsdf, o: &Options) -> Result<CheckResult> {
         seed: o.seed,
     };
     let alpha = sidak(o.significance, trials);
-    let dirs = trial_directions(o.seed, tag::SAMPLE_DIR, trials, over_sphere(b, o));
+    let dirs = trial_directions(
+        o.seed,
+        tag::SAMPLE_DIR,
+        trials,
+        over_sphere(b, o.sample_sphere),
+    );
     let mut lines = vec![format!(
         "Testing if sample and pdf match: {pdf_samples} PDF evaluations per bin ({g} x {g} adaptive cubature cells), and {samples} direction samples, with ({} x {}) bins over {trials} trials{}.",
         bins.phi, bins.theta,

@@ -16,6 +16,14 @@ pub enum Status {
 }
 
 impl Status {
+    /// The verdict this status gives a check: FAIL, INCONCLUSIVE, or PASS (pass and info).
+    pub fn outcome(self) -> Outcome {
+        match self {
+            Status::Fail => Outcome::Fail,
+            Status::Inconclusive => Outcome::Inconclusive,
+            Status::Pass | Status::Info => Outcome::Pass,
+        }
+    }
     pub fn label(self) -> &'static str {
         match self {
             Status::Pass => "PASS",
@@ -108,6 +116,11 @@ impl Criterion {
     pub fn inconclusive(name: &str, rule: impl Into<String>, measured: impl Into<String>) -> Self {
         Criterion::with_status(name, Status::Inconclusive, rule, measured, None)
     }
+    /// Passed or only reported (an inconclusive criterion has not passed, as its check has
+    /// not).
+    pub fn passed(&self) -> bool {
+        self.status.outcome() == Outcome::Pass
+    }
     pub fn line(&self) -> String {
         format!(
             "{} {}: {}; measured {}",
@@ -135,11 +148,7 @@ pub struct CheckResult {
 
 impl CheckResult {
     pub fn outcome(&self) -> Outcome {
-        Outcome::of(self.criteria.iter().map(|c| match c.status {
-            Status::Fail => Outcome::Fail,
-            Status::Inconclusive => Outcome::Inconclusive,
-            Status::Pass | Status::Info => Outcome::Pass,
-        }))
+        Outcome::of(self.criteria.iter().map(|c| c.status.outcome()))
     }
     /// Every criterion passed (or is only reported).
     pub fn passed(&self) -> bool {

@@ -48,34 +48,7 @@ pub const VIEWS_DEG: [f64; 3] = [0.0, 45.0, 75.0];
 /// Draws per view for the wasted-sample fraction.
 pub const WASTE_DRAWS: usize = 200_000;
 
-/// Options of `bbm report`.
-#[derive(clap::Args, Debug, Clone)]
-#[command(
-    after_help = "Examples:\n  bbm report ngan_cooktorrance:alum-bronze ngan_ward:alum-bronze -o bronze\n  \
-    bbm report 'GGX(roughness = 0.1)' 'GGX(roughness = 0.4)' -o roughness --json"
-)]
-pub struct ReportArgs {
-    /// The BSDFs: model strings, @FILE, or FILE.fit:MATERIAL (at most 12)
-    #[arg(value_name = "BSDF", required = true, num_args = 1..)]
-    pub bsdfs: Vec<String>,
-    /// The report's directory (made, or an earlier report there replaced)
-    #[arg(short = 'o', long = "output", alias = "filename", value_name = "DIR")]
-    pub output: PathBuf,
-    /// Samples per pixel of the lat-long plots
-    #[arg(long, default_value_t = 16, value_name = "N")]
-    pub samples: u64,
-    /// Width of the lat-long plots in pixels (their height is half of it)
-    #[arg(long = "plot-width", default_value_t = 256, value_name = "N")]
-    pub plot_width: usize,
-    /// Width and height of the sphere renders in pixels
-    #[arg(long = "render-size", default_value_t = 192, value_name = "N")]
-    pub render_size: usize,
-    /// Also write the figures as data to DIR/report.json
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// A validated `report` run.
+/// A `report` run (checked by [`ReportConfig::validate`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportConfig {
     pub bsdfs: Vec<String>,
@@ -97,24 +70,16 @@ fn in_range(name: &str, v: u64, lo: u64, hi: u64) -> Result<()> {
 
 impl ReportConfig {
     /// Check the options (counts and sizes within bounds) before any work.
-    pub fn from_args(a: ReportArgs) -> Result<ReportConfig> {
-        if a.bsdfs.len() > MAX_BSDFS {
+    pub fn validate(&self) -> Result<()> {
+        if self.bsdfs.len() > MAX_BSDFS {
             return Err(Error::Usage(format!(
                 "a report compares at most {MAX_BSDFS} BSDFs side by side, got {}",
-                a.bsdfs.len()
+                self.bsdfs.len()
             )));
         }
-        in_range("--samples", a.samples, 1, 1024)?;
-        in_range("--plot-width", a.plot_width as u64, 64, 2048)?;
-        in_range("--render-size", a.render_size as u64, 32, 2048)?;
-        Ok(ReportConfig {
-            bsdfs: a.bsdfs,
-            output: a.output,
-            samples: a.samples,
-            plot_width: a.plot_width,
-            render_size: a.render_size,
-            json: a.json,
-        })
+        in_range("--samples", self.samples, 1, 1024)?;
+        in_range("--plot-width", self.plot_width as u64, 64, 2048)?;
+        in_range("--render-size", self.render_size as u64, 32, 2048)
     }
 
     /// The memory the figures take at once (f64 images of every row), generously.
@@ -241,10 +206,8 @@ pub fn compute(
     let mut albedo = vec![];
     let mut checks = vec![];
     let mut wasted = vec![];
-    let opts = crate::tools::check::Options {
-        seed,
-        ..Default::default()
-    };
+    let opts = crate::tools::check::AllOptions::default()
+        .with_seed_and_significance(seed, crate::tools::check::options::DEFAULT_SIGNIFICANCE);
     for s in subjects {
         albedo.push(albedo::curve(s.bsdf.as_ref()));
         bar.inc(1);
