@@ -312,3 +312,42 @@ def test_computed_dependents_are_none_and_stay_computed():
     np.testing.assert_array_equal(bbm.parse(str(b)).eval(d, d[::-1]), b.eval(d, d[::-1]))
     given = bbm.parse("Bagher(alpha = 0.4, K = 3)")
     assert given.params["K"].value == (3.0, 3.0, 3.0)
+
+
+def test_check_result_prints_and_judges_as_the_cli(cli):
+    # The same BSDF, seed and options through the package and through `bbm check`: the same
+    # text, verdict, exit code and JSON, INCONCLUSIVE included (100 samples are too few for
+    # the Monte Carlo criteria to judge).
+    b = "GGX(roughness = 0.3)"
+    exit_codes = {"pass": 0, "fail": 1, "inconclusive": 3}
+    for test, opts, args, expected in [
+        ("reflectance", {"samples": 100}, ["--samples", "100"], "inconclusive"),
+        ("pdf", {"samples": 2000}, ["--samples", "2000"], "pass"),
+        ("all", {"samples": 100, "trials": 2}, ["--samples", "100", "--trials", "2"],
+         "inconclusive"),
+    ]:
+        got = bbm.check(bbm.parse(b), test, **opts)
+        shown = cli("check", test, b, *args, check=False)
+        assert got.outcome == expected
+        assert shown.returncode == exit_codes[got.outcome]
+        assert got.passed == (shown.returncode == 0)
+        assert got.text == shown.stdout.split("\n", 1)[1]
+        assert str(got) == got.text
+        assert got.json() == json.loads(cli("check", test, b, "--json", *args, check=False).stdout)
+        results = got.checks if isinstance(got, bbm.CheckSuite) else (got,)
+        for r in results:
+            assert r.text in shown.stdout
+            for c in r.criteria:
+                assert c.line() in r.text.splitlines()
+                # A criterion is judged as its check is: inconclusive has not passed.
+                assert c.passed == (c.status in ("pass", "info"))
+        if expected == "inconclusive":
+            assert any(c.status == "inconclusive" and not c.passed
+                       for r in results for c in r.criteria)
+
+
+def test_constants_come_from_the_library():
+    assert bbm.CHECKS == ("reflectance", "reciprocity", "adjoint", "pdf", "pdfInt", "sample")
+    assert (bbm.NONE, bbm.DIFFUSE, bbm.SPECULAR, bbm.ALL) == (0, 1, 2, 3)
+    kinds = {p.kind for m in bbm.models() for p in m.params}
+    assert kinds <= set(bbm.PARAM_KINDS) and "scalar" in kinds

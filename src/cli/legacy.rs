@@ -215,10 +215,9 @@ fn option_needs_next(cmd: &Command, s: &str) -> bool {
     }
 }
 
-/// Translate argv (program name first) into ordinary clap arguments for `cmd` (which is
-/// built here, so that global options are visible on every subcommand).
-pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>> {
-    cmd.build();
+/// The output's program name and the words to translate: run under one of BBM's tool
+/// names, the program is `bbm` and the words start with that tool's subcommand.
+fn program_and_words(argv: Vec<OsString>) -> (Vec<OsString>, VecDeque<OsString>) {
     let mut it = argv.into_iter();
     let prog = it.next().unwrap_or_else(|| OsString::from("bbm"));
     let mut toks: VecDeque<OsString> = it.collect();
@@ -230,7 +229,61 @@ pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>
         }
         None => out.push(prog),
     }
+    (out, toks)
+}
 
+/// The clap words of `key=value` for an argument of `cmd` (None: the key names nothing).
+fn keyword_words(
+    cmd: &Command,
+    key: &str,
+    value: &str,
+    word: &str,
+) -> Result<Option<Vec<OsString>>> {
+    Ok(Some(match find_keyword(cmd, key) {
+        Some(arg) if arg.is_positional() => vec![value.into()],
+        Some(arg) if takes_value(arg) => match arg.get_long() {
+            Some(l) => vec![format!("--{l}={value}").into()],
+            None => vec![spelling(arg).into(), value.into()],
+        },
+        Some(arg) if is_flag(arg) => match parse_bool(value) {
+            Some(true) => vec![spelling(arg).into()],
+            Some(false) => vec![],
+            None => {
+                let (key, s) = (crate::text::quote(key), crate::text::quote(word));
+                return Err(Error::Usage(format!(
+                    "`{key}` is a switch: expected `{key}`, `{key}=true` or `{key}=false`, got `{s}`"
+                )));
+            }
+        },
+        _ => return Ok(None),
+    }))
+}
+
+/// The error for keywords that name nothing, with every keyword `cmd` takes.
+fn unknown_keywords(cmd: &Command, path: &[String], unknown: &[String]) -> Error {
+    let known: Vec<String> = cmd
+        .get_arguments()
+        .filter(|a| a.get_id() != "help" && a.get_id() != "version" && !a.is_hide_set())
+        .map(bbm_name)
+        .collect();
+    let list: Vec<String> = unknown
+        .iter()
+        .map(|k| format!("`{}`", crate::text::quote(k)))
+        .collect();
+    Error::Usage(format!(
+        "invalid keyword{} {} for `{}` (valid keywords: {})",
+        if unknown.len() > 1 { "s" } else { "" },
+        list.join(", "),
+        path.join(" "),
+        known.join(", ")
+    ))
+}
+
+/// Translate argv (program name first) into ordinary clap arguments for `cmd` (which is
+/// built here, so that global options are visible on every subcommand).
+pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>> {
+    cmd.build();
+    let (mut out, mut toks) = program_and_words(argv);
     let mut cur: &Command = cmd;
     let mut path = vec![cur.get_name().to_string()];
     let mut unknown: Vec<String> = Vec::new();
@@ -249,33 +302,14 @@ pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>
             let needs = option_needs_next(cur, &s);
             out.push(t);
             if needs {
-                if let Some(v) = toks.pop_front() {
-                    out.push(v);
-                }
+                out.extend(toks.pop_front());
             }
             continue;
         }
         if let Some((key, value)) = split_key_value(&s) {
-            match find_keyword(cur, key) {
-                Some(arg) if arg.is_positional() => out.push(value.into()),
-                Some(arg) if takes_value(arg) => match arg.get_long() {
-                    Some(l) => out.push(format!("--{l}={value}").into()),
-                    None => {
-                        out.push(spelling(arg).into());
-                        out.push(value.into());
-                    }
-                },
-                Some(arg) if is_flag(arg) => match parse_bool(value) {
-                    Some(true) => out.push(spelling(arg).into()),
-                    Some(false) => {}
-                    None => {
-                        let (key, s) = (crate::text::quote(key), crate::text::quote(&s));
-                        return Err(Error::Usage(format!(
-                            "`{key}` is a switch: expected `{key}`, `{key}=true` or `{key}=false`, got `{s}`"
-                        )));
-                    }
-                },
-                _ => unknown.push(key.to_string()),
+            match keyword_words(cur, key, value, &s)? {
+                Some(words) => out.extend(words),
+                None => unknown.push(key.to_string()),
             }
             continue;
         }
@@ -301,24 +335,8 @@ pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>
         }
         out.push(t);
     }
-
     if !unknown.is_empty() {
-        let known: Vec<String> = cur
-            .get_arguments()
-            .filter(|a| a.get_id() != "help" && a.get_id() != "version" && !a.is_hide_set())
-            .map(bbm_name)
-            .collect();
-        let list: Vec<String> = unknown
-            .iter()
-            .map(|k| format!("`{}`", crate::text::quote(k)))
-            .collect();
-        return Err(Error::Usage(format!(
-            "invalid keyword{} {} for `{}` (valid keywords: {})",
-            if unknown.len() > 1 { "s" } else { "" },
-            list.join(", "),
-            path.join(" "),
-            known.join(", ")
-        )));
+        return Err(unknown_keywords(cur, &path, &unknown));
     }
     Ok(out)
 }

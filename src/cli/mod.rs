@@ -376,6 +376,79 @@ pub fn parse(argv: Vec<OsString>) -> std::result::Result<Invocation, ParseError>
     validate(cli).map_err(ParseError::Invalid)
 }
 
+impl RenderArgs {
+    /// The render run: the output format from the extension, the size, the display options.
+    pub fn config(self) -> Result<RenderConfig> {
+        let format = ImageFormat::from_path(&self.output)?;
+        let options = RenderOptions {
+            width: self.width,
+            height: self.height,
+            light: self.light.unit(),
+        };
+        options.validate()?;
+        let display = self.display.resolve(
+            format,
+            &self.output,
+            crate::image::DisplayOptions::TRUE_COLOUR,
+        )?;
+        Ok(RenderConfig {
+            bsdf: self.bsdf,
+            output: self.output,
+            format,
+            display,
+            options,
+        })
+    }
+}
+
+impl PlotArgs {
+    /// The plot run: the output format from the extension, the plot options, the display.
+    pub fn config(self, seed: u64) -> Result<PlotConfig> {
+        let format = ImageFormat::from_path(&self.output)?;
+        let options = PlotOptions {
+            kind: self.plot,
+            width: self.width,
+            height: self.height,
+            view: self.view.unit(),
+            samples: self.samples,
+            scale: self.scale,
+            mask_zero: self.mask_zero,
+            seed,
+        };
+        options.validate()?;
+        let display = self.display.resolve(
+            format,
+            &self.output,
+            crate::image::DisplayOptions::FALSE_COLOUR,
+        )?;
+        Ok(PlotConfig {
+            bsdf: self.bsdf,
+            output: self.output,
+            format,
+            display,
+            options,
+        })
+    }
+}
+
+impl EvalArgs {
+    /// The eval run.
+    pub fn config(self) -> EvalConfig {
+        EvalConfig {
+            bsdf: self.bsdf,
+            unit: match self.unit {
+                UnitArg::Radiance => TransportMode::Radiance,
+                UnitArg::Importance => TransportMode::Importance,
+            },
+            component: match self.component {
+                ComponentArg::All => Component::ALL,
+                ComponentArg::Diffuse => Component::DIFFUSE,
+                ComponentArg::Specular => Component::SPECULAR,
+            },
+        }
+    }
+}
+
 /// Check a parsed command line: sizes, vectors, the output format and the importer, so that
 /// no work starts on an invocation that must fail.
 pub fn validate(cli: Cli) -> Result<Invocation> {
@@ -383,65 +456,11 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
     let importer =
         crate::importer::select_importer(cli.global.importer.as_deref(), env.as_deref())?;
     let job = match cli.command {
-        Commands::RenderSphere(a) => {
-            let format = ImageFormat::from_path(&a.output)?;
-            let options = RenderOptions {
-                width: a.width,
-                height: a.height,
-                light: a.light.unit(),
-            };
-            options.validate()?;
-            let display =
-                a.display
-                    .resolve(format, &a.output, crate::image::DisplayOptions::TRUE_COLOUR)?;
-            Job::Render(RenderConfig {
-                bsdf: a.bsdf,
-                output: a.output,
-                format,
-                display,
-                options,
-            })
-        }
-        Commands::Plot(a) => {
-            let format = ImageFormat::from_path(&a.output)?;
-            let options = PlotOptions {
-                kind: a.plot,
-                width: a.width,
-                height: a.height,
-                view: a.view.unit(),
-                samples: a.samples,
-                scale: a.scale,
-                mask_zero: a.mask_zero,
-                seed: cli.global.seed,
-            };
-            options.validate()?;
-            let display = a.display.resolve(
-                format,
-                &a.output,
-                crate::image::DisplayOptions::FALSE_COLOUR,
-            )?;
-            Job::Plot(PlotConfig {
-                bsdf: a.bsdf,
-                output: a.output,
-                format,
-                display,
-                options,
-            })
-        }
+        Commands::RenderSphere(a) => Job::Render(a.config()?),
+        Commands::Plot(a) => Job::Plot(a.config(cli.global.seed)?),
         Commands::Check(a) => Job::Check(a),
         Commands::Report(a) => Job::Report(a.config()?),
-        Commands::Eval(a) => Job::Eval(EvalConfig {
-            bsdf: a.bsdf,
-            unit: match a.unit {
-                UnitArg::Radiance => TransportMode::Radiance,
-                UnitArg::Importance => TransportMode::Importance,
-            },
-            component: match a.component {
-                ComponentArg::All => Component::ALL,
-                ComponentArg::Diffuse => Component::DIFFUSE,
-                ComponentArg::Specular => Component::SPECULAR,
-            },
-        }),
+        Commands::Eval(a) => Job::Eval(a.config()),
         Commands::Fit(a) => Job::Fit(fit::validate(a, importer, cli.global.seed)?),
         Commands::List(a) => Job::List(a.options()),
         Commands::InstallLinks(a) => Job::InstallLinks {

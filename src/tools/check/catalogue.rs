@@ -371,7 +371,31 @@ impl CatalogueReport {
 
     /// The Markdown report (docs/validation.md).
     pub fn markdown(&self) -> String {
-        let opts = &self.options;
+        let mut s = self.markdown_header();
+        s.push_str(&self.markdown_table());
+        s.push_str("\n## Parameter sets\n\n");
+        for r in &self.rows {
+            s.push_str(&format!("- {} ({}): `{}`\n", r.model, r.label, r.bsdf));
+        }
+        s.push_str(&self.markdown_failures());
+        s.push_str(&self.markdown_by_design());
+        s.push_str(&wasted::markdown(
+            self.rows
+                .iter()
+                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
+        ));
+        if !self.skipped.is_empty() {
+            s.push_str("\n## Skipped\n\n");
+            for k in &self.skipped {
+                s.push_str(&format!("- {} ({}): {}\n", k.model, k.label, k.reason));
+            }
+        }
+        s.push_str(BBM_NOTE);
+        s
+    }
+
+    /// The title, how the report was made, the strength and significance, the count passing.
+    fn markdown_header(&self) -> String {
         let mut s = String::new();
         s.push_str("# Validation report: every check on every model\n\n");
         s.push_str(&format!(
@@ -389,7 +413,7 @@ impl CatalogueReport {
              and `rough` move every roughness parameter (flag ROUGHNESS) of the model's \
              parameter table towards a sharp and a rough setting; `anisotropic` gives a \
              2-vector roughness unequal components.\n\n",
-            strength_text(opts),
+            strength_text(&self.options),
             fmt_g(self.significance),
             STATISTICAL.len() * self.rows.len(),
             fmt_g(self.per_criterion)
@@ -399,7 +423,12 @@ impl CatalogueReport {
             "**{passed} of {} model configurations pass every check.**\n\n",
             self.rows.len()
         ));
-        s.push_str("| model | parameters |");
+        s
+    }
+
+    /// One row per model configuration, one column per check: verdict and key figure.
+    fn markdown_table(&self) -> String {
+        let mut s = String::from("| model | parameters |");
         for c in CHECKS {
             s.push_str(&format!(" {c} |"));
         }
@@ -419,41 +448,47 @@ impl CatalogueReport {
             }
             s.push('\n');
         }
-        s.push_str("\n## Parameter sets\n\n");
-        for r in &self.rows {
-            s.push_str(&format!("- {} ({}): `{}`\n", r.model, r.label, r.bsdf));
-        }
+        s
+    }
+
+    /// The FAIL and INCONCLUSIVE rows, each with its failed or unjudged criteria.
+    fn markdown_failures(&self) -> String {
         let failing: Vec<&Row> = self.rows.iter().filter(|r| !r.passed()).collect();
-        // (FAIL and INCONCLUSIVE rows, each with its failed or unjudged criteria.)
-        if !failing.is_empty() {
-            s.push_str("\n## Failures\n\n");
-            for r in failing {
-                s.push_str(&format!(
-                    "### {} ({})\n\n`{}`\n\n",
-                    r.model, r.label, r.bsdf
-                ));
-                if let Some(k) = known_failure(&r.model, &r.label) {
-                    s.push_str(&format!("Known and explained: {}\n\n", k.reason));
-                }
-                for c in &r.reports {
-                    let judged = c
-                        .criteria
-                        .iter()
-                        .filter(|k| matches!(k.status, Status::Fail | Status::Inconclusive));
-                    for f in judged {
-                        s.push_str(&format!(
-                            "- {}: {} {}: {}; measured {}\n",
-                            c.check,
-                            f.status.label(),
-                            f.name,
-                            f.rule,
-                            f.measured
-                        ));
-                    }
-                }
-                s.push('\n');
-            }
+        if failing.is_empty() {
+            return String::new();
         }
+        let mut s = String::from("\n## Failures\n\n");
+        for r in failing {
+            s.push_str(&format!(
+                "### {} ({})\n\n`{}`\n\n",
+                r.model, r.label, r.bsdf
+            ));
+            if let Some(k) = known_failure(&r.model, &r.label) {
+                s.push_str(&format!("Known and explained: {}\n\n", k.reason));
+            }
+            for c in &r.reports {
+                let judged = c
+                    .criteria
+                    .iter()
+                    .filter(|k| matches!(k.status, Status::Fail | Status::Inconclusive));
+                for f in judged {
+                    s.push_str(&format!(
+                        "- {}: {} {}: {}; measured {}\n",
+                        c.check,
+                        f.status.label(),
+                        f.name,
+                        f.rule,
+                        f.measured
+                    ));
+                }
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The models whose non-reciprocity is by design (an INFO criterion saying so).
+    fn markdown_by_design(&self) -> String {
         let notes: Vec<(&Row, &CheckResult, &super::Criterion)> = self
             .rows
             .iter()
@@ -466,27 +501,16 @@ impl CatalogueReport {
                 })
             })
             .collect();
-        if !notes.is_empty() {
-            s.push_str("\n## Non-reciprocal by design\n\n");
-            for (r, c, k) in notes {
-                s.push_str(&format!(
-                    "- {} ({}), {}: {}\n",
-                    r.model, r.label, c.check, k.measured
-                ));
-            }
+        if notes.is_empty() {
+            return String::new();
         }
-        s.push_str(&wasted::markdown(
-            self.rows
-                .iter()
-                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
-        ));
-        if !self.skipped.is_empty() {
-            s.push_str("\n## Skipped\n\n");
-            for k in &self.skipped {
-                s.push_str(&format!("- {} ({}): {}\n", k.model, k.label, k.reason));
-            }
+        let mut s = String::from("\n## Non-reciprocal by design\n\n");
+        for (r, c, k) in notes {
+            s.push_str(&format!(
+                "- {} ({}), {}: {}\n",
+                r.model, r.label, c.check, k.measured
+            ));
         }
-        s.push_str(BBM_NOTE);
         s
     }
 }

@@ -159,32 +159,7 @@ pub fn compute(
 ) -> Result<Figures> {
     let renders = LIGHTS
         .iter()
-        .map(|&(name, deg)| {
-            let o = RenderOptions {
-                width: cfg.render_size,
-                height: cfg.render_size,
-                light: light_dir(deg),
-            };
-            let images = subjects
-                .iter()
-                .map(|s| {
-                    let img = crate::tools::render::render_sphere(
-                        s.bsdf.as_ref(),
-                        &o,
-                        &Progress::hidden(),
-                    );
-                    bar.inc(1);
-                    img
-                })
-                .collect();
-            Row {
-                key: format!("render-{}", deg as u32),
-                title: format!("{name} light"),
-                display: DisplayOptions::TRUE_COLOUR,
-                layout: Layout::Picture,
-                images,
-            }
-        })
+        .map(|&(name, deg)| render_row(subjects, cfg, name, deg, bar))
         .collect();
     let plots = VIEWS_DEG
         .iter()
@@ -231,6 +206,36 @@ pub fn compute(
         checks,
         wasted,
     })
+}
+
+/// The sphere renders of every BSDF under one light (`deg` from the view).
+fn render_row(
+    subjects: &[Subject],
+    cfg: &ReportConfig,
+    name: &str,
+    deg: f64,
+    bar: &Progress,
+) -> Row {
+    let o = RenderOptions {
+        width: cfg.render_size,
+        height: cfg.render_size,
+        light: light_dir(deg),
+    };
+    let images = subjects
+        .iter()
+        .map(|s| {
+            let img = crate::tools::render::render_sphere(s.bsdf.as_ref(), &o, &Progress::hidden());
+            bar.inc(1);
+            img
+        })
+        .collect();
+    Row {
+        key: format!("render-{}", deg as u32),
+        title: format!("{name} light"),
+        display: DisplayOptions::TRUE_COLOUR,
+        layout: Layout::Picture,
+        images,
+    }
 }
 
 /// The four rows of one view: eval, pdf, sample (pdf and sample on one scale, set when the
