@@ -2,7 +2,7 @@
 //! models/disneyprincipled.rs test its lobes; the checks are a tool, which models do not
 //! import, so this test of the two together stands here).
 
-use bbm::tools::check::{run_check, Options};
+use bbm::tools::check::{run_check, AllOptions};
 
 /// Every lobe switched on, anisotropic, tinted (`FULL` of the model's tests).
 const FULL: &str = "baseColor = [0.7, 0.3, 0.1], metallic = 0.3, subsurface = 0.6, \
@@ -20,7 +20,7 @@ fn the_full_model_passes_every_check() {
         "reflectance",
         "adjoint",
     ] {
-        let r = run_check(check, b.as_ref(), &Options::default()).unwrap();
+        let r = run_check(check, b.as_ref(), &AllOptions::default()).unwrap();
         assert!(r.passed(), "{check}: {}", r.text());
     }
 }

@@ -147,10 +147,16 @@ mod tests {
             assert_eq!(ga.dot(gb).to_bits(), a.dot(b).to_bits());
             assert_eq!(DVec3::from(ga.cross(gb)), a.cross(b));
             assert_eq!(DVec3::from(ga.normalize()), a.normalize());
-            assert_eq!(DVec3::from((ga + gb).normalize_or_zero()), (a + b).normalize_or_zero());
+            assert_eq!(
+                DVec3::from((ga + gb).normalize_or_zero()),
+                (a + b).normalize_or_zero()
+            );
             let n = b.normalize();
             assert_eq!(DVec3::from(ga.reflect(V3::from(n))), a.reflect(n));
         }
-        assert_eq!(DVec3::from(V3::<f64>::zero().normalize_or_zero()), DVec3::ZERO);
+        assert_eq!(
+            DVec3::from(V3::<f64>::zero().normalize_or_zero()),
+            DVec3::ZERO
+        );
     }
 }

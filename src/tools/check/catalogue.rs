@@ -3,7 +3,8 @@
 //! roughness parameters, and an anisotropic one where it has a 2-vector roughness), and the
 //! validation report (Markdown or JSON) built from the results.
 
-use super::{CheckReport, Options, Outcome, Status, CHECKS};
+use super::options::ALL_THETA;
+use super::{AllOptions, CheckResult, Outcome, Status, CHECKS};
 use crate::bsdf::{to_bsdf_string, Bsdf};
 use crate::error::{Error, Result};
 use crate::format::fmt_g;
@@ -217,15 +218,51 @@ pub fn configs(
     Ok((out, skipped))
 }
 
-/// The results of a catalogue run.
+/// The options of a validation report (`check all --all-models`, or `check all BSDF
+/// --report`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CatalogueOptions {
+    /// The checks' options, before `all`'s own defaults; their seed and significance are
+    /// replaced by the two below.
+    pub checks: AllOptions,
+    /// The seed of every check.
+    pub seed: u64,
+    /// The overall significance: each statistical criterion of a catalogue run gets its
+    /// Šidák share.
+    pub significance: f64,
+    /// Data file for the models that need one (Merl); without it they are skipped.
+    pub data_file: Option<String>,
+}
+
+impl Default for CatalogueOptions {
+    fn default() -> Self {
+        CatalogueOptions {
+            checks: AllOptions::default(),
+            seed: 0,
+            significance: super::options::DEFAULT_SIGNIFICANCE,
+            data_file: None,
+        }
+    }
+}
+
+impl CatalogueOptions {
+    /// The significance, then every check's bounds at the catalogue's options, before any
+    /// work.
+    pub fn validate(&self) -> Result<()> {
+        super::options::check_significance(self.significance)?;
+        self.checks.for_all().check_bounds()
+    }
+}
+
+/// The results of a catalogue run: the validation report (Markdown or JSON).
 #[derive(Clone, Debug)]
-pub struct Catalogue {
+pub struct CatalogueReport {
     pub seed: u64,
     /// Overall significance and the per-criterion level after Šidák over the catalogue.
     pub significance: f64,
     pub per_criterion: f64,
     /// The options the checks ran with (before the catalogue correction).
-    pub options: Options,
+    pub options: AllOptions,
     pub rows: Vec<Row>,
     pub skipped: Vec<Skipped>,
 }
@@ -235,7 +272,7 @@ pub struct Row {
     pub model: String,
     pub label: String,
     pub bsdf: String,
-    pub reports: Vec<CheckReport>,
+    pub reports: Vec<CheckResult>,
     /// Wasted samples at the report's views (crate::tools::wasted).
     pub wasted: Vec<Waste>,
 }
@@ -249,14 +286,19 @@ impl Row {
     }
 }
 
-impl Catalogue {
+impl CatalogueReport {
     /// A catalogue of one model (for `bbm check all BSDF --report`).
-    pub fn single(bsdf: &str, model: &str, opts: &Options, reports: Vec<CheckReport>) -> Self {
-        Catalogue {
+    pub fn single(
+        bsdf: &str,
+        model: &str,
+        opts: &CatalogueOptions,
+        reports: Vec<CheckResult>,
+    ) -> Self {
+        CatalogueReport {
             seed: opts.seed,
             significance: opts.significance,
             per_criterion: opts.significance,
-            options: opts.clone(),
+            options: opts.checks.clone(),
             rows: vec![Row {
                 model: model.into(),
                 label: "given".into(),
@@ -328,7 +370,31 @@ impl Catalogue {
 
     /// The Markdown report (docs/validation.md).
     pub fn markdown(&self) -> String {
-        let opts = &self.options;
+        let mut s = self.markdown_header();
+        s.push_str(&self.markdown_table());
+        s.push_str("\n## Parameter sets\n\n");
+        for r in &self.rows {
+            s.push_str(&format!("- {} ({}): `{}`\n", r.model, r.label, r.bsdf));
+        }
+        s.push_str(&self.markdown_failures());
+        s.push_str(&self.markdown_by_design());
+        s.push_str(&wasted::markdown(
+            self.rows
+                .iter()
+                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
+        ));
+        if !self.skipped.is_empty() {
+            s.push_str("\n## Skipped\n\n");
+            for k in &self.skipped {
+                s.push_str(&format!("- {} ({}): {}\n", k.model, k.label, k.reason));
+            }
+        }
+        s.push_str(BBM_NOTE);
+        s
+    }
+
+    /// The title, how the report was made, the strength and significance, the count passing.
+    fn markdown_header(&self) -> String {
         let mut s = String::new();
         s.push_str("# Validation report: every check on every model\n\n");
         s.push_str(&format!(
@@ -346,7 +412,7 @@ impl Catalogue {
              and `rough` move every roughness parameter (flag ROUGHNESS) of the model's \
              parameter table towards a sharp and a rough setting; `anisotropic` gives a \
              2-vector roughness unequal components.\n\n",
-            strength_text(opts),
+            strength_text(&self.options),
             fmt_g(self.significance),
             STATISTICAL.len() * self.rows.len(),
             fmt_g(self.per_criterion)
@@ -356,7 +422,12 @@ impl Catalogue {
             "**{passed} of {} model configurations pass every check.**\n\n",
             self.rows.len()
         ));
-        s.push_str("| model | parameters |");
+        s
+    }
+
+    /// One row per model configuration, one column per check: verdict and key figure.
+    fn markdown_table(&self) -> String {
+        let mut s = String::from("| model | parameters |");
         for c in CHECKS {
             s.push_str(&format!(" {c} |"));
         }
@@ -376,42 +447,48 @@ impl Catalogue {
             }
             s.push('\n');
         }
-        s.push_str("\n## Parameter sets\n\n");
-        for r in &self.rows {
-            s.push_str(&format!("- {} ({}): `{}`\n", r.model, r.label, r.bsdf));
-        }
+        s
+    }
+
+    /// The FAIL and INCONCLUSIVE rows, each with its failed or unjudged criteria.
+    fn markdown_failures(&self) -> String {
         let failing: Vec<&Row> = self.rows.iter().filter(|r| !r.passed()).collect();
-        // (FAIL and INCONCLUSIVE rows, each with its failed or unjudged criteria.)
-        if !failing.is_empty() {
-            s.push_str("\n## Failures\n\n");
-            for r in failing {
-                s.push_str(&format!(
-                    "### {} ({})\n\n`{}`\n\n",
-                    r.model, r.label, r.bsdf
-                ));
-                if let Some(k) = known_failure(&r.model, &r.label) {
-                    s.push_str(&format!("Known and explained: {}\n\n", k.reason));
-                }
-                for c in &r.reports {
-                    let judged = c
-                        .criteria
-                        .iter()
-                        .filter(|k| matches!(k.status, Status::Fail | Status::Inconclusive));
-                    for f in judged {
-                        s.push_str(&format!(
-                            "- {}: {} {}: {}; measured {}\n",
-                            c.check,
-                            f.status.label(),
-                            f.name,
-                            f.rule,
-                            f.measured
-                        ));
-                    }
-                }
-                s.push('\n');
-            }
+        if failing.is_empty() {
+            return String::new();
         }
-        let notes: Vec<(&Row, &CheckReport, &super::Criterion)> = self
+        let mut s = String::from("\n## Failures\n\n");
+        for r in failing {
+            s.push_str(&format!(
+                "### {} ({})\n\n`{}`\n\n",
+                r.model, r.label, r.bsdf
+            ));
+            if let Some(k) = known_failure(&r.model, &r.label) {
+                s.push_str(&format!("Known and explained: {}\n\n", k.reason));
+            }
+            for c in &r.reports {
+                let judged = c
+                    .criteria
+                    .iter()
+                    .filter(|k| matches!(k.status, Status::Fail | Status::Inconclusive));
+                for f in judged {
+                    s.push_str(&format!(
+                        "- {}: {} {}: {}; measured {}\n",
+                        c.check,
+                        f.status.label(),
+                        f.name,
+                        f.rule,
+                        f.measured
+                    ));
+                }
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The models whose non-reciprocity is by design (an INFO criterion saying so).
+    fn markdown_by_design(&self) -> String {
+        let notes: Vec<(&Row, &CheckResult, &super::Criterion)> = self
             .rows
             .iter()
             .flat_map(|r| {
@@ -423,27 +500,16 @@ impl Catalogue {
                 })
             })
             .collect();
-        if !notes.is_empty() {
-            s.push_str("\n## Non-reciprocal by design\n\n");
-            for (r, c, k) in notes {
-                s.push_str(&format!(
-                    "- {} ({}), {}: {}\n",
-                    r.model, r.label, c.check, k.measured
-                ));
-            }
+        if notes.is_empty() {
+            return String::new();
         }
-        s.push_str(&wasted::markdown(
-            self.rows
-                .iter()
-                .map(|r| (r.model.as_str(), r.label.as_str(), &r.wasted[..])),
-        ));
-        if !self.skipped.is_empty() {
-            s.push_str("\n## Skipped\n\n");
-            for k in &self.skipped {
-                s.push_str(&format!("- {} ({}): {}\n", k.model, k.label, k.reason));
-            }
+        let mut s = String::from("\n## Non-reciprocal by design\n\n");
+        for (r, c, k) in notes {
+            s.push_str(&format!(
+                "- {} ({}), {}: {}\n",
+                r.model, r.label, c.check, k.measured
+            ));
         }
-        s.push_str(BBM_NOTE);
         s
     }
 }
@@ -505,57 +571,46 @@ Its values fail the energy check in these places (bbm follows the papers; see de
   Bagher(alpha = 0.4) reflects more light than it receives.
 ";
 
-fn strength_text(o: &Options) -> String {
+fn strength_text(o: &AllOptions) -> String {
+    let samples = |s: Option<usize>| s.unwrap_or(100_000);
     format!(
         "reflectance {} samples at {} out directions; reciprocity and adjoint {} pairs; pdf {} \
          samples (checkBelowHorizon); pdfInt {} samples x {} trials; sample {} samples x {} \
          trials, {} x {} bins, {} pdf evaluations per bin at least",
-        o.samples.unwrap_or(100_000),
-        o.theta.unwrap_or(ALL_THETA),
-        o.samples.unwrap_or(100_000),
-        o.samples.unwrap_or(100_000),
-        o.samples.unwrap_or(100_000),
-        o.trials.unwrap_or(10),
-        o.samples.unwrap_or(100_000),
-        o.trials.unwrap_or(10),
-        o.theta.unwrap_or(10),
-        o.phi.unwrap_or(20),
-        o.pdf_samples.unwrap_or(4096)
+        samples(o.reflectance.samples),
+        o.reflectance.directions.unwrap_or(ALL_THETA),
+        samples(o.reciprocity.samples),
+        samples(o.pdf.samples),
+        samples(o.pdf_int.samples),
+        o.pdf_int.trials.unwrap_or(10),
+        samples(o.sample.samples),
+        o.sample.trials.unwrap_or(10),
+        o.sample.theta_bins.unwrap_or(10),
+        o.sample.phi_bins.unwrap_or(20),
+        o.sample.pdf_samples.unwrap_or(4096)
     )
 }
 
-/// Out directions of the reflectance check in catalogue runs (0°, 22.5°, 45°, 67.5°).
-pub const ALL_THETA: usize = 4;
-
-/// The options of one check in `all` runs: the user's options where given, else BBM's
-/// defaults, except reflectance at [`ALL_THETA`] directions and pdf with checkBelowHorizon.
-pub fn options_for(check: &str, o: &Options) -> Options {
-    let mut x = o.clone();
-    match check {
-        "reflectance" => x.theta = Some(o.theta.unwrap_or(ALL_THETA)),
-        "pdf" => x.check_below_horizon = true,
-        _ => {}
-    }
-    x
-}
-
-/// Every check on one model with the `all` options.
-pub fn run_model(bsdf: &dyn Bsdf, opts: &Options) -> Result<Vec<CheckReport>> {
+/// Every check on one model with the `all` options ([`AllOptions::for_all`]).
+pub fn run_model(bsdf: &dyn Bsdf, opts: &AllOptions) -> Result<Vec<CheckResult>> {
+    let all = opts.for_all();
     CHECKS
         .iter()
-        .map(|c| super::run_check(c, bsdf, &options_for(c, opts)))
+        .map(|c| super::run_check(c, bsdf, &all))
         .collect()
 }
 
-/// Run the whole catalogue. `opts.significance` is the overall level; each statistical
-/// criterion gets the Šidák share.
-pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Result<Catalogue> {
+/// Run the whole catalogue: each statistical criterion at the Šidák share of
+/// `opts.significance`, no plots.
+pub fn run_catalogue(opts: &CatalogueOptions, quiet: bool) -> Result<CatalogueReport> {
     let registry = Registry::global()?;
-    let (cfgs, skipped) = configs(registry, data_file)?;
+    let (cfgs, skipped) = configs(registry, opts.data_file.as_deref())?;
     let per = sidak(opts.significance, (STATISTICAL.len() * cfgs.len()).max(1));
-    let mut o = opts.clone();
-    o.significance = per;
-    o.plot = None;
+    let mut o = opts
+        .checks
+        .clone()
+        .with_seed_and_significance(opts.seed, per);
+    o.sample.plot = None;
     let mut rows = vec![];
     for c in &cfgs {
         let reports = run_model(c.bsdf.as_ref(), &o)?;
@@ -566,7 +621,7 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
             reports,
             wasted: wasted::wasted_at_views(
                 c.bsdf.as_ref(),
-                opts.samples.unwrap_or(100_000),
+                opts.checks.sample.samples.unwrap_or(100_000),
                 opts.seed,
             ),
         };
@@ -590,11 +645,11 @@ pub fn run_catalogue(opts: &Options, data_file: Option<&str>, quiet: bool) -> Re
         }
         rows.push(row);
     }
-    Ok(Catalogue {
+    Ok(CatalogueReport {
         seed: opts.seed,
         significance: opts.significance,
         per_criterion: per,
-        options: opts.clone(),
+        options: opts.checks.clone(),
         rows,
         skipped,
     })
@@ -647,17 +702,9 @@ pub fn check_data_file(file: &str) -> Result<()> {
     }
 }
 
-/// The bounds of every check at the catalogue's options, before any work.
-pub fn validate_catalogue(opts: &Options) -> Result<()> {
-    for c in CHECKS {
-        super::limits::validate(c, &options_for(c, opts))?;
-    }
-    Ok(())
-}
-
 /// Write a report: `.md` Markdown, `.json` JSON (to a temporary file, then renamed; nothing
 /// is left behind on failure).
-pub fn write_report(cat: &Catalogue, path: &Path) -> Result<()> {
+pub fn write_report(cat: &CatalogueReport, path: &Path) -> Result<()> {
     check_report_path(path)?;
     let text = if report_format(path)? {
         cat.markdown()

@@ -16,6 +16,14 @@ pub enum Status {
 }
 
 impl Status {
+    /// The verdict this status gives a check: FAIL, INCONCLUSIVE, or PASS (pass and info).
+    pub fn outcome(self) -> Outcome {
+        match self {
+            Status::Fail => Outcome::Fail,
+            Status::Inconclusive => Outcome::Inconclusive,
+            Status::Pass | Status::Info => Outcome::Pass,
+        }
+    }
     pub fn label(self) -> &'static str {
         match self {
             Status::Pass => "PASS",
@@ -108,6 +116,11 @@ impl Criterion {
     pub fn inconclusive(name: &str, rule: impl Into<String>, measured: impl Into<String>) -> Self {
         Criterion::with_status(name, Status::Inconclusive, rule, measured, None)
     }
+    /// Passed or only reported (an inconclusive criterion has not passed, as its check has
+    /// not).
+    pub fn passed(&self) -> bool {
+        self.status.outcome() == Outcome::Pass
+    }
     pub fn line(&self) -> String {
         format!(
             "{} {}: {}; measured {}",
@@ -121,7 +134,7 @@ impl Criterion {
 
 /// The result of one check on one model.
 #[derive(Clone, Debug, Serialize)]
-pub struct CheckReport {
+pub struct CheckResult {
     pub check: &'static str,
     pub bsdf: String,
     /// The figures, in BBM's wording.
@@ -133,13 +146,9 @@ pub struct CheckReport {
     pub figures: serde_json::Value,
 }
 
-impl CheckReport {
+impl CheckResult {
     pub fn outcome(&self) -> Outcome {
-        Outcome::of(self.criteria.iter().map(|c| match c.status {
-            Status::Fail => Outcome::Fail,
-            Status::Inconclusive => Outcome::Inconclusive,
-            Status::Pass | Status::Info => Outcome::Pass,
-        }))
+        Outcome::of(self.criteria.iter().map(|c| c.status.outcome()))
     }
     /// Every criterion passed (or is only reported).
     pub fn passed(&self) -> bool {
@@ -177,7 +186,7 @@ impl CheckReport {
 }
 
 /// A plain-text table: one row per check with its verdict and key figure.
-pub fn summary_table(reports: &[CheckReport]) -> String {
+pub fn summary_table(reports: &[CheckResult]) -> String {
     let mut s = format!("{:<12} {:<12} {}\n", "test", "result", "figure");
     for r in reports {
         s.push_str(&format!(
@@ -194,8 +203,8 @@ pub fn summary_table(reports: &[CheckReport]) -> String {
 mod tests {
     use super::*;
 
-    fn report(statuses: &[Status]) -> CheckReport {
-        CheckReport {
+    fn report(statuses: &[Status]) -> CheckResult {
+        CheckResult {
             check: "x",
             bsdf: String::new(),
             lines: vec![],
