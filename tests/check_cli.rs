@@ -1,8 +1,8 @@
 //! `bbm check` arguments: both styles (flags and BBM's keywords as translated to flags), the
 //! exit codes, option validation per test, and the reports of `all`.
 
+use bbm::cli::check::{run_cli, CheckArgs};
 use bbm::importer::StringImporter;
-use bbm::tools::check::{run_cli, CheckArgs};
 use bbm::tools::Context;
 use clap::Parser;
 

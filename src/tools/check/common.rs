@@ -147,8 +147,8 @@ pub(crate) fn trial_directions(seed: u64, tag: u64, count: usize, sphere: bool) 
 }
 
 /// Out directions over the sphere: asked for (`sampleSphere`), or a model with transmission.
-pub(crate) fn over_sphere(b: &dyn Bsdf, o: &super::Options) -> bool {
-    o.sample_sphere || declared_transmission(b)
+pub(crate) fn over_sphere(b: &dyn Bsdf, sample_sphere: bool) -> bool {
+    sample_sphere || declared_transmission(b)
 }
 
 /// The index of refraction on the side of `d`: 1 above the surface, the model's
