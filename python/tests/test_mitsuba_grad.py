@@ -1,0 +1,106 @@
+"""A peer's derivatives: Mitsuba 3's llvm_ad_rgb differentiates its own roughconductor, and
+its forward-mode gradients with respect to alpha (and eta) equal bbm's exact derivatives of
+the same model at the same directions, to float precision (Mitsuba computes in float32).
+
+Which of Mitsuba's quantities equals which of bbm's models: the GGX roughconductor is bbm's
+GGX (eval and pdf, uncorrelated Smith masking, visible-normal pdf); the isotropic Beckmann one
+bbm's CookTorranceWalter in eval (Walter's rational Smith G1, as Mitsuba uses); the
+anisotropic GGX one shares its visible-normal pdf with bbm's GGXHeitz (whose eval masks with
+the height-correlated G, so only the pdf is compared); the anisotropic Beckmann one equals
+bbm's CookTorranceHeitz in eval.
+"""
+
+import numpy as np
+import pytest
+
+mi = pytest.importorskip("mitsuba", reason="Mitsuba 3 is not installed (pip install mitsuba)")
+import drjit as dr  # noqa: E402
+
+import bbm  # noqa: E402
+from conftest import mitsuba_llvm_or_skip  # noqa: E402
+
+#: float32's relative precision, with the headroom of a few operations.
+FLOAT_PRECISION = 2e-5
+
+
+def _directions(rng, n):
+    t, p = rng.uniform(0.2, 1.2, n), rng.uniform(0.0, 2 * np.pi, n)
+    return np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], 1)
+
+
+def _mitsuba_gradients(plugin, key, light, view):
+    """Mitsuba's eval/cos, pdf and their forward-mode derivatives along parameter `key`."""
+    b = mi.load_dict(plugin)
+    params = mi.traverse(b)
+    dr.enable_grad(params[key])
+    params.update()
+    si = dr.zeros(mi.SurfaceInteraction3f, len(view))
+    si.wi = mi.Vector3f(view.T)  # Mitsuba's wi is toward the camera: bbm's wo
+    ctx = mi.BSDFContext()
+    f = b.eval(ctx, si, mi.Vector3f(light.T))  # includes the cosine of the light
+    pdf = b.pdf(ctx, si, mi.Vector3f(light.T))
+    dr.forward(params[key], dr.ADFlag.ClearEdges)
+    cos = light[:, 2]
+    return (np.array(f)[0] / cos, np.array(dr.grad(f))[0] / cos,
+            np.array(pdf), np.array(dr.grad(pdf)))
+
+
+def _close(got, want):
+    scale = np.maximum(np.abs(want), 1e-3 * np.max(np.abs(want)))
+    return np.max(np.abs(got - want) / scale)
+
+
+CASES = [
+    # (Mitsuba plugin, bbm model, {Mitsuba key: bbm input}, compared: eval and/or pdf)
+    ({"type": "roughconductor", "distribution": "ggx", "alpha": 0.3, "eta": 1.5, "k": 0.0},
+     "GGX(roughness = 0.3, eta = 1.5, albedo = 1)",
+     {"alpha.value": "GGX.roughness", "eta.value": "GGX.eta"}, ("eval", "pdf")),
+    ({"type": "roughconductor", "distribution": "beckmann", "alpha": 0.3, "eta": 1.5, "k": 0.0},
+     "CookTorranceWalter(roughness = 0.3, eta = 1.5, albedo = 1)",
+     {"alpha.value": "CookTorranceWalter.roughness", "eta.value": "CookTorranceWalter.eta"},
+     ("eval",)),
+    ({"type": "roughconductor", "distribution": "ggx", "alpha_u": 0.2, "alpha_v": 0.5,
+      "eta": 1.5, "k": 0.0},
+     "GGXHeitz(roughness = [0.2, 0.5], eta = 1.5, albedo = 1)",
+     {"alpha_u.value": "GGXHeitz.roughness[0]", "alpha_v.value": "GGXHeitz.roughness[1]"},
+     ("pdf",)),
+    ({"type": "roughconductor", "distribution": "beckmann", "alpha_u": 0.2, "alpha_v": 0.5,
+      "eta": 1.5, "k": 0.0},
+     "CookTorranceHeitz(roughness = [0.2, 0.5], eta = 1.5, albedo = 1)",
+     {"alpha_u.value": "CookTorranceHeitz.roughness[0]",
+      "alpha_v.value": "CookTorranceHeitz.roughness[1]"},
+     ("eval",)),
+]
+
+
+@pytest.mark.parametrize("plugin, model, inputs, compared", CASES)
+def test_roughconductor_gradients_equal_bbms(plugin, model, inputs, compared):
+    mitsuba_llvm_or_skip()
+    rng = np.random.default_rng(11)
+    light, view = _directions(rng, 64), _directions(rng, 64)
+    b = bbm.parse(model)
+    f, df, names = b.eval_grad(light, view)
+    p, dp, _ = b.pdf_grad(light, view)
+    for key, name in inputs.items():
+        mf, mdf, mp, mdp = _mitsuba_gradients(plugin, key, light, view)
+        j = names.index(name)
+        if "eval" in compared:
+            assert _close(mf, f[:, 0]) < FLOAT_PRECISION, (model, "eval")
+            assert _close(mdf, df[:, j, 0]) < FLOAT_PRECISION, (model, key, "d eval")
+        if "pdf" in compared:
+            assert _close(mp, p) < FLOAT_PRECISION, (model, "pdf")
+            if np.any(mdp != 0):
+                assert _close(mdp, dp[:, j]) < FLOAT_PRECISION, (model, key, "d pdf")
+            else:  # the pdf does not depend on eta
+                np.testing.assert_array_equal(dp[:, j], 0.0)
+
+
+def test_a_wrong_derivative_differs_from_mitsubas():
+    """The comparison is not vacuous: bbm's derivative at another roughness fails it."""
+    mitsuba_llvm_or_skip()
+    rng = np.random.default_rng(12)
+    light, view = _directions(rng, 64), _directions(rng, 64)
+    plugin, _, _, _ = CASES[0]
+    _, mdf, _, _ = _mitsuba_gradients(plugin, "alpha.value", light, view)
+    _, df, names = bbm.parse("GGX(roughness = 0.303, eta = 1.5)").eval_grad(light, view)
+    assert _close(mdf, df[:, names.index("GGX.roughness"), 0]) > 100 * FLOAT_PRECISION
