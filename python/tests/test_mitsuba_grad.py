@@ -102,5 +102,5 @@ def test_a_wrong_derivative_differs_from_mitsubas():
     light, view = _directions(rng, 64), _directions(rng, 64)
     plugin, _, _, _ = CASES[0]
     _, mdf, _, _ = _mitsuba_gradients(plugin, "alpha.value", light, view)
-    _, df, names = bbm.parse("GGX(roughness = 0.303, eta = 1.5)").eval_grad(light, view)
+    _, df, names = bbm.parse("GGX(roughness = 0.303, eta = 1.5, albedo = 1)").eval_grad(light, view)
     assert _close(mdf, df[:, names.index("GGX.roughness"), 0]) > 100 * FLOAT_PRECISION
