@@ -182,6 +182,92 @@ pub fn ticks(range: &Range, top: usize, h: usize) -> Vec<Tick> {
         .collect()
 }
 
+type Root<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// The dashed horizon and the θ and φ ticks and labels around the image at (x0, y0, w, h).
+fn draw_axes(
+    root: &Root,
+    (x0, y0, wi, hi): (i32, i32, i32, i32),
+    grey: RGBColor,
+    font: &TextStyle,
+) -> Result<()> {
+    // The horizon (θ = 90°), dashed so that the image shows through.
+    let yh = y0 + hi / 2;
+    let dash = WHITE.mix(0.8).stroke_width(1);
+    for xs in (x0..x0 + wi).step_by(8) {
+        root.draw(&PathElement::new(
+            vec![(xs, yh), ((xs + 4).min(x0 + wi - 1), yh)],
+            dash,
+        ))
+        .map_err(drawing_error)?;
+    }
+    for (k, deg) in [0, 45, 90, 135, 180].into_iter().enumerate() {
+        let y = y0 + (deg * hi) / 180 - i32::from(deg == 180);
+        root.draw(&PathElement::new(vec![(x0 - 5, y), (x0 - 1, y)], grey))
+            .map_err(drawing_error)?;
+        let label = if k == 0 {
+            format!("θ {deg}°")
+        } else {
+            format!("{deg}°")
+        };
+        let at = font.pos(Pos::new(HPos::Right, VPos::Center));
+        root.draw(&Text::new(label, (x0 - 7, y), at))
+            .map_err(drawing_error)?;
+    }
+    for (k, deg) in [0, 90, 180, 270, 360].into_iter().enumerate() {
+        let x = x0 + (deg * wi) / 360 - i32::from(deg == 360);
+        root.draw(&PathElement::new(
+            vec![(x, y0 + hi), (x, y0 + hi + 4)],
+            grey,
+        ))
+        .map_err(drawing_error)?;
+        let label = if k == 0 {
+            format!("φ {deg}°")
+        } else {
+            format!("{deg}°")
+        };
+        let hpos = match k {
+            0 => HPos::Left,
+            4 => HPos::Right,
+            _ => HPos::Center,
+        };
+        root.draw(&Text::new(
+            label,
+            (x, y0 + hi + 6),
+            font.pos(Pos::new(hpos, VPos::Top)),
+        ))
+        .map_err(drawing_error)?;
+    }
+    Ok(())
+}
+
+/// The colour bar's frame, tick marks and labels.
+fn draw_bar_ticks(
+    root: &Root,
+    (bx, by, bw, bh): (usize, usize, usize, usize),
+    ticks: &[Tick],
+    font: &TextStyle,
+    frame: &dyn Fn(i32, i32, i32, i32) -> Rectangle<(i32, i32)>,
+) -> Result<()> {
+    let (bx, by, bw, bh) = (bx as i32, by as i32, bw as i32, bh as i32);
+    root.draw(&frame(bx, by, bw, bh)).map_err(drawing_error)?;
+    for t in ticks {
+        let y = t.row as i32;
+        root.draw(&PathElement::new(
+            vec![(bx + bw, y), (bx + bw + 4, y)],
+            BLACK,
+        ))
+        .map_err(drawing_error)?;
+        root.draw(&Text::new(
+            t.label.clone(),
+            (bx + bw + 7, y),
+            font.pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(drawing_error)?;
+    }
+    Ok(())
+}
+
 /// Frame, axes, horizon, tick marks and labels, drawn by plotters on the picture's pixels.
 fn draw_marks(pic: &mut Picture, w: usize, h: usize, axes: bool) -> Result<()> {
     register_font();
@@ -198,71 +284,10 @@ fn draw_marks(pic: &mut Picture, w: usize, h: usize, axes: bool) -> Result<()> {
     };
     root.draw(&frame(x0, y0, wi, hi)).map_err(drawing_error)?;
     if axes {
-        // The horizon (θ = 90°), dashed so that the image shows through.
-        let yh = y0 + hi / 2;
-        let dash = WHITE.mix(0.8).stroke_width(1);
-        for xs in (x0..x0 + wi).step_by(8) {
-            root.draw(&PathElement::new(
-                vec![(xs, yh), ((xs + 4).min(x0 + wi - 1), yh)],
-                dash,
-            ))
-            .map_err(drawing_error)?;
-        }
-        for (k, deg) in [0, 45, 90, 135, 180].into_iter().enumerate() {
-            let y = y0 + (deg * hi) / 180 - i32::from(deg == 180);
-            root.draw(&PathElement::new(vec![(x0 - 5, y), (x0 - 1, y)], grey))
-                .map_err(drawing_error)?;
-            let label = if k == 0 {
-                format!("θ {deg}°")
-            } else {
-                format!("{deg}°")
-            };
-            let at = font.pos(Pos::new(HPos::Right, VPos::Center));
-            root.draw(&Text::new(label, (x0 - 7, y), at))
-                .map_err(drawing_error)?;
-        }
-        for (k, deg) in [0, 90, 180, 270, 360].into_iter().enumerate() {
-            let x = x0 + (deg * wi) / 360 - i32::from(deg == 360);
-            root.draw(&PathElement::new(
-                vec![(x, y0 + hi), (x, y0 + hi + 4)],
-                grey,
-            ))
-            .map_err(drawing_error)?;
-            let label = if k == 0 {
-                format!("φ {deg}°")
-            } else {
-                format!("{deg}°")
-            };
-            let hpos = match k {
-                0 => HPos::Left,
-                4 => HPos::Right,
-                _ => HPos::Center,
-            };
-            root.draw(&Text::new(
-                label,
-                (x, y0 + hi + 6),
-                font.pos(Pos::new(hpos, VPos::Top)),
-            ))
-            .map_err(drawing_error)?;
-        }
+        draw_axes(&root, (x0, y0, wi, hi), grey, &font)?;
     }
-    if let Some((bx, by, bw, bh)) = bar {
-        let (bx, by, bw, bh) = (bx as i32, by as i32, bw as i32, bh as i32);
-        root.draw(&frame(bx, by, bw, bh)).map_err(drawing_error)?;
-        for t in &ticks {
-            let y = t.row as i32;
-            root.draw(&PathElement::new(
-                vec![(bx + bw, y), (bx + bw + 4, y)],
-                BLACK,
-            ))
-            .map_err(drawing_error)?;
-            root.draw(&Text::new(
-                t.label.clone(),
-                (bx + bw + 7, y),
-                font.pos(Pos::new(HPos::Left, VPos::Center)),
-            ))
-            .map_err(drawing_error)?;
-        }
+    if let Some(bar) = bar {
+        draw_bar_ticks(&root, bar, &ticks, &font, &frame)?;
     }
     root.present().map_err(drawing_error)?;
     Ok(())

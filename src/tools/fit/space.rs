@@ -10,7 +10,9 @@
 
 use crate::bsdf::Bsdf;
 use crate::error::{Error, Result};
-use crate::params::{node_labels, number_suffix, ParamFlags, ParamKind, ParamValue, Params};
+use crate::params::{
+    node_labels, number_suffix, ParamFlags, ParamKind, ParamSpec, ParamValue, Params,
+};
 use crate::registry::{ModelRegistration, Registry};
 
 /// A model with its parameter values and children, rebuildable with new values.
@@ -185,6 +187,74 @@ pub struct ParamSpace {
     pub all_names: Vec<String>,
 }
 
+/// A parameter of a model tree: its qualified name, its name, its node and its index.
+type TreeParam = (String, &'static str, usize, usize);
+
+/// Which of `params` the names in `fixed` fix (qualified names, or bare names where
+/// unambiguous).
+fn fixed_mask(params: &[TreeParam], fixed: &[String], all_names: &[String]) -> Result<Vec<bool>> {
+    let mut is_fixed = vec![false; params.len()];
+    for name in fixed {
+        let hits: Vec<usize> = (0..params.len())
+            .filter(|&k| params[k].0 == *name || params[k].1 == name.as_str())
+            .collect();
+        let exact: Vec<usize> = hits
+            .iter()
+            .copied()
+            .filter(|&k| params[k].0 == *name)
+            .collect();
+        let chosen = if exact.len() == 1 { exact } else { hits };
+        match chosen.len() {
+            1 => is_fixed[chosen[0]] = true,
+            0 => return Err(unknown_parameter(name, all_names)),
+            _ => {
+                let list: Vec<&str> = chosen.iter().map(|&k| params[k].0.as_str()).collect();
+                return Err(Error::Usage(format!(
+                    "`{name}` names several parameters ({}): give the qualified name",
+                    list.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(is_fixed)
+}
+
+/// The free numbers of one parameter (a number pinned by its bounds is not free).
+fn free_numbers(
+    spec: &ParamSpec,
+    value: &ParamValue,
+    qualified: &str,
+    node: usize,
+    param: usize,
+) -> Vec<FreeNumber> {
+    let lower = spec.lower.as_ref().map(ParamValue::numbers);
+    let upper = spec.upper.as_ref().map(ParamValue::numbers);
+    let count = value.numbers().len();
+    let mut free = vec![];
+    for i in 0..count {
+        let lo = lower.as_ref().map_or(f64::NEG_INFINITY, |l| l[i]);
+        let hi = upper.as_ref().map_or(f64::INFINITY, |u| u[i]);
+        if lo >= hi {
+            continue;
+        }
+        let typical = spec.typical.unwrap_or((lo, hi));
+        free.push(FreeNumber {
+            name: format!("{qualified}{}", number_suffix(spec.kind, i, count)),
+            param_name: qualified.to_string(),
+            node,
+            param,
+            index: i,
+            lower: lo,
+            upper: hi,
+            typical: (typical.0.max(lo), typical.1.min(hi)),
+            flags: spec.flags,
+            kind: spec.kind,
+            transform: Transform::new(lo, hi, typical),
+        });
+    }
+    free
+}
+
 impl ParamSpace {
     /// The free numbers of `tree`, less the parameters named in `fixed` (qualified names,
     /// `Model.param`, or bare parameter names when unambiguous). An unknown or ambiguous name,
@@ -193,7 +263,7 @@ impl ParamSpace {
         let nodes = tree.nodes();
         let names: Vec<&str> = nodes.iter().map(|n| n.reg.name).collect();
         let labels = node_labels(&names);
-        let mut params: Vec<(String, &'static str, usize, usize)> = vec![];
+        let mut params: Vec<TreeParam> = vec![];
         for (ni, (node, label)) in nodes.iter().zip(&labels).enumerate() {
             for (pi, spec) in node.reg.params.iter().enumerate() {
                 if !matches!(spec.kind, ParamKind::Text | ParamKind::Bool) {
@@ -202,59 +272,18 @@ impl ParamSpace {
             }
         }
         let all_names: Vec<String> = params.iter().map(|p| p.0.clone()).collect();
-        let mut is_fixed = vec![false; params.len()];
-        for name in fixed {
-            let hits: Vec<usize> = (0..params.len())
-                .filter(|&k| params[k].0 == *name || params[k].1 == name.as_str())
-                .collect();
-            let exact: Vec<usize> = hits
-                .iter()
-                .copied()
-                .filter(|&k| params[k].0 == *name)
-                .collect();
-            let chosen = if exact.len() == 1 { exact } else { hits };
-            match chosen.len() {
-                1 => is_fixed[chosen[0]] = true,
-                0 => return Err(unknown_parameter(name, &all_names)),
-                _ => {
-                    let list: Vec<&str> = chosen.iter().map(|&k| params[k].0.as_str()).collect();
-                    return Err(Error::Usage(format!(
-                        "`{name}` names several parameters ({}): give the qualified name",
-                        list.join(", ")
-                    )));
-                }
-            }
-        }
+        let is_fixed = fixed_mask(&params, fixed, &all_names)?;
         let mut free = vec![];
         for (k, (qualified, _, ni, pi)) in params.iter().enumerate() {
             let spec = &nodes[*ni].reg.params[*pi];
-            if is_fixed[k] || spec.flags.contains(ParamFlags::DEPENDENT) {
-                continue;
-            }
-            let value = &nodes[*ni].values[*pi];
-            let lower = spec.lower.as_ref().map(ParamValue::numbers);
-            let upper = spec.upper.as_ref().map(ParamValue::numbers);
-            let count = value.numbers().len();
-            for i in 0..count {
-                let lo = lower.as_ref().map_or(f64::NEG_INFINITY, |l| l[i]);
-                let hi = upper.as_ref().map_or(f64::INFINITY, |u| u[i]);
-                if lo >= hi {
-                    continue; // a parameter pinned by its bounds is not free
-                }
-                let typical = spec.typical.unwrap_or((lo, hi));
-                free.push(FreeNumber {
-                    name: format!("{qualified}{}", number_suffix(spec.kind, i, count)),
-                    param_name: qualified.clone(),
-                    node: *ni,
-                    param: *pi,
-                    index: i,
-                    lower: lo,
-                    upper: hi,
-                    typical: (typical.0.max(lo), typical.1.min(hi)),
-                    flags: spec.flags,
-                    kind: spec.kind,
-                    transform: Transform::new(lo, hi, typical),
-                });
+            if !is_fixed[k] && !spec.flags.contains(ParamFlags::DEPENDENT) {
+                free.extend(free_numbers(
+                    spec,
+                    &nodes[*ni].values[*pi],
+                    qualified,
+                    *ni,
+                    *pi,
+                ));
             }
         }
         if free.is_empty() {
