@@ -305,7 +305,9 @@ impl TabulatedSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::integrate;
+    use crate::math::chi2::{Batch, Domain, Draw};
+    use crate::math::cubature::Point;
+    use crate::models::testing::{integrate, run_chi2, unit_stream, Chi2};
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -414,55 +416,58 @@ mod tests {
         assert_eq!(t.masses()[0], 0.0);
     }
 
-    /// Chi-square-like comparison of a histogram of `sampler`'s half vectors over
-    /// (u, φ) cells with `reference`'s integrated pdf. Returns the statistic per cell.
-    fn chi2_half(sampler: &TabulatedNdf, reference: &TabulatedNdf, n: usize, seed: u64) -> f64 {
-        // Cells of width 2 in the warped coordinate u (resolves the table) × 4 φ cells.
-        const NU: usize = 45;
-        const NP: usize = 4;
-        let mut hist = [[0usize; NP]; NU];
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        for _ in 0..n {
-            let h = sampler.sample_half([rng.gen(), rng.gen()]);
+    /// The engine's cells for a tabulated NDF: width 2 in the warped coordinate u (resolves
+    /// the table) x 4 φ cells; parameters (u, φ).
+    struct WarpedDomain;
+
+    const NU: usize = 45;
+    const NP: usize = 4;
+
+    impl Domain for WarpedDomain {
+        fn cells(&self) -> usize {
+            NU * NP
+        }
+        fn cell_of(&self, h: DVec3) -> usize {
             let u = u_of_theta(spherical::theta(h));
             let iu = ((u / 90.0 * NU as f64) as usize).min(NU - 1);
             let ip = ((spherical::phi(h) / (2.0 * PI) * NP as f64) as usize).min(NP - 1);
-            hist[iu][ip] += 1;
+            iu * NP + ip
         }
-        let mut chi = 0.0;
-        let mut cells = 0;
-        for (iu, row) in hist.iter().enumerate() {
-            // Expected count: ∫ p_ω over the cell, by fine quadrature in u.
-            let sub = 400;
-            let (u0, u1) = (iu as f64 * 2.0, (iu + 1) as f64 * 2.0);
-            let du = (u1 - u0) / sub as f64;
-            let mut e = 0.0;
-            for k in 0..sub {
-                let u = u0 + (k as f64 + 0.5) * du;
-                let th = theta_of_u(u);
-                e += reference.pdf_half(spherical::from_angles(0.0, th))
-                    * th.sin()
-                    * dtheta_du(u)
-                    * du;
-            }
-            // φ is uniform: each φ cell gets (2π/NP)·e.
-            let e = e * 2.0 * PI / NP as f64 * n as f64;
-            if e < 5.0 {
-                continue;
-            }
-            for &o in row {
-                chi += (o as f64 - e).powi(2) / e;
-                cells += 1;
+        fn bounds(&self, k: usize) -> ([f64; 2], [f64; 2]) {
+            let (iu, ip) = ((k / NP) as f64, (k % NP) as f64);
+            let dp = 2.0 * PI / NP as f64;
+            ([iu * 2.0, iu * 2.0 + 2.0], [ip * dp, ip * dp + dp])
+        }
+        fn map(&self, pts: &[Point], dirs: &mut Vec<DVec3>, jacobians: &mut Vec<f64>) {
+            dirs.clear();
+            jacobians.clear();
+            for p in pts {
+                let th = theta_of_u(p.x);
+                dirs.push(spherical::from_angles(p.y, th));
+                jacobians.push(th.sin() * dtheta_du(p.x));
             }
         }
-        chi / cells as f64
+    }
+
+    /// The chi-square engine's test of `sampler`'s half vectors against `reference`'s pdf.
+    fn chi2_half(sampler: &TabulatedNdf, reference: &TabulatedNdf, n: usize, seed: u64) -> Chi2 {
+        let sample = |b: Batch, out: &mut Vec<Draw>| {
+            let mut rng = unit_stream(seed, b);
+            out.extend((0..b.len).map(|_| Draw::At(sampler.sample_half([rng.gen(), rng.gen()]))));
+        };
+        let pdf = |_: &[usize], h: &[DVec3], out: &mut [f64]| {
+            for (o, &h) in out.iter_mut().zip(h) {
+                *o = reference.pdf_half(h);
+            }
+        };
+        run_chi2(&WarpedDomain, &sample, &pdf, n)
     }
 
     #[test]
     fn samples_follow_the_pdf() {
         let t = TabulatedNdf::build(beckmann(0.35)).unwrap();
-        let stat = chi2_half(&t, &t, 400_000, 11);
-        assert!(stat < 1.6, "χ²/cell = {stat}");
+        let r = chi2_half(&t, &t, 400_000, 11);
+        assert!(r.passes(), "{r:?}");
     }
 
     #[test]
@@ -477,11 +482,8 @@ mod tests {
             m[i] * (1.0 + 0.05 * (i as f64 / 3.0).sin()) / (end.sin() * end.sqrt())
         })
         .unwrap();
-        let stat = chi2_half(&bad, &t, 400_000, 11);
-        assert!(
-            stat > 3.0,
-            "χ²/cell = {stat} did not catch the wrong density"
-        );
+        let r = chi2_half(&bad, &t, 400_000, 11);
+        assert!(r.0.confirmed, "{r:?} did not catch the wrong density");
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //!   sweeps);
 //! - planted defects for the checks' own tests ([`Liar`]).
 
+use crate::math::chi2::{self, Batch, ChiSquareTest, Domain, Draw, SphericalDomain, TestResult};
 use crate::math::spherical;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
@@ -161,180 +162,128 @@ pub fn check_pdf_integral(m: &dyn Bsdf, full: bool) {
     }
 }
 
-// Sample histograms against the integrated pdf.
+// Sample histograms against the integrated pdf: adapters over the chi-square engine.
 
-/// Result of [`chi2`].
-#[derive(Debug, Clone, Copy)]
-pub struct Chi2 {
-    pub stat: f64,
-    pub dof: usize,
+/// The cells of the model tests' chi-square tests: 24 x 48 over the sphere.
+pub const CHI2_DOMAIN: SphericalDomain = SphericalDomain { theta: 24, phi: 48 };
+/// The level of one model test (the engine's two-stage rule: a correct sampler fails both
+/// runs with probability 1e-6).
+pub const CHI2_LEVEL: f64 = 1e-3;
+
+/// The result of a model test's chi-square test ([`chi2`]).
+#[derive(Clone)]
+pub struct Chi2(pub TestResult);
+
+impl std::fmt::Debug for Chi2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (s, e) = (&self.0.stat, &self.0.expected);
+        write!(
+            f,
+            "χ² {} (dof {}), p {:?}, re-run p {:?}, ∫pdf {} ± {}, {} samples in empty cells or \
+             invalid",
+            s.chi2,
+            s.dof,
+            s.p,
+            self.0.p_confirm,
+            e.integral,
+            e.integral_error,
+            self.0.stray_samples()
+        )
+    }
 }
 
 impl Chi2 {
-    /// A loose acceptance threshold: dof + 6·√(2 dof) + 10 (far in the tail of χ²(dof)).
-    pub fn threshold(&self) -> f64 {
-        self.dof as f64 + 6.0 * (2.0 * self.dof as f64).sqrt() + 10.0
-    }
+    /// The check's criteria: not rejected at [`CHI2_LEVEL`] (two-stage), ∫pdf ≤ 1 (beyond
+    /// the integration error), samples in empty cells within the tolerance.
     pub fn passes(&self) -> bool {
-        self.stat < self.threshold()
+        let r = &self.0;
+        let n: f64 = r.histogram.counts.iter().sum::<f64>() + r.histogram.missing;
+        let e = &r.expected;
+        let mass = e.integral - 1.0 - 3.0 * e.integral_error <= chi2::MASS_TOLERANCE;
+        let stray = r.stray_samples() <= (chi2::ZERO_TOLERANCE * (n + r.histogram.invalid)).floor();
+        r.stat.p.is_some() && !r.confirmed && mass && stray
     }
 }
 
-/// χ² statistic of `n` samples from `draw` against the density `pdf` (solid angle over the
-/// whole sphere). `draw` returns `None` for a failed sample; failed samples and samples where
-/// the pdf has no mass count towards the rest bin, whose expectation is n·(1 − ∫pdf).
+/// The chi-square engine's test of `n` draws from `draw` (a direction, or `None` for a failed
+/// sample) against the density `pdf` (solid angle over the whole sphere), over
+/// [`CHI2_DOMAIN`]; unit u of the draws from the stream of (`seed`, u).
 pub fn chi2(
-    mut draw: impl FnMut([f64; 2]) -> Option<DVec3>,
-    pdf: impl Fn(DVec3) -> f64,
+    draw: impl Fn([f64; 2]) -> Option<DVec3> + Sync,
+    pdf: impl Fn(DVec3) -> f64 + Sync,
     n: usize,
     seed: u64,
 ) -> Chi2 {
-    const NT: usize = 24;
-    const NP: usize = 48;
-    // Per bin: Gauss-Legendre (5 nodes) on 4 sub-intervals in θ, 24 midpoints in φ.
-    const GL_X: [f64; 5] = [
-        -0.906_179_845_938_664,
-        -0.538_469_310_105_683,
-        0.0,
-        0.538_469_310_105_683,
-        0.906_179_845_938_664,
-    ];
-    const GL_W: [f64; 5] = [
-        0.236_926_885_056_189,
-        0.478_628_670_499_366,
-        0.568_888_888_888_889,
-        0.478_628_670_499_366,
-        0.236_926_885_056_189,
-    ];
-    const ST: usize = 4;
-    const SP: usize = 24;
-    let (dt, dp) = (PI / NT as f64, 2.0 * PI / NP as f64);
-    let mut expected = vec![0.0; NT * NP];
-    for i in 0..NT {
-        for j in 0..NP {
-            let mut s = 0.0;
-            for a in 0..ST {
-                let h = dt / ST as f64;
-                let t0 = i as f64 * dt + a as f64 * h;
-                for (x, w) in GL_X.iter().zip(GL_W) {
-                    let t = t0 + 0.5 * h * (1.0 + x);
-                    let mut row = 0.0;
-                    for b in 0..SP {
-                        let p = (j as f64 + (b as f64 + 0.5) / SP as f64) * dp;
-                        row += pdf(spherical::from_angles(p, t));
-                    }
-                    s += w * 0.5 * h * t.sin() * row * dp / SP as f64;
-                }
-            }
-            expected[i * NP + j] = s * n as f64;
+    let to_draw = |d: Option<DVec3>| match d {
+        Some(d) if d.is_finite() => Draw::At(d.normalize()),
+        Some(_) => Draw::Invalid,
+        None => Draw::Missing,
+    };
+    let sample = |b: Batch, out: &mut Vec<Draw>| {
+        let mut rng = unit_stream(seed, b);
+        out.extend((0..b.len).map(|_| to_draw(draw([rng.gen(), rng.gen()]))));
+    };
+    let pdf = |_: &[usize], dirs: &[DVec3], out: &mut [f64]| {
+        for (o, &d) in out.iter_mut().zip(dirs) {
+            *o = pdf(d);
         }
-    }
-    let mut observed = vec![0usize; NT * NP];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for _ in 0..n {
-        let u = [rng.gen::<f64>(), rng.gen::<f64>()];
-        if let Some(d) = draw(u) {
-            let d = d.normalize();
-            let i = ((spherical::theta(d) / dt) as usize).min(NT - 1);
-            let j = ((spherical::phi(d) / dp) as usize).min(NP - 1);
-            observed[i * NP + j] += 1;
-        }
-    }
-    let (mut stat, mut bins) = (0.0, 0usize);
-    let (mut rest_e, mut rest_o) = (n as f64, n as f64);
-    for (e, &o) in expected.iter().zip(&observed) {
-        if *e >= 5.0 {
-            stat += (o as f64 - e).powi(2) / e;
-            bins += 1;
-            rest_e -= e;
-            rest_o -= o as f64;
-        }
-    }
-    stat += (rest_o - rest_e).powi(2) / rest_e.max(5.0);
-    Chi2 { stat, dof: bins }
+    };
+    run_chi2(&CHI2_DOMAIN, &sample, &pdf, n)
+}
+
+/// The stream of one work unit of a model test (the re-run's independent of the first's).
+pub fn unit_stream(seed: u64, b: Batch) -> Xoshiro256PlusPlus {
+    let key = (b.unit as u64) << 1 | u64::from(b.fresh);
+    Xoshiro256PlusPlus::seed_from_u64(seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// The engine's test of `n` draws of `sample` against `pdf` over `domain`, at [`CHI2_LEVEL`].
+pub fn run_chi2(domain: &dyn Domain, sample: &chi2::SampleFn, pdf: &chi2::PdfFn, n: usize) -> Chi2 {
+    let test = ChiSquareTest {
+        domain,
+        sample,
+        pdf,
+        sample_count: n,
+        unit: 1 << 14,
+        grid: 3,
+    };
+    Chi2(test.run(1, CHI2_LEVEL).remove(0))
 }
 
 /// χ² of an NDF's normal sampler against its pdf, for the view `wo`.
-pub fn ndf_chi2<D: Ndf>(ndf: &D, wo: DVec3, n: usize, seed: u64) -> Chi2 {
+pub fn ndf_chi2<D: Ndf + Sync>(ndf: &D, wo: DVec3, n: usize, seed: u64) -> Chi2 {
     chi2(|u| Some(ndf.sample(wo, u)), |m| ndf.pdf(wo, m), n, seed)
 }
 
-/// χ² of a model's sample() against its pdf(), for the view `wo`.
+/// χ² of a model's sample() against its pdf(), for the view `wo` (all components).
 pub fn bsdf_chi2(b: &dyn Bsdf, wo: DVec3, n: usize, seed: u64) -> Chi2 {
-    chi2(
-        |u| {
-            b.sample(wo, u, Component::ALL, TransportMode::Radiance)
-                .map(|s| s.direction)
-        },
-        |wi| b.pdf(wi, wo, Component::ALL, TransportMode::Radiance),
-        n,
-        seed,
-    )
+    bsdf_chi2_component(b, wo, Component::ALL, n, seed)
 }
 
-/// Chi-square test: samples drawn for `wo` (at each cosine in `zs`) are binned on a θ × φ grid
-/// of the upper hemisphere, plus one bin for lost samples (none returned or below the horizon);
-/// expected counts come from a fine midpoint quadrature of pdf(). Bins expecting fewer than 5
-/// are pooled. Fails when the statistic exceeds dof + 7·√(2 dof) (very unlikely by chance).
-pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> (f64, usize) {
-    const NT: usize = 16;
-    const NP: usize = 32;
-    const SUB: usize = 10;
-    const N: usize = 200_000;
-    let (dt, dp) = (0.5 * PI / NT as f64, 2.0 * PI / NP as f64);
-    let mut expected = vec![0.0; NT * NP + 1];
-    let mut total = 0.0;
-    for a in 0..NT {
-        for b in 0..NP {
-            let mut e = 0.0;
-            for sa in 0..SUB {
-                let t = (a as f64 + (sa as f64 + 0.5) / SUB as f64) * dt;
-                let w = t.sin() * dt * dp / (SUB * SUB) as f64;
-                for sb in 0..SUB {
-                    let p = (b as f64 + (sb as f64 + 0.5) / SUB as f64) * dp;
-                    e += m.pdf(spherical::from_angles(p, t), wo, c, TransportMode::Radiance) * w;
-                }
+/// χ² of a model's sample() against its pdf() for component `c`: as `bbm check sample`, a
+/// sample of zero pdf is not histogrammed, and one of NaN pdf or direction is invalid.
+pub fn bsdf_chi2_component(b: &dyn Bsdf, wo: DVec3, c: Component, n: usize, seed: u64) -> Chi2 {
+    let sample = |batch: Batch, out: &mut Vec<Draw>| {
+        let mut rng = unit_stream(seed, batch);
+        out.extend((0..batch.len).map(|_| {
+            let u = [rng.gen(), rng.gen()];
+            match b.sample(wo, u, c, TransportMode::Radiance) {
+                Some(s) if !s.direction.is_finite() || s.pdf.is_nan() => Draw::Invalid,
+                Some(s) if s.pdf > 0.0 => Draw::At(s.direction),
+                _ => Draw::Missing,
             }
-            expected[a * NP + b] = e * N as f64;
-            total += e;
-        }
-    }
-    expected[NT * NP] = ((1.0 - total) * N as f64).max(0.0);
-    let mut observed = vec![0.0; NT * NP + 1];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for _ in 0..N {
-        let u = [rng.gen(), rng.gen()];
-        match m.sample(wo, u, c, TransportMode::Radiance) {
-            Some(s) if s.direction.z >= 0.0 && s.pdf > 0.0 => {
-                let t = spherical::theta(s.direction);
-                let p = spherical::phi(s.direction);
-                let a = ((t / dt) as usize).min(NT - 1);
-                let b = ((p / dp) as usize).min(NP - 1);
-                observed[a * NP + b] += 1.0;
-            }
-            _ => observed[NT * NP] += 1.0,
-        }
-    }
-    // Pool small bins.
-    let (mut stat, mut bins) = (0.0, 0usize);
-    let (mut pe, mut po) = (0.0, 0.0);
-    for (e, o) in expected.iter().zip(&observed) {
-        if *e < 5.0 {
-            pe += e;
-            po += o;
-        } else {
-            stat += (o - e) * (o - e) / e;
-            bins += 1;
-        }
-    }
-    if pe >= 5.0 {
-        stat += (po - pe) * (po - pe) / pe;
-        bins += 1;
-    } else if po > 20.0 {
-        // Samples where the pdf says there should be (almost) none.
-        stat += f64::INFINITY;
-    }
-    (stat, bins.saturating_sub(1))
+        }));
+    };
+    let pdf = |_: &[usize], wi: &[DVec3], out: &mut [f64]| {
+        let wos = vec![wo; wi.len()];
+        b.pdf_batch(wi, &wos, c, TransportMode::Radiance, out);
+    };
+    run_chi2(&CHI2_DOMAIN, &sample, &pdf, n)
+}
+
+/// [`bsdf_chi2_component`] of 200,000 samples.
+pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> Chi2 {
+    bsdf_chi2_component(m, wo, c, 200_000, seed)
 }
 
 /// Run [`chi_square`] for outgoing directions at the given cosines and assert it passes.
@@ -346,12 +295,8 @@ pub fn check_chi_square(m: &dyn Bsdf, zs: &[f64]) {
 pub fn check_chi_square_component(m: &dyn Bsdf, zs: &[f64], c: Component) {
     for (k, &z) in zs.iter().enumerate() {
         let wo = out_direction(z, 0.9);
-        let (stat, dof) = chi_square(m, wo, c, 1000 + k as u64);
-        let limit = dof as f64 + 7.0 * (2.0 * dof as f64).sqrt();
-        assert!(
-            stat <= limit,
-            "{m}: χ² = {stat} > {limit} (dof {dof}) for wo {wo:?}, {c}"
-        );
+        let r = chi_square(m, wo, c, 1000 + k as u64);
+        assert!(r.passes(), "{m}: {r:?} for wo {wo:?}, {c}");
     }
 }
 
@@ -1071,16 +1016,10 @@ mod tests {
             claimed: phong(24.0),
         };
         let wo = out_direction(0.8, 0.9);
-        let (stat, dof) = chi_square(&m, wo, Component::ALL, 5);
-        assert!(
-            stat > dof as f64 + 7.0 * (2.0 * dof as f64).sqrt(),
-            "χ² {stat}"
-        );
-        let (stat, dof) = chi_square(&phong(20.0), wo, Component::ALL, 5);
-        assert!(
-            stat <= dof as f64 + 7.0 * (2.0 * dof as f64).sqrt(),
-            "χ² {stat}"
-        );
+        let r = chi_square(&m, wo, Component::ALL, 5);
+        assert!(!r.passes() && r.0.confirmed, "{r:?}");
+        let r = chi_square(&phong(20.0), wo, Component::ALL, 5);
+        assert!(r.passes(), "{r:?}");
     }
 
     #[test]

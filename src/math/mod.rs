@@ -1,5 +1,6 @@
 //! Core math: spherical coordinates, shading frames, warps and small numeric helpers.
 
+pub mod chi2;
 pub mod cubature;
 pub mod exp4;
 pub mod frame;
