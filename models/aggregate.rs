@@ -660,8 +660,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::*;
     use crate::prelude::*;
+    use crate::testing::*;
 
     #[test]
     fn mixture_matches_bbm_and_its_own_samples() {

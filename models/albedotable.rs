@@ -361,7 +361,7 @@ mod tests {
     /// E by a fine midpoint rule over the hemisphere of wi (the definition).
     fn albedo_by_definition<D: Ndf, G: MaskingShadowing>(ndf: &D, g: &G, mu: f64) -> f64 {
         let o = DVec3::new(safe_sqrt(1.0 - mu * mu), 0.0, mu);
-        crate::models::testing::integrate(
+        crate::testing::integrate(
             |i| {
                 let h = halfway(i, o);
                 if h.z <= 0.0 {

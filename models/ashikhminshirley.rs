@@ -19,6 +19,7 @@
 
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::fresnel::Fresnel;
+use crate::models::microfacet::sample_reflected;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
 
@@ -206,15 +207,17 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
         self.lobe.eval(wi, wo)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
-        if !c.has_specular() || !valid_u(u) {
+        if !c.has_specular() {
             return None;
         }
-        let wi = self.lobe.sample(wo, u);
-        Some(BsdfSample {
-            direction: wi,
-            pdf: self.lobe.pdf(wi, wo),
-            component: Component::SPECULAR,
-        })
+        // The half-vector density stays the lobe's own (in log form, so that it does not
+        // overflow where the lobe is sharp), not microfacet::reflected_pdf.
+        sample_reflected(
+            wo,
+            u,
+            |_, u| self.lobe.sample_half(u),
+            |wi| self.lobe.pdf(wi, wo),
+        )
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
         if !c.has_specular() {
@@ -245,7 +248,7 @@ inventory::submit! {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     pub fn as_model(nu: f64, nv: f64) -> AshikhminShirley<Schlick> {
         AshikhminShirley {

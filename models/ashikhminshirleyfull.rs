@@ -181,7 +181,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     fn full(rd: f64, r0: f64, nu: f64, nv: f64) -> AshikhminShirleyFull {
         AshikhminShirleyFull::new(vec![], Spectrum::splat(rd), Spectrum::splat(r0), nu, nv)

@@ -176,8 +176,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     const CHECK: &str = "Bagher(albedo = [0.5, 0.5, 0.5], K = [50, 20, 5], Lambda = [2, 3, 4], c = [0.1, 0.2, 0.3], theta0 = [0.2, 0.3, 0.4], k = [2, 3, 4], alpha = [0.01, 0.05, 0.2], p = [0.3, 0.5, 0.9], eta = [[0.5, 0.6, 0.7], [0.1, 0.2, 0.3]])";
 

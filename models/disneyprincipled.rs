@@ -331,7 +331,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     fn disney(s: &str) -> Box<dyn Bsdf> {
         model(&format!("DisneyPrincipled({s})"))

@@ -246,7 +246,7 @@ mod tests {
     use crate::models::fresnel::cook::Cook;
     use crate::models::masking::uncorrelated::Uncorrelated;
     use crate::models::ndf::ggx::Ggx;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
 
     /// ∫ f(wi, wo) wi.z dωi by the check engine's adaptive cubature over the half vector
     /// (the definition, not the tables' cubature); the channels are equal in these tests.

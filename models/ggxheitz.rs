@@ -53,8 +53,8 @@ inventory::submit! {
 mod tests {
     use crate::models::ndf::ggx::Ggx;
     use crate::models::ndf::Ndf;
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     const ANISO: &str = "GGXHeitz(albedo = [0.5, 0.5, 0.5], roughness = [0.2, 0.6], eta = 1.3)";
 

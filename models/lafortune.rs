@@ -213,7 +213,7 @@ inventory::submit! {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     pub fn lafortune(c: DVec3, n: f64, ngan: bool) -> Lafortune {
         Lafortune {

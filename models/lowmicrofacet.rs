@@ -71,8 +71,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     #[test]
     fn eval_is_the_paper_formula_without_pi() {

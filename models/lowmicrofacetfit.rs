@@ -33,8 +33,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     #[test]
     fn fit_form_is_the_paper_form_over_pi() {

@@ -173,7 +173,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     fn low(b: f64, c: f64, eta: f64) -> LowSmooth {
         LowSmooth {

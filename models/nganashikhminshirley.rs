@@ -59,8 +59,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::*;
     use crate::prelude::*;
+    use crate::testing::*;
 
     #[test]
     fn matches_bbm_reference_values() {

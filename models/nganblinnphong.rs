@@ -28,7 +28,7 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     #[test]
     fn sampling_matches_pdf() {

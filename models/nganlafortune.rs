@@ -62,8 +62,8 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use crate::models::lafortune::tests::lafortune;
-    use crate::models::testing::*;
     use crate::prelude::*;
+    use crate::testing::*;
 
     #[test]
     fn eval_matches_the_formula_and_bbm_reference_values() {

@@ -26,8 +26,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::*;
     use crate::prelude::*;
+    use crate::testing::*;
 
     #[test]
     fn is_isotropic_ward() {

@@ -28,8 +28,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::*;
     use crate::prelude::*;
+    use crate::testing::*;
 
     #[test]
     fn is_isotropic_ward_duer() {

@@ -108,7 +108,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     #[test]
     fn matches_the_spherical_form_of_the_paper() {

@@ -143,7 +143,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
+    use crate::testing::*;
 
     fn phong(n: f64) -> Phong {
         Phong {

@@ -46,8 +46,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     #[test]
     fn samples_follow_the_pdf() {

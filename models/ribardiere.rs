@@ -51,8 +51,8 @@ inventory::submit! {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing as checks;
     use crate::prelude::*;
+    use crate::testing as checks;
 
     #[test]
     fn gamma_two_matches_ggx() {

@@ -307,7 +307,7 @@ mod tests {
     use super::*;
     use crate::math::chi2::{Batch, Domain, Draw};
     use crate::math::cubature::Point;
-    use crate::models::testing::{integrate, run_chi2, unit_stream, Chi2};
+    use crate::testing::{integrate, run_chi2, unit_stream, Chi2};
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 

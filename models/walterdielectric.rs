@@ -312,7 +312,7 @@ inventory::submit! {
 mod tests {
     use super::*;
     use crate::models::fresnel::cook::Cook;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 

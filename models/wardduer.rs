@@ -34,8 +34,8 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::*;
     use crate::models::ward::tests::ward;
+    use crate::testing::*;
 
     #[test]
     fn eval_matches_the_formula_and_bbm_reference_values() {

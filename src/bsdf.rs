@@ -258,18 +258,18 @@ pub fn to_bsdf_string(b: &dyn Bsdf) -> String {
 
 #[cfg(test)]
 mod tests {
-    use crate::models::testing::assert_batches_match_single_queries;
     use crate::registry::Registry;
+    use crate::testing::assert_batches_match_single_queries;
 
     /// Every registered model (new ones included) samples cleanly at the corners of u, for
     /// its parameter sets, views from the normal to grazing and every component.
     #[test]
     fn every_sampler_is_consistent_at_the_corners_of_u() {
         use crate::bsdf::Component;
-        use crate::models::testing::{
+        use crate::params::ParamKind;
+        use crate::testing::{
             corner_sample_fault, corner_us, out_direction, parameter_sets, views,
         };
-        use crate::params::ParamKind;
         let mut failures = vec![];
         for reg in Registry::global().unwrap().models() {
             let plain = reg

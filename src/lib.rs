@@ -30,5 +30,10 @@ pub mod fits;
 pub mod format;
 pub mod image;
 pub mod limits;
+/// Test support shared by the unit tests (in `src/` and `models/`) and the integration tests
+/// (`tests/*.rs`, through the crate's dev-dependency on itself with the `test-support`
+/// feature): directions, parameter sets, planted defects and numerical checks.
+#[cfg(any(test, feature = "test-support"))]
+pub mod testing;
 pub mod text;
 pub mod tools;

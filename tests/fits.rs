@@ -34,8 +34,8 @@ fn the_shipped_fit_files_are_the_published_ones() {
 
 #[test]
 fn every_fit_material_loads_and_is_finite_everywhere() {
-    let dirs = common::stress_directions(8, 0x5eed_f175);
-    let pairs = common::stress_pairs(&dirs);
+    let dirs = bbm::testing::stress_directions(8, 0x5eed_f175);
+    let pairs = bbm::testing::stress_pairs(&dirs);
     let mut failures: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let mut loaded = 0;
     let mut materials = 0;
@@ -60,7 +60,7 @@ fn every_fit_material_loads_and_is_finite_everywhere() {
                 }
             };
             loaded += 1;
-            let bad = common::non_finite(imported.bsdf.as_ref(), &pairs, &dirs, 3);
+            let bad = bbm::testing::non_finite(imported.bsdf.as_ref(), &pairs, &dirs, 3);
             for b in bad {
                 failures
                     .entry(name.to_string())

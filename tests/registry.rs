@@ -331,8 +331,8 @@ fn every_model_is_finite_everywhere() {
         "finite: {} models, skipped (required parameters): {skipped:?}",
         plain.len()
     );
-    let dirs = common::stress_directions(8, 0xd1ec);
-    let pairs = common::stress_pairs(&dirs);
+    let dirs = bbm::testing::stress_directions(8, 0xd1ec);
+    let pairs = bbm::testing::stress_pairs(&dirs);
     let mut failures: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for (i, m) in plain.iter().enumerate() {
         for values in parameter_sets(m, 0xf1a + i as u64) {
@@ -340,7 +340,7 @@ fn every_model_is_finite_everywhere() {
                 // Reported by the round-trip test.
                 continue;
             };
-            let bad = common::non_finite(b.as_ref(), &pairs, &dirs, 2);
+            let bad = bbm::testing::non_finite(b.as_ref(), &pairs, &dirs, 2);
             let entry = failures.entry(m.name);
             if !bad.is_empty() {
                 let list = entry.or_default();
@@ -356,7 +356,7 @@ fn every_model_is_finite_everywhere() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(0xa67);
         for _ in 0..16 {
             if let Ok(b) = random_aggregate(agg, &plain, &mut rng, true) {
-                for x in common::non_finite(b.as_ref(), &pairs, &dirs, 2) {
+                for x in bbm::testing::non_finite(b.as_ref(), &pairs, &dirs, 2) {
                     failures
                         .entry("Aggregate")
                         .or_default()
@@ -407,8 +407,9 @@ impl Bsdf for NanAtNormal {
 
 #[test]
 fn the_finite_check_catches_a_planted_nan() {
-    let dirs = common::stress_directions(0, 1);
-    let bad = common::non_finite(&NanAtNormal, &common::stress_pairs(&dirs), &dirs, 100);
+    let dirs = bbm::testing::stress_directions(0, 1);
+    let bad =
+        bbm::testing::non_finite(&NanAtNormal, &bbm::testing::stress_pairs(&dirs), &dirs, 100);
     assert!(
         bad.iter()
             .any(|b| b.starts_with("eval(DVec3(0.0, 0.0, 1.0)")),
@@ -420,9 +421,13 @@ fn the_finite_check_catches_a_planted_nan() {
         "{bad:?}"
     );
     let lambertian = bbm::parse_bsdf("Lambertian()").unwrap();
-    assert!(
-        common::non_finite(lambertian.as_ref(), &common::stress_pairs(&dirs), &dirs, 1).is_empty()
-    );
+    assert!(bbm::testing::non_finite(
+        lambertian.as_ref(),
+        &bbm::testing::stress_pairs(&dirs),
+        &dirs,
+        1
+    )
+    .is_empty());
 }
 
 /// A GGX that prints BBM's 6 significant digits: the round trip must catch it.

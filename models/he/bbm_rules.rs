@@ -173,11 +173,11 @@ fn bbms_regular_exponent_breaks_the_energy_bound_that_the_papers_keeps() {
     // incident energy with v_xy²τ²/4, and 0.05 with the paper's exponent.
     let m = HeBase::new("He", vec![], 0.18, 3.0, Complex::scalar(1.3, 0.0), HE);
     let o = spherical::from_angles(0.0, 67.5f64.to_radians());
-    let bbm = crate::models::testing::max_albedo(
+    let bbm = crate::testing::max_albedo(
         |i, o| m.brdf_from(i, o, false, |i, o, _, _| bbm_series(&m, rules("He"), i, o)),
         o,
     );
-    let ours = crate::models::testing::max_albedo(|i, o| m.brdf(i, o), o);
+    let ours = crate::testing::max_albedo(|i, o| m.brdf(i, o), o);
     assert!(bbm.0 > 4.0, "{bbm:?}");
     assert!(ours.0 < 0.1, "{ours:?}");
 }

@@ -1,7 +1,7 @@
 //! Tests of the He family (shared physics in `super`).
 use super::*;
 use crate::models::fresnel::complex::Complex;
-use crate::models::testing::{assert_sample_matches_pdf, integrate, max_albedo};
+use crate::testing::{assert_sample_matches_pdf, integrate, max_albedo};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::FRAC_PI_2;
@@ -123,7 +123,7 @@ fn nganhe_is_hewestin_with_a_real_index() {
     // one with k = 0.
     for (s0, tau, n, _) in compared_sets() {
         let w = he(HE_WESTIN, s0, tau, n, 0.0);
-        let ngan = crate::models::testing::model(&format!(
+        let ngan = crate::testing::model(&format!(
             "NganHe(albedo = 1, roughness = {s0}, autocorrelation = {tau}, eta = {n})"
         ));
         for (i, o) in random_pairs(200, 26) {

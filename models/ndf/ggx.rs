@@ -179,7 +179,7 @@ mod tests {
 
     #[test]
     fn smith_relation_holds_with_the_projected_roughness() {
-        use crate::models::testing as checks;
+        use crate::testing as checks;
         for g in [Ggx::isotropic(0.3), Ggx::anisotropic(0.2, 0.6)] {
             let views = [
                 DVec3::Z,
@@ -193,7 +193,7 @@ mod tests {
 
     #[test]
     fn visible_normals_follow_the_pdf() {
-        use crate::models::testing as checks;
+        use crate::testing as checks;
         let cases = [
             Ggx::isotropic(0.3),
             Ggx::anisotropic(0.2, 0.6),

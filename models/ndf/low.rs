@@ -108,7 +108,7 @@ impl Ndf for Low {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
 
     #[test]
     fn pdf_integrates_to_one_over_the_hemisphere() {

@@ -70,7 +70,7 @@ pub(crate) fn projected_normal_pdf<D: Ndf>(ndf: &D, m: DVec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::assert_ndf_corners_clean;
+    use crate::testing::assert_ndf_corners_clean;
 
     #[test]
     fn every_visible_normal_sampler_is_clean_at_the_corners_of_u() {

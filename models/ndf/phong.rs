@@ -78,7 +78,7 @@ impl Ndf for Phong {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
 
     #[test]
     fn projected_area_integrates_to_one() {

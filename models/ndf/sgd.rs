@@ -331,7 +331,7 @@ impl Sgd {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
 
     fn sgd(alpha: Spectrum, p: Spectrum, k_norm: Spectrum) -> Sgd {
         Sgd::new(

@@ -156,7 +156,7 @@ impl Ndf for StudentT {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing as checks;
+    use crate::testing as checks;
 
     #[test]
     fn projected_area_integrates_to_one() {

@@ -1,17 +1,16 @@
-//! Test-only numerical checks shared by the model, NDF and microfacet tests (compiled for
-//! tests only):
+//! Test support for the unit tests (in `src/` and `models/`) and the integration tests
+//! (`tests/*.rs`, through the `test-support` feature):
 //! - quadratures: a midpoint rule over a θ × φ grid ([`integrate`]), the projected area and
 //!   Smith relation of an NDF, the integral of a model's pdf ([`pdf_integral`],
 //!   [`sphere_pdf_integral`], [`check_pdf_integral`]);
-//! - sample-histogram χ² tests against the integrated pdf: [`chi2`] bins directions on a θ × φ
-//!   grid over the whole sphere, the expected count of a bin being N times a Gauss-Legendre ×
-//!   midpoint quadrature of the pdf over it, bins expecting fewer than 5 samples pooled,
-//!   together with failed and out-of-support samples, into one rest bin; [`chi_square`] bins
-//!   the upper hemisphere only, with a bin for lost samples;
+//! - chi-square tests of samplers against their pdf: adapters over the engine
+//!   [`crate::math::chi2`] ([`chi2`] for any sampler and density, [`bsdf_chi2`],
+//!   [`ndf_chi2`], [`chi_square`]), over 24 x 48 cells of the sphere at level 1e-3 with the
+//!   engine's re-run of a suspect test;
 //! - sample/pdf consistency ([`assert_sample_matches_pdf`] and its sweeps);
-//! - finiteness sweeps over edge directions and parameter sets ([`assert_finite_at`] and its
-//!   sweeps);
-//! - planted defects for the checks' own tests ([`Liar`]).
+//! - finiteness sweeps over the stress directions ([`stress_directions`]) and parameter sets
+//!   ([`parameter_sets`]) ([`assert_finite_at`], [`non_finite`] and their sweeps);
+//! - planted defects ([`Broken`], [`Defect`], from the checks).
 
 use crate::math::chi2::{self, Batch, ChiSquareTest, Domain, Draw, SphericalDomain, TestResult};
 use crate::math::spherical;
@@ -383,8 +382,8 @@ pub fn check_sample_pdf_consistency(m: &dyn Bsdf) {
 /// over edge and random directions, every component and both units.
 pub fn assert_batches_match_single_queries(b: &dyn Bsdf) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let mut wo = edge_directions();
-    let mut wi = edge_directions();
+    let mut wo = stress_directions(16, 3);
+    let mut wi = stress_directions(16, 3);
     wi.rotate_left(3);
     for _ in 0..64 {
         wo.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
@@ -446,7 +445,7 @@ fn same_sample(a: Option<BsdfSample>, b: Option<BsdfSample>) -> bool {
 fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro256PlusPlus) {
     let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
     let n = 150;
-    for view in edge_directions().into_iter().take(8) {
+    for view in stress_directions(16, 3).into_iter().take(8) {
         let wo = vec![view; n];
         let wi: Vec<DVec3> = (0..n)
             .map(|_| crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]))
@@ -478,54 +477,136 @@ fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro2
 
 // Finiteness sweeps.
 
-/// Directions for the finiteness checks: the normal, grazing (z = 0 exactly and nearly),
-/// below the horizon, mirror and antipodal grazing pairs, and random ones.
-pub fn edge_directions() -> Vec<DVec3> {
-    let mut v = vec![
+/// Directions that stress a model (the one set of the unit and integration tests): the exact
+/// normal, grazing (z = 0) and nearly grazing (where i.z·o.z underflows and lobes exceed the
+/// f64 range), below the horizon, straight down, mirror pairs and a spread over the
+/// hemisphere; plus `random` random unit vectors from `seed`.
+pub fn stress_directions(random: usize, seed: u64) -> Vec<DVec3> {
+    let mut d = vec![
         DVec3::Z,
-        -DVec3::Z,
         DVec3::X,
-        -DVec3::X,
         DVec3::Y,
-        DVec3::new(0.6, 0.0, 0.8),
-        DVec3::new(-0.6, 0.0, 0.8),
-        DVec3::new(0.6, 0.0, -0.8),
+        DVec3::new(-0.6, 0.8, 0.0),
+        DVec3::new(0.3, 0.2, -(1.0f64 - 0.13).sqrt()),
+        -DVec3::Z,
+        DVec3::new(1e-9, 0.0, 1.0).normalize(),
         DVec3::new(1.0, 0.0, 1e-12).normalize(),
         DVec3::new(-1.0, 0.0, 1e-12).normalize(),
         DVec3::new(1.0, 0.0, 1e-300),
         DVec3::new(-1.0, 0.0, 1e-300),
-        DVec3::new(1e-9, 0.0, 1.0).normalize(),
-        DVec3::new(0.0, 1.0, -1e-12).normalize(),
-    ];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-    for _ in 0..16 {
-        v.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
-    }
-    v
-}
-
-/// Directions that stress eval/pdf/sample: the normal, exact and near grazing, below the
-/// horizon, mirror pairs and a spread over the sphere.
-fn stress_directions() -> Vec<DVec3> {
-    let mut d = vec![
-        DVec3::Z,
-        -DVec3::Z,
-        DVec3::X,
-        DVec3::Y,
+        DVec3::new(0.0, -1.0, 1e-160),
         -DVec3::X,
         DVec3::new(1.0, 0.0, 1e-7).normalize(),
         DVec3::new(-1.0, 0.0, 1e-7).normalize(),
         DVec3::new(0.0, 1.0, 1e-12).normalize(),
-        DVec3::new(1e-9, 0.0, 1.0).normalize(),
+        DVec3::new(0.0, 1.0, -1e-12).normalize(),
         DVec3::new(0.3, -0.2, -0.9).normalize(),
         DVec3::new(0.6, 0.0, 0.8),
         DVec3::new(-0.6, 0.0, 0.8),
+        DVec3::new(0.6, 0.0, -0.8),
     ];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    for _ in 0..12 {
+    for (theta_deg, phi_deg) in [
+        (10.0, 0.0),
+        (30.0, 45.0),
+        (45.0, 180.0),
+        (60.0, 270.0),
+        (75.0, 10.0),
+        (85.0, 135.0),
+        (89.999, 300.0),
+        (90.0 + 1e-7, 60.0),
+    ] {
+        let (t, p): (f64, f64) = (f64::to_radians(theta_deg), f64::to_radians(phi_deg));
+        d.push(DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()));
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    for _ in 0..random {
         d.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
     }
     d
+}
+
+/// Pairs (wi, wo): every pair of `dirs`, plus the mirror direction of each `wo`.
+pub fn stress_pairs(dirs: &[DVec3]) -> Vec<(DVec3, DVec3)> {
+    let mut p = vec![];
+    for &wo in dirs {
+        for &wi in dirs {
+            p.push((wi, wo));
+        }
+        p.push((DVec3::new(-wo.x, -wo.y, wo.z), wo));
+    }
+    p
+}
+
+/// Sample numbers including the ends of [0, 1].
+pub const STRESS_U: [[f64; 2]; 9] = [
+    [0.0, 0.0],
+    [1.0, 1.0],
+    [0.0, 1.0],
+    [1.0, 0.0],
+    [0.5, 0.5],
+    [1e-12, 0.25],
+    [1.0 - 1e-12, 0.75],
+    [0.123, 0.987],
+    [0.999, 0.001],
+];
+
+/// Every place where the model gives NaN or infinity (eval, pdf, sample, reflectance, for all
+/// components and both units), at most `limit` descriptions: the integration tests' sweep
+/// over every registered model, which reports rather than panics.
+pub fn non_finite(
+    b: &dyn Bsdf,
+    pairs: &[(DVec3, DVec3)],
+    wos: &[DVec3],
+    limit: usize,
+) -> Vec<String> {
+    let mut out = vec![];
+    let mut push = |s: String| {
+        if out.len() < limit {
+            out.push(s);
+        }
+    };
+    for c in COMPONENTS {
+        for u in [TransportMode::Radiance, TransportMode::Importance] {
+            for &(wi, wo) in pairs {
+                let e = b.eval(wi, wo, c, u);
+                if !e.is_finite() {
+                    push(format!(
+                        "eval({wi:?}, {wo:?}, {c}, {}) = {:?}",
+                        u.name(),
+                        e.0
+                    ));
+                }
+                let p = b.pdf(wi, wo, c, u);
+                if !p.is_finite() {
+                    push(format!("pdf({wi:?}, {wo:?}, {c}, {}) = {p}", u.name()));
+                }
+            }
+            for &wo in wos {
+                let r = b.reflectance(wo, c, u);
+                if !r.is_finite() {
+                    push(format!(
+                        "reflectance({wo:?}, {c}, {}) = {:?}",
+                        u.name(),
+                        r.0
+                    ));
+                }
+                for uu in STRESS_U {
+                    let Some(s) = b.sample(wo, uu, c, u) else {
+                        continue;
+                    };
+                    if !s.direction.is_finite() || !s.pdf.is_finite() {
+                        push(format!(
+                            "sample({wo:?}, {uu:?}, {c}, {}) = {:?} with pdf {}",
+                            u.name(),
+                            s.direction,
+                            s.pdf
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Every eval, pdf, sample and reflectance of `b` is finite for every pair of `dirs`, every
@@ -568,7 +649,7 @@ pub fn assert_finite_everywhere(b: &dyn Bsdf) {
         [0.3, 0.7],
         [0.999, 0.001],
     ];
-    assert_finite_at(b, &stress_directions(), &us);
+    assert_finite_at(b, &stress_directions(12, 7), &us);
 }
 
 fn registered(name: &str) -> &'static ModelRegistration {
@@ -589,10 +670,10 @@ pub fn assert_model_finite(name: &str, n: usize) {
 }
 
 /// [`assert_finite_at`] for the registered model `name`, for every parameter set of
-/// [`parameter_sets`] and every pair of [`edge_directions`].
+/// [`parameter_sets`] and every pair of [`stress_directions`].
 pub fn check_finite_registered(name: &str) {
     let reg = registered(name);
-    let dirs = edge_directions();
+    let dirs = stress_directions(16, 3);
     let us = [
         [0.0, 0.0],
         [1.0, 1.0],
@@ -783,49 +864,10 @@ pub fn model(s: &str) -> Box<dyn Bsdf> {
     crate::importer::parse_bsdf(s).unwrap_or_else(|e| panic!("{s}: {e}"))
 }
 
-// Planted defects.
-
-/// A model whose pdf lies about its sampling (a planted defect for the checks' own tests):
-/// samples come from `inner`, pdf from `claimed`.
-#[derive(Debug)]
-pub struct Liar<A, B> {
-    pub inner: A,
-    pub claimed: B,
-}
-
-impl<A: Bsdf, B: Bsdf> Bsdf for Liar<A, B> {
-    fn name(&self) -> &'static str {
-        "Liar"
-    }
-    fn param_values(&self) -> Vec<ParamValue> {
-        vec![]
-    }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        self.claimed.eval(wi, wo, c, u)
-    }
-    fn sample(
-        &self,
-        wo: DVec3,
-        u: [f64; 2],
-        c: Component,
-        unit: TransportMode,
-    ) -> Option<BsdfSample> {
-        let s = self.inner.sample(wo, u, c, unit)?;
-        Some(BsdfSample {
-            pdf: self.claimed.pdf(s.direction, wo, c, unit),
-            ..s
-        })
-    }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
-        self.claimed.pdf(wi, wo, c, u)
-    }
-    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        self.claimed.reflectance(wo, c, u)
-    }
-    fn write_string(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Liar")
-    }
-}
+// Planted defects: the checks' wrappers (a sampler that lies about its pdf is
+// `Defect::SampleFrom`), shared by the unit tests, the integration tests and the checks' own
+// tests.
+pub use crate::tools::check::defects::{Broken, Defect};
 
 #[cfg(test)]
 mod tests {
@@ -1011,10 +1053,10 @@ mod tests {
     #[test]
     fn chi_square_catches_a_wrong_pdf() {
         // Samples of a sharpness-20 lobe, pdf of a sharpness-24 lobe: a 20 % error in n.
-        let m = Liar {
-            inner: phong(20.0),
-            claimed: phong(24.0),
-        };
+        let m = Broken::new(
+            Box::new(phong(24.0)),
+            Defect::SampleFrom(Box::new(phong(20.0))),
+        );
         let wo = out_direction(0.8, 0.9);
         let r = chi_square(&m, wo, Component::ALL, 5);
         assert!(!r.passes() && r.0.confirmed, "{r:?}");
