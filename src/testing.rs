@@ -1,18 +1,18 @@
-//! Test-only numerical checks shared by the model, NDF and microfacet tests (compiled for
-//! tests only):
+//! Test support for the unit tests (in `src/` and `models/`) and the integration tests
+//! (`tests/*.rs`, through the `test-support` feature):
 //! - quadratures: a midpoint rule over a θ × φ grid ([`integrate`]), the projected area and
 //!   Smith relation of an NDF, the integral of a model's pdf ([`pdf_integral`],
 //!   [`sphere_pdf_integral`], [`check_pdf_integral`]);
-//! - sample-histogram χ² tests against the integrated pdf: [`chi2`] bins directions on a θ × φ
-//!   grid over the whole sphere, the expected count of a bin being N times a Gauss-Legendre ×
-//!   midpoint quadrature of the pdf over it, bins expecting fewer than 5 samples pooled,
-//!   together with failed and out-of-support samples, into one rest bin; [`chi_square`] bins
-//!   the upper hemisphere only, with a bin for lost samples;
+//! - chi-square tests of samplers against their pdf: adapters over the engine
+//!   [`crate::math::chi2`] ([`chi2`] for any sampler and density, [`bsdf_chi2`],
+//!   [`ndf_chi2`], [`chi_square`]), over 24 x 48 cells of the sphere at level 1e-3 with the
+//!   engine's re-run of a suspect test;
 //! - sample/pdf consistency ([`assert_sample_matches_pdf`] and its sweeps);
-//! - finiteness sweeps over edge directions and parameter sets ([`assert_finite_at`] and its
-//!   sweeps);
-//! - planted defects for the checks' own tests ([`Liar`]).
+//! - finiteness sweeps over the stress directions ([`stress_directions`]) and parameter sets
+//!   ([`parameter_sets`]) ([`assert_finite_at`], [`non_finite`] and their sweeps);
+//! - planted defects ([`Broken`], [`Defect`], from the checks).
 
+use crate::math::chi2::{self, Batch, ChiSquareTest, Domain, Draw, SphericalDomain, TestResult};
 use crate::math::spherical;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
@@ -161,180 +161,128 @@ pub fn check_pdf_integral(m: &dyn Bsdf, full: bool) {
     }
 }
 
-// Sample histograms against the integrated pdf.
+// Sample histograms against the integrated pdf: adapters over the chi-square engine.
 
-/// Result of [`chi2`].
-#[derive(Debug, Clone, Copy)]
-pub struct Chi2 {
-    pub stat: f64,
-    pub dof: usize,
+/// The cells of the model tests' chi-square tests: 24 x 48 over the sphere.
+pub const CHI2_DOMAIN: SphericalDomain = SphericalDomain { theta: 24, phi: 48 };
+/// The level of one model test (the engine's two-stage rule: a correct sampler fails both
+/// runs with probability 1e-6).
+pub const CHI2_LEVEL: f64 = 1e-3;
+
+/// The result of a model test's chi-square test ([`chi2`]).
+#[derive(Clone)]
+pub struct Chi2(pub TestResult);
+
+impl std::fmt::Debug for Chi2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (s, e) = (&self.0.stat, &self.0.expected);
+        write!(
+            f,
+            "χ² {} (dof {}), p {:?}, re-run p {:?}, ∫pdf {} ± {}, {} samples in empty cells or \
+             invalid",
+            s.chi2,
+            s.dof,
+            s.p,
+            self.0.p_confirm,
+            e.integral,
+            e.integral_error,
+            self.0.stray_samples()
+        )
+    }
 }
 
 impl Chi2 {
-    /// A loose acceptance threshold: dof + 6·√(2 dof) + 10 (far in the tail of χ²(dof)).
-    pub fn threshold(&self) -> f64 {
-        self.dof as f64 + 6.0 * (2.0 * self.dof as f64).sqrt() + 10.0
-    }
+    /// The check's criteria: not rejected at [`CHI2_LEVEL`] (two-stage), ∫pdf ≤ 1 (beyond
+    /// the integration error), samples in empty cells within the tolerance.
     pub fn passes(&self) -> bool {
-        self.stat < self.threshold()
+        let r = &self.0;
+        let n: f64 = r.histogram.counts.iter().sum::<f64>() + r.histogram.missing;
+        let e = &r.expected;
+        let mass = e.integral - 1.0 - 3.0 * e.integral_error <= chi2::MASS_TOLERANCE;
+        let stray = r.stray_samples() <= (chi2::ZERO_TOLERANCE * (n + r.histogram.invalid)).floor();
+        r.stat.p.is_some() && !r.confirmed && mass && stray
     }
 }
 
-/// χ² statistic of `n` samples from `draw` against the density `pdf` (solid angle over the
-/// whole sphere). `draw` returns `None` for a failed sample; failed samples and samples where
-/// the pdf has no mass count towards the rest bin, whose expectation is n·(1 − ∫pdf).
+/// The chi-square engine's test of `n` draws from `draw` (a direction, or `None` for a failed
+/// sample) against the density `pdf` (solid angle over the whole sphere), over
+/// [`CHI2_DOMAIN`]; unit u of the draws from the stream of (`seed`, u).
 pub fn chi2(
-    mut draw: impl FnMut([f64; 2]) -> Option<DVec3>,
-    pdf: impl Fn(DVec3) -> f64,
+    draw: impl Fn([f64; 2]) -> Option<DVec3> + Sync,
+    pdf: impl Fn(DVec3) -> f64 + Sync,
     n: usize,
     seed: u64,
 ) -> Chi2 {
-    const NT: usize = 24;
-    const NP: usize = 48;
-    // Per bin: Gauss-Legendre (5 nodes) on 4 sub-intervals in θ, 24 midpoints in φ.
-    const GL_X: [f64; 5] = [
-        -0.906_179_845_938_664,
-        -0.538_469_310_105_683,
-        0.0,
-        0.538_469_310_105_683,
-        0.906_179_845_938_664,
-    ];
-    const GL_W: [f64; 5] = [
-        0.236_926_885_056_189,
-        0.478_628_670_499_366,
-        0.568_888_888_888_889,
-        0.478_628_670_499_366,
-        0.236_926_885_056_189,
-    ];
-    const ST: usize = 4;
-    const SP: usize = 24;
-    let (dt, dp) = (PI / NT as f64, 2.0 * PI / NP as f64);
-    let mut expected = vec![0.0; NT * NP];
-    for i in 0..NT {
-        for j in 0..NP {
-            let mut s = 0.0;
-            for a in 0..ST {
-                let h = dt / ST as f64;
-                let t0 = i as f64 * dt + a as f64 * h;
-                for (x, w) in GL_X.iter().zip(GL_W) {
-                    let t = t0 + 0.5 * h * (1.0 + x);
-                    let mut row = 0.0;
-                    for b in 0..SP {
-                        let p = (j as f64 + (b as f64 + 0.5) / SP as f64) * dp;
-                        row += pdf(spherical::from_angles(p, t));
-                    }
-                    s += w * 0.5 * h * t.sin() * row * dp / SP as f64;
-                }
-            }
-            expected[i * NP + j] = s * n as f64;
+    let to_draw = |d: Option<DVec3>| match d {
+        Some(d) if d.is_finite() => Draw::At(d.normalize()),
+        Some(_) => Draw::Invalid,
+        None => Draw::Missing,
+    };
+    let sample = |b: Batch, out: &mut Vec<Draw>| {
+        let mut rng = unit_stream(seed, b);
+        out.extend((0..b.len).map(|_| to_draw(draw([rng.gen(), rng.gen()]))));
+    };
+    let pdf = |_: &[usize], dirs: &[DVec3], out: &mut [f64]| {
+        for (o, &d) in out.iter_mut().zip(dirs) {
+            *o = pdf(d);
         }
-    }
-    let mut observed = vec![0usize; NT * NP];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for _ in 0..n {
-        let u = [rng.gen::<f64>(), rng.gen::<f64>()];
-        if let Some(d) = draw(u) {
-            let d = d.normalize();
-            let i = ((spherical::theta(d) / dt) as usize).min(NT - 1);
-            let j = ((spherical::phi(d) / dp) as usize).min(NP - 1);
-            observed[i * NP + j] += 1;
-        }
-    }
-    let (mut stat, mut bins) = (0.0, 0usize);
-    let (mut rest_e, mut rest_o) = (n as f64, n as f64);
-    for (e, &o) in expected.iter().zip(&observed) {
-        if *e >= 5.0 {
-            stat += (o as f64 - e).powi(2) / e;
-            bins += 1;
-            rest_e -= e;
-            rest_o -= o as f64;
-        }
-    }
-    stat += (rest_o - rest_e).powi(2) / rest_e.max(5.0);
-    Chi2 { stat, dof: bins }
+    };
+    run_chi2(&CHI2_DOMAIN, &sample, &pdf, n)
+}
+
+/// The stream of one work unit of a model test (the re-run's independent of the first's).
+pub fn unit_stream(seed: u64, b: Batch) -> Xoshiro256PlusPlus {
+    let key = (b.unit as u64) << 1 | u64::from(b.fresh);
+    Xoshiro256PlusPlus::seed_from_u64(seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// The engine's test of `n` draws of `sample` against `pdf` over `domain`, at [`CHI2_LEVEL`].
+pub fn run_chi2(domain: &dyn Domain, sample: &chi2::SampleFn, pdf: &chi2::PdfFn, n: usize) -> Chi2 {
+    let test = ChiSquareTest {
+        domain,
+        sample,
+        pdf,
+        sample_count: n,
+        unit: 1 << 14,
+        grid: 3,
+    };
+    Chi2(test.run(1, CHI2_LEVEL).remove(0))
 }
 
 /// χ² of an NDF's normal sampler against its pdf, for the view `wo`.
-pub fn ndf_chi2<D: Ndf>(ndf: &D, wo: DVec3, n: usize, seed: u64) -> Chi2 {
+pub fn ndf_chi2<D: Ndf + Sync>(ndf: &D, wo: DVec3, n: usize, seed: u64) -> Chi2 {
     chi2(|u| Some(ndf.sample(wo, u)), |m| ndf.pdf(wo, m), n, seed)
 }
 
-/// χ² of a model's sample() against its pdf(), for the view `wo`.
+/// χ² of a model's sample() against its pdf(), for the view `wo` (all components).
 pub fn bsdf_chi2(b: &dyn Bsdf, wo: DVec3, n: usize, seed: u64) -> Chi2 {
-    chi2(
-        |u| {
-            b.sample(wo, u, Component::ALL, TransportMode::Radiance)
-                .map(|s| s.direction)
-        },
-        |wi| b.pdf(wi, wo, Component::ALL, TransportMode::Radiance),
-        n,
-        seed,
-    )
+    bsdf_chi2_component(b, wo, Component::ALL, n, seed)
 }
 
-/// Chi-square test: samples drawn for `wo` (at each cosine in `zs`) are binned on a θ × φ grid
-/// of the upper hemisphere, plus one bin for lost samples (none returned or below the horizon);
-/// expected counts come from a fine midpoint quadrature of pdf(). Bins expecting fewer than 5
-/// are pooled. Fails when the statistic exceeds dof + 7·√(2 dof) (very unlikely by chance).
-pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> (f64, usize) {
-    const NT: usize = 16;
-    const NP: usize = 32;
-    const SUB: usize = 10;
-    const N: usize = 200_000;
-    let (dt, dp) = (0.5 * PI / NT as f64, 2.0 * PI / NP as f64);
-    let mut expected = vec![0.0; NT * NP + 1];
-    let mut total = 0.0;
-    for a in 0..NT {
-        for b in 0..NP {
-            let mut e = 0.0;
-            for sa in 0..SUB {
-                let t = (a as f64 + (sa as f64 + 0.5) / SUB as f64) * dt;
-                let w = t.sin() * dt * dp / (SUB * SUB) as f64;
-                for sb in 0..SUB {
-                    let p = (b as f64 + (sb as f64 + 0.5) / SUB as f64) * dp;
-                    e += m.pdf(spherical::from_angles(p, t), wo, c, TransportMode::Radiance) * w;
-                }
+/// χ² of a model's sample() against its pdf() for component `c`: as `bbm check sample`, a
+/// sample of zero pdf is not histogrammed, and one of NaN pdf or direction is invalid.
+pub fn bsdf_chi2_component(b: &dyn Bsdf, wo: DVec3, c: Component, n: usize, seed: u64) -> Chi2 {
+    let sample = |batch: Batch, out: &mut Vec<Draw>| {
+        let mut rng = unit_stream(seed, batch);
+        out.extend((0..batch.len).map(|_| {
+            let u = [rng.gen(), rng.gen()];
+            match b.sample(wo, u, c, TransportMode::Radiance) {
+                Some(s) if !s.direction.is_finite() || s.pdf.is_nan() => Draw::Invalid,
+                Some(s) if s.pdf > 0.0 => Draw::At(s.direction),
+                _ => Draw::Missing,
             }
-            expected[a * NP + b] = e * N as f64;
-            total += e;
-        }
-    }
-    expected[NT * NP] = ((1.0 - total) * N as f64).max(0.0);
-    let mut observed = vec![0.0; NT * NP + 1];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for _ in 0..N {
-        let u = [rng.gen(), rng.gen()];
-        match m.sample(wo, u, c, TransportMode::Radiance) {
-            Some(s) if s.direction.z >= 0.0 && s.pdf > 0.0 => {
-                let t = spherical::theta(s.direction);
-                let p = spherical::phi(s.direction);
-                let a = ((t / dt) as usize).min(NT - 1);
-                let b = ((p / dp) as usize).min(NP - 1);
-                observed[a * NP + b] += 1.0;
-            }
-            _ => observed[NT * NP] += 1.0,
-        }
-    }
-    // Pool small bins.
-    let (mut stat, mut bins) = (0.0, 0usize);
-    let (mut pe, mut po) = (0.0, 0.0);
-    for (e, o) in expected.iter().zip(&observed) {
-        if *e < 5.0 {
-            pe += e;
-            po += o;
-        } else {
-            stat += (o - e) * (o - e) / e;
-            bins += 1;
-        }
-    }
-    if pe >= 5.0 {
-        stat += (po - pe) * (po - pe) / pe;
-        bins += 1;
-    } else if po > 20.0 {
-        // Samples where the pdf says there should be (almost) none.
-        stat += f64::INFINITY;
-    }
-    (stat, bins.saturating_sub(1))
+        }));
+    };
+    let pdf = |_: &[usize], wi: &[DVec3], out: &mut [f64]| {
+        let wos = vec![wo; wi.len()];
+        b.pdf_batch(wi, &wos, c, TransportMode::Radiance, out);
+    };
+    run_chi2(&CHI2_DOMAIN, &sample, &pdf, n)
+}
+
+/// [`bsdf_chi2_component`] of 200,000 samples.
+pub fn chi_square(m: &dyn Bsdf, wo: DVec3, c: Component, seed: u64) -> Chi2 {
+    bsdf_chi2_component(m, wo, c, 200_000, seed)
 }
 
 /// Run [`chi_square`] for outgoing directions at the given cosines and assert it passes.
@@ -346,12 +294,8 @@ pub fn check_chi_square(m: &dyn Bsdf, zs: &[f64]) {
 pub fn check_chi_square_component(m: &dyn Bsdf, zs: &[f64], c: Component) {
     for (k, &z) in zs.iter().enumerate() {
         let wo = out_direction(z, 0.9);
-        let (stat, dof) = chi_square(m, wo, c, 1000 + k as u64);
-        let limit = dof as f64 + 7.0 * (2.0 * dof as f64).sqrt();
-        assert!(
-            stat <= limit,
-            "{m}: χ² = {stat} > {limit} (dof {dof}) for wo {wo:?}, {c}"
-        );
+        let r = chi_square(m, wo, c, 1000 + k as u64);
+        assert!(r.passes(), "{m}: {r:?} for wo {wo:?}, {c}");
     }
 }
 
@@ -438,8 +382,8 @@ pub fn check_sample_pdf_consistency(m: &dyn Bsdf) {
 /// over edge and random directions, every component and both units.
 pub fn assert_batches_match_single_queries(b: &dyn Bsdf) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let mut wo = edge_directions();
-    let mut wi = edge_directions();
+    let mut wo = stress_directions(16, 3);
+    let mut wi = stress_directions(16, 3);
     wi.rotate_left(3);
     for _ in 0..64 {
         wo.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
@@ -501,7 +445,7 @@ fn same_sample(a: Option<BsdfSample>, b: Option<BsdfSample>) -> bool {
 fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro256PlusPlus) {
     let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
     let n = 150;
-    for view in edge_directions().into_iter().take(8) {
+    for view in stress_directions(16, 3).into_iter().take(8) {
         let wo = vec![view; n];
         let wi: Vec<DVec3> = (0..n)
             .map(|_| crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]))
@@ -533,54 +477,136 @@ fn assert_one_view_batches_match_single_queries(b: &dyn Bsdf, rng: &mut Xoshiro2
 
 // Finiteness sweeps.
 
-/// Directions for the finiteness checks: the normal, grazing (z = 0 exactly and nearly),
-/// below the horizon, mirror and antipodal grazing pairs, and random ones.
-pub fn edge_directions() -> Vec<DVec3> {
-    let mut v = vec![
+/// Directions that stress a model (the one set of the unit and integration tests): the exact
+/// normal, grazing (z = 0) and nearly grazing (where i.z·o.z underflows and lobes exceed the
+/// f64 range), below the horizon, straight down, mirror pairs and a spread over the
+/// hemisphere; plus `random` random unit vectors from `seed`.
+pub fn stress_directions(random: usize, seed: u64) -> Vec<DVec3> {
+    let mut d = vec![
         DVec3::Z,
-        -DVec3::Z,
         DVec3::X,
-        -DVec3::X,
         DVec3::Y,
-        DVec3::new(0.6, 0.0, 0.8),
-        DVec3::new(-0.6, 0.0, 0.8),
-        DVec3::new(0.6, 0.0, -0.8),
+        DVec3::new(-0.6, 0.8, 0.0),
+        DVec3::new(0.3, 0.2, -(1.0f64 - 0.13).sqrt()),
+        -DVec3::Z,
+        DVec3::new(1e-9, 0.0, 1.0).normalize(),
         DVec3::new(1.0, 0.0, 1e-12).normalize(),
         DVec3::new(-1.0, 0.0, 1e-12).normalize(),
         DVec3::new(1.0, 0.0, 1e-300),
         DVec3::new(-1.0, 0.0, 1e-300),
-        DVec3::new(1e-9, 0.0, 1.0).normalize(),
-        DVec3::new(0.0, 1.0, -1e-12).normalize(),
-    ];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-    for _ in 0..16 {
-        v.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
-    }
-    v
-}
-
-/// Directions that stress eval/pdf/sample: the normal, exact and near grazing, below the
-/// horizon, mirror pairs and a spread over the sphere.
-fn stress_directions() -> Vec<DVec3> {
-    let mut d = vec![
-        DVec3::Z,
-        -DVec3::Z,
-        DVec3::X,
-        DVec3::Y,
+        DVec3::new(0.0, -1.0, 1e-160),
         -DVec3::X,
         DVec3::new(1.0, 0.0, 1e-7).normalize(),
         DVec3::new(-1.0, 0.0, 1e-7).normalize(),
         DVec3::new(0.0, 1.0, 1e-12).normalize(),
-        DVec3::new(1e-9, 0.0, 1.0).normalize(),
+        DVec3::new(0.0, 1.0, -1e-12).normalize(),
         DVec3::new(0.3, -0.2, -0.9).normalize(),
         DVec3::new(0.6, 0.0, 0.8),
         DVec3::new(-0.6, 0.0, 0.8),
+        DVec3::new(0.6, 0.0, -0.8),
     ];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    for _ in 0..12 {
+    for (theta_deg, phi_deg) in [
+        (10.0, 0.0),
+        (30.0, 45.0),
+        (45.0, 180.0),
+        (60.0, 270.0),
+        (75.0, 10.0),
+        (85.0, 135.0),
+        (89.999, 300.0),
+        (90.0 + 1e-7, 60.0),
+    ] {
+        let (t, p): (f64, f64) = (f64::to_radians(theta_deg), f64::to_radians(phi_deg));
+        d.push(DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()));
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    for _ in 0..random {
         d.push(crate::math::warp::uniform_sphere([rng.gen(), rng.gen()]));
     }
     d
+}
+
+/// Pairs (wi, wo): every pair of `dirs`, plus the mirror direction of each `wo`.
+pub fn stress_pairs(dirs: &[DVec3]) -> Vec<(DVec3, DVec3)> {
+    let mut p = vec![];
+    for &wo in dirs {
+        for &wi in dirs {
+            p.push((wi, wo));
+        }
+        p.push((DVec3::new(-wo.x, -wo.y, wo.z), wo));
+    }
+    p
+}
+
+/// Sample numbers including the ends of [0, 1].
+pub const STRESS_U: [[f64; 2]; 9] = [
+    [0.0, 0.0],
+    [1.0, 1.0],
+    [0.0, 1.0],
+    [1.0, 0.0],
+    [0.5, 0.5],
+    [1e-12, 0.25],
+    [1.0 - 1e-12, 0.75],
+    [0.123, 0.987],
+    [0.999, 0.001],
+];
+
+/// Every place where the model gives NaN or infinity (eval, pdf, sample, reflectance, for all
+/// components and both units), at most `limit` descriptions: the integration tests' sweep
+/// over every registered model, which reports rather than panics.
+pub fn non_finite(
+    b: &dyn Bsdf,
+    pairs: &[(DVec3, DVec3)],
+    wos: &[DVec3],
+    limit: usize,
+) -> Vec<String> {
+    let mut out = vec![];
+    let mut push = |s: String| {
+        if out.len() < limit {
+            out.push(s);
+        }
+    };
+    for c in COMPONENTS {
+        for u in [TransportMode::Radiance, TransportMode::Importance] {
+            for &(wi, wo) in pairs {
+                let e = b.eval(wi, wo, c, u);
+                if !e.is_finite() {
+                    push(format!(
+                        "eval({wi:?}, {wo:?}, {c}, {}) = {:?}",
+                        u.name(),
+                        e.0
+                    ));
+                }
+                let p = b.pdf(wi, wo, c, u);
+                if !p.is_finite() {
+                    push(format!("pdf({wi:?}, {wo:?}, {c}, {}) = {p}", u.name()));
+                }
+            }
+            for &wo in wos {
+                let r = b.reflectance(wo, c, u);
+                if !r.is_finite() {
+                    push(format!(
+                        "reflectance({wo:?}, {c}, {}) = {:?}",
+                        u.name(),
+                        r.0
+                    ));
+                }
+                for uu in STRESS_U {
+                    let Some(s) = b.sample(wo, uu, c, u) else {
+                        continue;
+                    };
+                    if !s.direction.is_finite() || !s.pdf.is_finite() {
+                        push(format!(
+                            "sample({wo:?}, {uu:?}, {c}, {}) = {:?} with pdf {}",
+                            u.name(),
+                            s.direction,
+                            s.pdf
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Every eval, pdf, sample and reflectance of `b` is finite for every pair of `dirs`, every
@@ -623,7 +649,7 @@ pub fn assert_finite_everywhere(b: &dyn Bsdf) {
         [0.3, 0.7],
         [0.999, 0.001],
     ];
-    assert_finite_at(b, &stress_directions(), &us);
+    assert_finite_at(b, &stress_directions(12, 7), &us);
 }
 
 fn registered(name: &str) -> &'static ModelRegistration {
@@ -644,10 +670,10 @@ pub fn assert_model_finite(name: &str, n: usize) {
 }
 
 /// [`assert_finite_at`] for the registered model `name`, for every parameter set of
-/// [`parameter_sets`] and every pair of [`edge_directions`].
+/// [`parameter_sets`] and every pair of [`stress_directions`].
 pub fn check_finite_registered(name: &str) {
     let reg = registered(name);
-    let dirs = edge_directions();
+    let dirs = stress_directions(16, 3);
     let us = [
         [0.0, 0.0],
         [1.0, 1.0],
@@ -838,49 +864,10 @@ pub fn model(s: &str) -> Box<dyn Bsdf> {
     crate::importer::parse_bsdf(s).unwrap_or_else(|e| panic!("{s}: {e}"))
 }
 
-// Planted defects.
-
-/// A model whose pdf lies about its sampling (a planted defect for the checks' own tests):
-/// samples come from `inner`, pdf from `claimed`.
-#[derive(Debug)]
-pub struct Liar<A, B> {
-    pub inner: A,
-    pub claimed: B,
-}
-
-impl<A: Bsdf, B: Bsdf> Bsdf for Liar<A, B> {
-    fn name(&self) -> &'static str {
-        "Liar"
-    }
-    fn param_values(&self) -> Vec<ParamValue> {
-        vec![]
-    }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        self.claimed.eval(wi, wo, c, u)
-    }
-    fn sample(
-        &self,
-        wo: DVec3,
-        u: [f64; 2],
-        c: Component,
-        unit: TransportMode,
-    ) -> Option<BsdfSample> {
-        let s = self.inner.sample(wo, u, c, unit)?;
-        Some(BsdfSample {
-            pdf: self.claimed.pdf(s.direction, wo, c, unit),
-            ..s
-        })
-    }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
-        self.claimed.pdf(wi, wo, c, u)
-    }
-    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        self.claimed.reflectance(wo, c, u)
-    }
-    fn write_string(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Liar")
-    }
-}
+// Planted defects: the checks' wrappers (a sampler that lies about its pdf is
+// `Defect::SampleFrom`), shared by the unit tests, the integration tests and the checks' own
+// tests.
+pub use crate::tools::check::defects::{Broken, Defect};
 
 #[cfg(test)]
 mod tests {
@@ -1077,21 +1064,15 @@ mod tests {
     #[test]
     fn chi_square_catches_a_wrong_pdf() {
         // Samples of a sharpness-20 lobe, pdf of a sharpness-24 lobe: a 20 % error in n.
-        let m = Liar {
-            inner: phong(20.0),
-            claimed: phong(24.0),
-        };
+        let m = Broken::new(
+            Box::new(phong(24.0)),
+            Defect::SampleFrom(Box::new(phong(20.0))),
+        );
         let wo = out_direction(0.8, 0.9);
-        let (stat, dof) = chi_square(&m, wo, Component::ALL, 5);
-        assert!(
-            stat > dof as f64 + 7.0 * (2.0 * dof as f64).sqrt(),
-            "χ² {stat}"
-        );
-        let (stat, dof) = chi_square(&phong(20.0), wo, Component::ALL, 5);
-        assert!(
-            stat <= dof as f64 + 7.0 * (2.0 * dof as f64).sqrt(),
-            "χ² {stat}"
-        );
+        let r = chi_square(&m, wo, Component::ALL, 5);
+        assert!(!r.passes() && r.0.confirmed, "{r:?}");
+        let r = chi_square(&phong(20.0), wo, Component::ALL, 5);
+        assert!(r.passes(), "{r:?}");
     }
 
     #[test]
