@@ -63,6 +63,18 @@ impl Probe<'_> {
         (tree.build().expect("rebuild"), wi, wo)
     }
 
+    /// Richardson differences of eval and pdf along each of the first `n` inputs.
+    fn numeric(&self, n: usize) -> Vec<[f64; 4]> {
+        let along = |j: usize| {
+            let f = |h| {
+                let (b, wi, wo) = self.at(j, h);
+                values(b.as_ref(), wi, wo)
+            };
+            richardson(f, self.input(j))
+        };
+        (0..n).map(along).collect()
+    }
+
     fn input(&self, j: usize) -> f64 {
         let p = self.space.free.len();
         if j < p {
@@ -178,17 +190,7 @@ fn derivatives_agree_with_differences_for_every_differentiable_model() {
                 wi,
                 wo,
             };
-            let numeric: Vec<[f64; 4]> = (0..d.inputs().len())
-                .map(|j| {
-                    richardson(
-                        |h| {
-                            let (b, wi, wo) = probe.at(j, h);
-                            values(b.as_ref(), wi, wo)
-                        },
-                        probe.input(j),
-                    )
-                })
-                .collect();
+            let numeric = probe.numeric(d.inputs().len());
             if let Some(f) = disagreement(&rows, &numeric, value, d.inputs()) {
                 failures.push(format!("{b} at wi {wi}, wo {wo}: {f}"));
             }
@@ -211,17 +213,7 @@ fn a_planted_wrong_derivative_is_caught() {
         wi,
         wo,
     };
-    let numeric: Vec<[f64; 4]> = (0..d.inputs().len())
-        .map(|j| {
-            richardson(
-                |h| {
-                    let (b, wi, wo) = probe.at(j, h);
-                    values(b.as_ref(), wi, wo)
-                },
-                probe.input(j),
-            )
-        })
-        .collect();
+    let numeric = probe.numeric(d.inputs().len());
     assert_eq!(disagreement(&rows, &numeric, value, d.inputs()), None);
     let roughness = d
         .inputs()

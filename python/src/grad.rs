@@ -4,7 +4,7 @@
 use crate::arrays::{broadcast, directions};
 use crate::node::Node;
 use bbm::bsdf::{Bsdf, Component, TransportMode};
-use bbm::grad::Differentiable;
+use bbm::grad::{Differentiable, GradError};
 use bbm::math::DVec3;
 use bbm::Spectrum;
 use numpy::{PyArray1, PyArrayMethods};
@@ -46,8 +46,18 @@ impl Query {
         })
     }
 
-    fn differentiable(&self) -> PyResult<Differentiable<'_>> {
-        Differentiable::new(self.bsdf.as_ref()).map_err(|e| PyValueError::new_err(e.to_string()))
+    /// `f(self, model, inputs)` with the GIL released, for a model that has derivatives;
+    /// its result and the inputs' names.
+    fn run<R: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&Self, &Differentiable, usize) -> Result<R, GradError> + Send,
+    ) -> PyResult<(R, Vec<String>)> {
+        let err = |e: GradError| PyValueError::new_err(e.to_string());
+        let d = Differentiable::new(self.bsdf.as_ref()).map_err(err)?;
+        let m = d.inputs().len();
+        let r = py.detach(|| f(self, &d, m)).map_err(err)?;
+        Ok((r, d.inputs().to_vec()))
     }
 }
 
@@ -63,17 +73,19 @@ pub fn eval_grad<'py>(
     unit: &str,
 ) -> PyResult<Grads<'py>> {
     let q = Query::read(py, node, wi, wo, component, unit)?;
-    let d = q.differentiable()?;
-    let (n, m) = (q.wi.len(), d.inputs().len());
-    let (mut f, mut df) = (vec![Spectrum::ZERO; n], vec![[0.0; 3]; n * m]);
-    py.detach(|| d.eval(&q.wi, &q.wo, q.c, q.mode, &mut f, &mut df))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = q.wi.len();
+    let ((f, df), names) = q.run(py, |q, d, m| {
+        let (mut f, mut df) = (vec![Spectrum::ZERO; n], vec![[0.0; 3]; n * m]);
+        d.eval(&q.wi, &q.wo, q.c, q.mode, &mut f, &mut df)?;
+        Ok((f, df))
+    })?;
     let values = PyArray1::from_vec(py, f.iter().flat_map(|s| s.0).collect());
     let derivs = PyArray1::from_vec(py, df.into_iter().flatten().collect());
+    let m = names.len();
     Ok((
         values.reshape([n, 3])?.into_any(),
         derivs.reshape([n, m, 3])?.into_any(),
-        d.inputs().to_vec(),
+        names,
     ))
 }
 
@@ -87,14 +99,16 @@ pub fn pdf_grad<'py>(
     unit: &str,
 ) -> PyResult<Grads<'py>> {
     let q = Query::read(py, node, wi, wo, component, unit)?;
-    let d = q.differentiable()?;
-    let (n, m) = (q.wi.len(), d.inputs().len());
-    let (mut p, mut dp) = (vec![0.0; n], vec![0.0; n * m]);
-    py.detach(|| d.pdf(&q.wi, &q.wo, q.c, q.mode, &mut p, &mut dp))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = q.wi.len();
+    let ((p, dp), names) = q.run(py, |q, d, m| {
+        let (mut p, mut dp) = (vec![0.0; n], vec![0.0; n * m]);
+        d.pdf(&q.wi, &q.wo, q.c, q.mode, &mut p, &mut dp)?;
+        Ok((p, dp))
+    })?;
+    let m = names.len();
     Ok((
         PyArray1::from_vec(py, p).into_any(),
         PyArray1::from_vec(py, dp).reshape([n, m])?.into_any(),
-        d.inputs().to_vec(),
+        names,
     ))
 }
