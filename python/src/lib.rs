@@ -39,7 +39,7 @@ fn _bbm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ALL", bbm::bsdf::Component::ALL.bits())?;
     let kinds = bbm::params::ParamKind::ALL.map(|k| k.id());
     m.add("PARAM_KINDS", PyTuple::new(py, kinds)?)?;
-    m.add("WORK_UNIT", pool::WORK_UNIT)?;
+    m.add("WORK_UNIT", pool::PYTHON_UNIT)?;
     m.add(
         "DERIVED_REFLECTANCE_STRATA",
         python_bsdf::DERIVED_REFLECTANCE_STRATA,

@@ -1,6 +1,6 @@
 //! The rayon pool the package runs on, and the fixed work units it splits batches into.
 //!
-//! A batch of N queries is cut into units of [`WORK_UNIT`] consecutive queries; each unit is
+//! A batch of N queries is cut into units of [`PYTHON_UNIT`] consecutive queries; each unit is
 //! one `*_batch` call on the model. Every query's result depends only on its own inputs, so the
 //! output is bit-identical for any number of threads (the tools seed their random streams per
 //! work unit, as the CLI does).
@@ -12,7 +12,7 @@ use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// Queries per work unit (and per call into a Python-defined model's method).
-pub use bbm::stream::PYTHON_UNIT as WORK_UNIT;
+pub use bbm::stream::PYTHON_UNIT;
 
 static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
 
@@ -78,13 +78,13 @@ pub fn fill<T: Clone + Default + Send>(
 
 /// [`fill`] into a given buffer.
 pub fn fill_into<T: Send>(out: &mut [T], f: impl Fn(Range<usize>, &mut [T]) + Sync) {
-    if out.len() <= WORK_UNIT {
+    if out.len() <= PYTHON_UNIT {
         return f(0..out.len(), out);
     }
-    out.par_chunks_mut(WORK_UNIT)
+    out.par_chunks_mut(PYTHON_UNIT)
         .enumerate()
         .for_each(|(k, o)| {
-            let start = k * WORK_UNIT;
+            let start = k * PYTHON_UNIT;
             f(start..start + o.len(), o)
         });
 }

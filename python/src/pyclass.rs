@@ -5,7 +5,7 @@ use crate::arrays::Dirs;
 use crate::arrays::{at, broadcast, directions, rows, scalars_out, spectra_buffer, vec3_out};
 use crate::errors::{warn, IntoPy};
 use crate::node::{run, Node};
-use crate::pool::{fill, fill_into, WORK_UNIT};
+use crate::pool::{fill, fill_into, PYTHON_UNIT};
 use crate::python_bsdf::PyModel;
 use crate::values::{param_dict, value_text};
 use bbm::bsdf::{to_bsdf_string, BsdfSample, Component, TransportMode};
@@ -227,7 +227,7 @@ impl PyBsdf {
         let q = Pairs::read(py, wi, wo, component, unit)?;
         let (n, c, u, wi, wo) = (q.n, q.c, q.u, q.wi.view(q.n)?, q.wo.view(q.n)?);
         let (arr, out) = spectra_buffer(py, n, q.single)?;
-        run(py, &self.node, "eval", n > WORK_UNIT, |b| {
+        run(py, &self.node, "eval", n > PYTHON_UNIT, |b| {
             fill_into(out, |r, o| b.eval_batch(&wi[r.clone()], &wo[r], c, u, o))
         })?;
         Ok(arr)
@@ -246,7 +246,7 @@ impl PyBsdf {
     ) -> PyResult<Bound<'py, PyAny>> {
         let q = Pairs::read(py, wi, wo, component, unit)?;
         let (n, c, u, wi, wo) = (q.n, q.c, q.u, q.wi.view(q.n)?, q.wo.view(q.n)?);
-        let out = run(py, &self.node, "pdf", n > WORK_UNIT, |b| {
+        let out = run(py, &self.node, "pdf", n > PYTHON_UNIT, |b| {
             fill(n, |r, o: &mut [f64]| {
                 b.pdf_batch(&wi[r.clone()], &wo[r], c, u, o)
             })
@@ -272,7 +272,7 @@ impl PyBsdf {
         let single = wo.single && u.single;
         let wo = wo.view(n)?;
         let u: Vec<[f64; 2]> = (0..n).map(|k| at(&u.rows, k)).collect();
-        let out = run(py, &self.node, "sample", n > WORK_UNIT, |b| {
+        let out = run(py, &self.node, "sample", n > PYTHON_UNIT, |b| {
             fill(n, |r, o: &mut [Option<BsdfSample>]| {
                 b.sample_batch(&wo[r.clone()], &u[r], c, un, o)
             })
@@ -295,7 +295,7 @@ impl PyBsdf {
         let (n, single) = (wo.len, wo.single);
         let wo = wo.view(n)?;
         let (arr, out) = spectra_buffer(py, n, single)?;
-        run(py, &self.node, "reflectance", n > WORK_UNIT, |b| {
+        run(py, &self.node, "reflectance", n > PYTHON_UNIT, |b| {
             fill_into(out, |r, o| b.reflectance_batch(&wo[r], c, u, o))
         })?;
         Ok(arr)

@@ -1,11 +1,12 @@
 //! The `adjoint` check: f(i, o, Radiance) = f(o, i, Importance), over pairs uniform on the
 //! sphere.
 
-use super::common::{declared_reciprocal, evals, tag};
+use super::common::{evals, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
 use super::{AdjointOptions, CheckResult};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
+use crate::registry::declared_reciprocal;
 use serde_json::json;
 
 /// adjoint: f(i, o, Radiance) = f(o, i, Importance).

@@ -2,7 +2,7 @@
 //! unit results in a fixed order, out directions, the registry flags the checks read, the
 //! two-stage rule for Monte Carlo verdicts, and number formatting.
 //!
-//! A work unit is [`UNIT`] samples. Each has its own xoshiro256++ stream, derived from the run's
+//! A work unit is [`CHECK_UNIT`] samples. Each has its own xoshiro256++ stream, derived from the run's
 //! seed, the stream's purpose (a [`tag`]) and the unit's key (trial or direction, and unit
 //! index), and asks the model one batch per kind of query (`sample_batch`, `eval_batch`, ...):
 //! a model with a fixed price per call (a Python BSDF) pays it per 16,384 samples. Units run in
@@ -12,23 +12,22 @@
 use crate::bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 use crate::math::{warp, DVec3};
 /// The registry flags the checks read.
-pub use crate::registry::{declared_reciprocal, declared_samples_eval, declared_transmission};
+use crate::registry::declared_transmission;
 use crate::spectrum::Spectrum;
 use rayon::prelude::*;
 use std::ops::Range;
 
 /// The checks' work unit and streams, under the names the checks use.
-pub use crate::stream::CHECK_UNIT as UNIT;
-pub(crate) use crate::stream::{for_check as stream, uniform_pair as u2, unit_key as key};
+use crate::stream::{for_check, uniform_pair, CHECK_UNIT};
 
 /// The number of units of `n` samples.
 pub(crate) fn unit_count(n: usize) -> usize {
-    n.div_ceil(UNIT)
+    n.div_ceil(CHECK_UNIT)
 }
 
 /// The samples of unit `k` of `n`.
 pub(crate) fn unit_range(n: usize, k: usize) -> Range<usize> {
-    k * UNIT..((k + 1) * UNIT).min(n)
+    k * CHECK_UNIT..((k + 1) * CHECK_UNIT).min(n)
 }
 
 /// Stream tags (one per use). A confirmation run of a suspect result uses its tag with
@@ -142,7 +141,7 @@ pub(crate) fn hemi_name(sphere: bool) -> &'static str {
 /// The `count` random out directions of a check's trials (one stream per trial).
 pub(crate) fn trial_directions(seed: u64, tag: u64, count: usize, sphere: bool) -> Vec<DVec3> {
     (0..count)
-        .map(|t| out_direction(sphere, u2(&mut stream(seed, tag, t as u64))))
+        .map(|t| out_direction(sphere, uniform_pair(&mut for_check(seed, tag, t as u64))))
         .collect()
 }
 
@@ -196,10 +195,10 @@ mod tests {
 
     #[test]
     fn streams_differ_per_unit_and_repeat() {
-        let a: [f64; 2] = u2(&mut stream(1, 2, 3));
-        let b: [f64; 2] = u2(&mut stream(1, 2, 3));
-        let c: [f64; 2] = u2(&mut stream(1, 2, 4));
-        let d: [f64; 2] = u2(&mut stream(1, 2 | tag::CONFIRM, 3));
+        let a: [f64; 2] = uniform_pair(&mut for_check(1, 2, 3));
+        let b: [f64; 2] = uniform_pair(&mut for_check(1, 2, 3));
+        let c: [f64; 2] = uniform_pair(&mut for_check(1, 2, 4));
+        let d: [f64; 2] = uniform_pair(&mut for_check(1, 2 | tag::CONFIRM, 3));
         assert_eq!(a, b);
         assert_ne!(a, c);
         assert_ne!(a, d);
@@ -226,7 +225,7 @@ mod tests {
     #[test]
     fn units_cover_the_samples() {
         assert_eq!(unit_count(0), 0);
-        assert_eq!(unit_count(UNIT + 1), 2);
-        assert_eq!(unit_range(UNIT + 1, 1), UNIT..UNIT + 1);
+        assert_eq!(unit_count(CHECK_UNIT + 1), 2);
+        assert_eq!(unit_range(CHECK_UNIT + 1, 1), CHECK_UNIT..CHECK_UNIT + 1);
     }
 }

@@ -97,7 +97,7 @@ impl Bsdf for Broken {
             Defect::BelowHorizon(fraction) => {
                 let mut s = self.inner.sample(wo, u, c, unit)?;
                 if u[0] < *fraction {
-                    s.direction.z = if crate::tools::check::common::declared_transmission(self) {
+                    s.direction.z = if crate::registry::declared_transmission(self) {
                         -s.direction.z
                     } else {
                         -s.direction.z.abs()

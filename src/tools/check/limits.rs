@@ -2,12 +2,12 @@
 //! absurd number is refused at once, with what it would need, instead of ending in an
 //! allocation failure or running for days. Counts are multiplied with overflow checks.
 
-use super::common::UNIT;
 pub use super::sample::CELLS_PER_PASS;
 use super::sample::{default_pdf_samples, grid_for};
 use crate::error::{Error, Result};
 use crate::limits::format_bytes;
 use crate::math::cubature::{CALL_POINTS, POINTS, REGION_BUDGET};
+use crate::stream::CHECK_UNIT;
 
 /// Samples a run may draw in all (samples times trials or directions): 2^40, about a day.
 pub const MAX_TOTAL_SAMPLES: u64 = 1 << 40;
@@ -139,7 +139,7 @@ pub fn validate(check: &str, o: &Counts) -> Result<()> {
 pub fn memory_needed(check: &str, o: &Counts) -> Result<u64> {
     let threads = rayon::current_num_threads().max(1) as u64;
     // Units being computed, and the results of the units of a block waiting to be merged.
-    let units = threads * UNIT as u64 * SAMPLE_BYTES + 4 * threads * UNIT as u64 * 4;
+    let units = threads * CHECK_UNIT as u64 * SAMPLE_BYTES + 4 * threads * CHECK_UNIT as u64 * 4;
     let calls = threads * CALL_POINTS as u64 * POINT_BYTES;
     Ok(match check {
         "sample" => units + calls + sample_memory(o)?,

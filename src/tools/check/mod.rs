@@ -24,7 +24,6 @@ pub mod sample;
 mod symmetry;
 pub mod verdict;
 
-pub use common::{declared_reciprocal, declared_samples_eval, declared_transmission};
 pub use symmetry::RECIPROCITY_TOLERANCE;
 pub use verdict::{summary_table, CheckResult, Criterion, Outcome, Status, EXIT_INCONCLUSIVE};
 

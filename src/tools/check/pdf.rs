@@ -4,13 +4,14 @@
 //! Radiance and Importance; the run stops after `maxError` failures, as in BBM.
 
 use super::common::{
-    declared_transmission, key, ordered, out_direction, over_sphere, pdf_into, sample_into, stream,
-    tag, u2, unit_count, unit_range,
+    ordered, out_direction, over_sphere, pdf_into, sample_into, tag, unit_count, unit_range,
 };
 use super::{CheckResult, Criterion, PdfOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::DVec3;
+use crate::registry::declared_transmission;
+use crate::stream::{for_check, uniform_pair, unit_key};
 use serde_json::json;
 
 /// Relative difference accepted between `sample().pdf` and `pdf()`.
@@ -66,13 +67,13 @@ struct Queries {
 }
 
 fn queries(b: &dyn Bsdf, sphere: bool, seed: u64, u: usize, n: usize) -> Queries {
-    let mut rng = stream(seed, tag::PDF, key(0, u));
+    let mut rng = for_check(seed, tag::PDF, unit_key(0, u));
     let mut out = Vec::with_capacity(n);
     let mut us = [Vec::with_capacity(n), Vec::with_capacity(n)];
     for _ in 0..n {
-        out.push(out_direction(sphere, u2(&mut rng)));
-        us[0].push(u2(&mut rng));
-        us[1].push(u2(&mut rng));
+        out.push(out_direction(sphere, uniform_pair(&mut rng)));
+        us[0].push(uniform_pair(&mut rng));
+        us[1].push(uniform_pair(&mut rng));
     }
     let drawn = [0, 1].map(|k| {
         let mut d = vec![];

@@ -4,8 +4,8 @@
 //! fraction of BSDF samples that end below the horizon or are rejected.
 
 use super::common::{
-    declared_transmission, hemi_name, key, ordered, over_sphere, pdf_into, sample_into, stream,
-    tag, trial_directions, u2, unit_count, unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
+    hemi_name, ordered, over_sphere, pdf_into, sample_into, tag, trial_directions, unit_count,
+    unit_range, with_scratch, Stage, MIN_MC_SAMPLES,
 };
 use super::sample::{sphere_integrals, MASS_TOLERANCE};
 use super::{CheckResult, Criterion, PdfIntOptions};
@@ -13,6 +13,8 @@ use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::stats::{normal_quantile, sidak, MeanVar, ShiftedSums};
 use crate::math::{warp, DVec3};
+use crate::registry::declared_transmission;
+use crate::stream::{for_check, uniform_pair, unit_key};
 use serde_json::json;
 use std::f64::consts::PI;
 
@@ -41,11 +43,11 @@ fn mc_integrals(
     let job = |k: usize| {
         let (d, u) = (k / per, k % per);
         let (trial, wo) = dirs[d];
-        let mut rng = stream(seed, tag, key(trial, u));
+        let mut rng = for_check(seed, tag, unit_key(trial, u));
         let n = unit_range(samples, u).len();
         with_scratch(|s| {
             s.wi.clear();
-            s.wi.extend((0..n).map(|_| warp::uniform_sphere(u2(&mut rng))));
+            s.wi.extend((0..n).map(|_| warp::uniform_sphere(uniform_pair(&mut rng))));
             s.same_wo(wo, n);
             let mut part = [ShiftedSums::default(); 2];
             let mut below = [0.0; 2];
@@ -92,7 +94,10 @@ fn lost_fractions(b: &dyn Bsdf, dirs: &[(usize, DVec3)], n: usize, seed: u64) ->
         let (trial, wo) = dirs[d];
         let m = unit_range(n, u).len();
         with_scratch(|s| {
-            s.uniforms(&mut stream(seed, tag::PDF_INT_LOSS, key(trial, u)), m);
+            s.uniforms(
+                &mut for_check(seed, tag::PDF_INT_LOSS, unit_key(trial, u)),
+                m,
+            );
             s.same_wo(wo, m);
             sample_into(b, &s.wo, &s.u, TransportMode::Radiance, &mut s.s);
             s.s.iter()

@@ -6,12 +6,13 @@
 //! the side of d (1 above, [`Bsdf::interior_ior`] below); the importance BSDF is the adjoint
 //! f*(i, o) = f(o, i), so there f(i, o)/η(i)² = f(o, i)/η(o)².
 
-use super::common::{declared_reciprocal, declared_transmission, evals, side_index, tag};
+use super::common::{evals, side_index, tag};
 use super::symmetry::{diff_run, symmetry_criterion};
 use super::{CheckResult, ReciprocityOptions};
 use crate::bsdf::{to_bsdf_string, Bsdf, TransportMode};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
 use crate::math::DVec3;
+use crate::registry::{declared_reciprocal, declared_transmission};
 use crate::spectrum::Spectrum;
 use serde_json::json;
 

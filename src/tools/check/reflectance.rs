@@ -10,8 +10,8 @@
 //! reflected (i on o's side) and transmitted parts are reported apart: their sum is at most 1.
 
 use super::common::{
-    declared_samples_eval, declared_transmission, eval_into, key, ordered, sample_into, stream,
-    tag, u2, unit_count, unit_range, with_scratch, Scratch, Stage, MIN_MC_SAMPLES,
+    eval_into, ordered, sample_into, tag, unit_count, unit_range, with_scratch, Scratch, Stage,
+    MIN_MC_SAMPLES,
 };
 use super::sample::cubature_queries;
 use super::{CheckResult, Criterion, ReflectanceOptions};
@@ -20,7 +20,9 @@ use crate::format::{fmt_g, fmt_list, fmt_vec3};
 use crate::math::cubature::{integrate, Integral, Point, Tolerance};
 use crate::math::stats::{normal_quantile, sidak, MeanVar3, ShiftedSums3};
 use crate::math::{spherical, DVec3};
+use crate::registry::{declared_samples_eval, declared_transmission};
 use crate::spectrum::Spectrum;
+use crate::stream::{for_check, uniform_pair, unit_key};
 use serde_json::json;
 use std::f64::consts::PI;
 
@@ -141,7 +143,7 @@ impl Domain {
 #[cfg(test)]
 fn cosine_direction(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> DVec3 {
     loop {
-        let [a, b] = u2(rng);
+        let [a, b] = uniform_pair(rng);
         let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
         let r2 = x * x + y * y;
         if r2 < 1.0 {
@@ -159,7 +161,7 @@ fn cosine_directions(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, n: usize, out: 
     out.resize(n, DVec3::ZERO);
     let mut k = 0;
     while k < n {
-        let [a, b] = u2(rng);
+        let [a, b] = uniform_pair(rng);
         let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
         let r2 = x * x + y * y;
         out[k] = DVec3::new(x, y, r2);
@@ -273,7 +275,7 @@ fn estimates(
     let job = |k: usize| {
         let (d, kind, u) = jobs[k];
         let (index, wo) = dirs[d];
-        let mut rng = stream(seed, tags[kind], key(index, u));
+        let mut rng = for_check(seed, tags[kind], unit_key(index, u));
         let n = unit_range(counts[kind], u).len();
         with_scratch(|s| {
             if kind == 0 {
@@ -815,9 +817,9 @@ mod tests {
 
     #[test]
     fn bins_agree_with_the_angles() {
-        let mut rng = stream(3, 4, 5);
+        let mut rng = for_check(3, 4, 5);
         for _ in 0..20_000 {
-            let d = warp::uniform_hemisphere(u2(&mut rng));
+            let d = warp::uniform_hemisphere(uniform_pair(&mut rng));
             let t = ((spherical::theta(d) / (0.5 * PI) * Q_THETA as f64) as usize).min(Q_THETA - 1);
             let p = ((spherical::phi(d) / (2.0 * PI) * Q_PHI as f64) as usize).min(Q_PHI - 1);
             assert_eq!(q_bin(d, false), Some(t * Q_PHI + p), "{d:?}");
@@ -848,7 +850,7 @@ mod tests {
     #[test]
     fn cosine_directions_have_the_cosine_density() {
         // E[z] = 2/3 and E[z²] = 1/2 under cos θ/π; the azimuth is uniform.
-        let mut rng = stream(1, 2, 3);
+        let mut rng = for_check(1, 2, 3);
         let n = 400_000;
         let (mut z1, mut z2, mut x) = (0.0, 0.0, 0.0);
         for _ in 0..n {

@@ -15,8 +15,7 @@
 //! chi-square, integration) and its report.
 
 use super::common::{
-    key, over_sphere, sample_into, stream, tag, trial_directions, with_scratch, Scratch, Stage,
-    UNIT,
+    over_sphere, sample_into, tag, trial_directions, with_scratch, Scratch, Stage,
 };
 use super::{CheckResult, Criterion, SampleOptions, Status};
 use crate::bsdf::{to_bsdf_string, Bsdf, BsdfSample, Component, TransportMode};
@@ -26,6 +25,7 @@ use crate::math::chi2::{self, Batch, ChiSquareTest, Directions, Draw};
 use crate::math::cubature::{Estimate, Point, POINTS};
 use crate::math::stats::sidak;
 use crate::math::DVec3;
+use crate::stream::{for_check, unit_key, CHECK_UNIT};
 use serde_json::json;
 
 /// The θ x φ bins over the sphere.
@@ -107,7 +107,7 @@ fn draw(s: &Option<BsdfSample>, include_zero: bool) -> Draw {
 }
 
 /// The engine's sample function of a model for the trials (index, out direction): trial t's
-/// unit u from `stream(seed, tag, key(trials[t].0, u))` (the fresh re-run with
+/// unit u from `for_check(seed, tag, unit_key(trials[t].0, u))` (the fresh re-run with
 /// [`tag::CONFIRM`]), one `sample_batch` per unit.
 fn sample_function<'a>(
     b: &'a dyn Bsdf,
@@ -120,7 +120,10 @@ fn sample_function<'a>(
         let (trial, wo) = trials[batch.test];
         let tag = if batch.fresh { tag | tag::CONFIRM } else { tag };
         with_scratch(|s| {
-            s.uniforms(&mut stream(seed, tag, key(trial, batch.unit)), batch.len);
+            s.uniforms(
+                &mut for_check(seed, tag, unit_key(trial, batch.unit)),
+                batch.len,
+            );
             s.same_wo(wo, batch.len);
             sample_into(b, &s.wo, &s.u, TransportMode::Radiance, &mut s.s);
             out.extend(s.s.iter().map(|d| draw(d, include_zero)));
@@ -167,7 +170,7 @@ pub fn sphere_integrals(
 }
 
 /// Histograms of `samples` draws of `sample(dir)` for each direction, with the streams of
-/// `tag` (trial t's unit u from `stream(seed, tag, key(trials[t], u))`): one `sample_batch`
+/// `tag` (trial t's unit u from `for_check(seed, tag, unit_key(trials[t], u))`): one `sample_batch`
 /// per unit, units of every direction in parallel, counts merged in unit order.
 pub fn histograms(
     b: &dyn Bsdf,
@@ -180,7 +183,7 @@ pub fn histograms(
 ) -> Vec<Histogram> {
     let sample = sample_function(b, dirs, include_zero, seed, tag);
     let tests: Vec<usize> = (0..dirs.len()).collect();
-    chi2::tabulate(&bins, &tests, samples, UNIT, false, &sample)
+    chi2::tabulate(&bins, &tests, samples, CHECK_UNIT, false, &sample)
 }
 
 /// One trial (one out direction).
@@ -221,7 +224,7 @@ fn run_trials(
         sample: &sample,
         pdf: &pdf,
         sample_count: r.samples,
-        unit: UNIT,
+        unit: CHECK_UNIT,
         grid: r.grid,
     };
     let trial = |(res, &(_, out)): (chi2::TestResult, &(usize, DVec3))| {

@@ -1,11 +1,12 @@
 //! What the reciprocity and adjoint checks share: pairs of directions uniform on the sphere,
 //! two values per pair that must be equal, and the accumulator of their differences.
 
-use super::common::{key, ordered, stream, u2, unit_count, unit_range};
+use super::common::{ordered, unit_count, unit_range};
 use super::{Criterion, Status};
 use crate::format::{fmt_g, fmt_list, fmt_pair};
 use crate::math::{warp, DVec3};
 use crate::spectrum::Spectrum;
+use crate::stream::{for_check, uniform_pair, unit_key};
 
 /// Relative difference accepted as f64 round-off by the reciprocity and adjoint checks.
 pub const RECIPROCITY_TOLERANCE: f64 = 1e-10;
@@ -78,12 +79,12 @@ pub(crate) type Compare<'a> =
 pub(crate) fn diff_run(samples: usize, seed: u64, tag: u64, compare: &Compare) -> Vec<DiffAcc> {
     let mut total: Vec<DiffAcc> = vec![];
     let job = |u: usize| {
-        let mut rng = stream(seed, tag, key(0, u));
+        let mut rng = for_check(seed, tag, unit_key(0, u));
         let n = unit_range(samples, u).len();
         let (mut wi, mut wo) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for _ in 0..n {
-            wi.push(warp::uniform_sphere(u2(&mut rng)));
-            wo.push(warp::uniform_sphere(u2(&mut rng)));
+            wi.push(warp::uniform_sphere(uniform_pair(&mut rng)));
+            wo.push(warp::uniform_sphere(uniform_pair(&mut rng)));
         }
         compare(&wi, &wo)
             .into_iter()
