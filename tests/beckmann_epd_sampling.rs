@@ -5,6 +5,7 @@
 //! values everywhere within the parameter bounds.
 
 use bbm::math::DVec3;
+use bbm::testing::Chi2;
 use bbm::{Bsdf, BsdfSample, Component, Spectrum, TransportMode};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -134,73 +135,21 @@ fn cook_torrance_pdf_is_the_normalised_visible_normal_density() {
 /// χ² statistic of `n` samples of `b` for `wo` against the pdf integrated over a grid of
 /// (z, φ) cells, plus one cell for samples lost below the horizon or failed. Returns
 /// (χ², degrees of freedom); cells with expected count < 5 are pooled.
-fn chi2(b: &dyn Bsdf, p_of: &dyn Fn(DVec3) -> f64, wo: DVec3, n: usize, seed: u64) -> (f64, f64) {
-    const NZ: usize = 24;
-    const NP: usize = 48;
-    const SUB: usize = 8;
-    let mut observed = vec![0.0; NZ * NP + 1];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for _ in 0..n {
-        let u = [rng.gen::<f64>(), rng.gen::<f64>()];
-        match sample(b, wo, u) {
-            Some(s) if s.direction.z > 0.0 && s.pdf > 0.0 => {
-                let d = s.direction;
-                let iz = ((d.z * NZ as f64) as usize).min(NZ - 1);
-                let mut ph = d.y.atan2(d.x);
-                if ph < 0.0 {
-                    ph += 2.0 * PI;
-                }
-                let ip = ((ph / (2.0 * PI) * NP as f64) as usize).min(NP - 1);
-                observed[iz * NP + ip] += 1.0;
-            }
-            _ => observed[NZ * NP] += 1.0,
-        }
-    }
-    let mut expected = vec![0.0; NZ * NP + 1];
-    let (dz, dp) = (1.0 / NZ as f64, 2.0 * PI / NP as f64);
-    let mut inside = 0.0;
-    for iz in 0..NZ {
-        for ip in 0..NP {
-            let mut s = 0.0;
-            for a in 0..SUB {
-                let z = (iz as f64 + (a as f64 + 0.5) / SUB as f64) * dz;
-                let r = (1.0 - z * z).max(0.0).sqrt();
-                for c in 0..SUB {
-                    let ph = (ip as f64 + (c as f64 + 0.5) / SUB as f64) * dp;
-                    s += p_of(DVec3::new(r * ph.cos(), r * ph.sin(), z));
-                }
-            }
-            let e = s * dz * dp / (SUB * SUB) as f64 * n as f64;
-            expected[iz * NP + ip] = e;
-            inside += e;
-        }
-    }
-    expected[NZ * NP] = (n as f64 - inside).max(0.0);
-    let (mut stat, mut cells) = (0.0, 0.0);
-    let (mut po, mut pe) = (0.0, 0.0);
-    for (o, e) in observed.iter().zip(&expected) {
-        if *e < 5.0 {
-            po += o;
-            pe += e;
-        } else {
-            stat += (o - e) * (o - e) / e;
-            cells += 1.0;
-        }
-    }
-    if pe >= 5.0 {
-        stat += (po - pe) * (po - pe) / pe;
-        cells += 1.0;
-    } else if po > 20.0 {
-        // Many samples where the pdf says there should be almost none.
-        stat += 1e9;
-    }
-    (stat, cells - 1.0)
-}
-
-/// Wilson–Hilferty normal deviate of a χ² statistic with k degrees of freedom.
-fn chi2_z(stat: f64, k: f64) -> f64 {
-    let c = 2.0 / (9.0 * k);
-    ((stat / k).cbrt() - (1.0 - c)) / c.sqrt()
+/// The chi-square engine's test (bbm::testing::chi2, the engine of `bbm check sample`) of
+/// `b`'s samples for `wo` against the density `p_of`; a sample of zero pdf counts as missing.
+fn chi2(
+    b: &dyn Bsdf,
+    p_of: &(dyn Fn(DVec3) -> f64 + Sync),
+    wo: DVec3,
+    n: usize,
+    seed: u64,
+) -> Chi2 {
+    let draw = |u| {
+        sample(b, wo, u)
+            .filter(|s| s.pdf > 0.0)
+            .map(|s| s.direction)
+    };
+    bbm::testing::chi2(draw, p_of, n, seed)
 }
 
 #[test]
@@ -210,20 +159,15 @@ fn samples_follow_the_pdf() {
         let b = parse(s);
         for (v, &(t, p)) in VIEWS.iter().enumerate() {
             let wo = dir(t, p);
-            let (stat, k) = chi2(
+            let r = chi2(
                 &*b,
                 &|wi| pdf(&*b, wi, wo),
                 wo,
                 200_000,
                 (m * 10 + v) as u64,
             );
-            let z = chi2_z(stat, k);
-            eprintln!("{s} wo = ({t}°, {p}°): χ² = {stat:.1}, dof {k}, z = {z:.2}");
-            // z > 5 is a p-value below 3e-7.
-            if z > 5.0 {
-                failures.push(format!(
-                    "{s} wo = ({t}°, {p}°): χ² = {stat:.1}, dof {k}, z = {z:.1}"
-                ));
+            if !r.passes() {
+                failures.push(format!("{s} wo = ({t}°, {p}°): {r:?}"));
             }
         }
     }
@@ -307,17 +251,10 @@ fn chi_square_rejects_bbms_beckmann_sampler() {
     };
     for (t, p) in [(35.0, 20.0), (65.0, 130.0)] {
         let wo = dir(t, p);
-        let (stat, k) = chi2(&b, &|wi| pdf(&b, wi, wo), wo, 200_000, 9);
-        eprintln!("BBM's sampler, wo = ({t}°, {p}°): χ² = {stat:.0}, dof {k}");
-        assert!(
-            chi2_z(stat, k) > 5.0,
-            "({t}°): not rejected: χ² = {stat}, dof {k}"
-        );
-        let (stat, k) = chi2(&*b.inner, &|wi| pdf(&*b.inner, wi, wo), wo, 200_000, 9);
-        assert!(
-            chi2_z(stat, k) < 5.0,
-            "({t}°): rejected: χ² = {stat}, dof {k}"
-        );
+        let r = chi2(&b, &|wi| pdf(&b, wi, wo), wo, 200_000, 9);
+        assert!(!r.passes(), "({t}°): BBM's sampler not rejected: {r:?}");
+        let r = chi2(&*b.inner, &|wi| pdf(&*b.inner, wi, wo), wo, 200_000, 9);
+        assert!(r.passes(), "({t}°): rejected: {r:?}");
     }
 }
 
@@ -329,14 +266,14 @@ fn chi_square_rejects_a_planted_defect() {
     let wo = dir(35.0, 20.0);
     let b = parse("CookTorranceWalter(roughness = 0.5)");
     let wrong = parse("CookTorranceWalter(roughness = 0.55)");
-    let (stat, k) = chi2(&*b, &|wi| pdf(&*wrong, wi, wo), wo, 200_000, 7);
-    assert!(chi2_z(stat, k) > 5.0, "not rejected: χ² = {stat}, dof {k}");
+    let r = chi2(&*b, &|wi| pdf(&*wrong, wi, wo), wo, 200_000, 7);
+    assert!(!r.passes(), "not rejected: {r:?}");
     let b = parse("CookTorrance(roughness = 0.3)");
-    let (stat, k) = chi2(&*b, &|wi| 1.02 * pdf(&*b, wi, wo), wo, 200_000, 8);
-    assert!(chi2_z(stat, k) > 5.0, "not rejected: χ² = {stat}, dof {k}");
+    let r = chi2(&*b, &|wi| 1.02 * pdf(&*b, wi, wo), wo, 200_000, 8);
+    assert!(!r.passes(), "not rejected: {r:?}");
     // And the same harness accepts the right pdf.
-    let (stat, k) = chi2(&*b, &|wi| pdf(&*b, wi, wo), wo, 200_000, 8);
-    assert!(chi2_z(stat, k) < 5.0, "rejected: χ² = {stat}, dof {k}");
+    let r = chi2(&*b, &|wi| pdf(&*b, wi, wo), wo, 200_000, 8);
+    assert!(r.passes(), "rejected: {r:?}");
 }
 
 fn check_finite(b: &dyn Bsdf, s: &str, wi: DVec3, wo: DVec3) {
