@@ -16,7 +16,7 @@ use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::heightcorrelated::HeightCorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::beckmann::Beckmann;
 use crate::prelude::*;
 
@@ -29,17 +29,12 @@ const PARAMS: &[ParamSpec] = &[
 /// The model over the number type `T`.
 fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Beckmann<T>, HeightCorrelated, Cook<T>, T> {
     let [ax, ay] = p.vec2_of("roughness");
-    Microfacet {
-        name: "CookTorranceHeitz",
-        values: p.params().values().to_vec(),
-        albedo: p.rgb_of("albedo"),
-        ndf: Beckmann::anisotropic(ax, ay),
-        masking: HeightCorrelated,
-        fresnel: Cook {
-            eta: p.scalar_of("eta"),
-        },
-        normalization: WALTER,
-    }
+    Microfacet::walter_cook(
+        "CookTorranceHeitz",
+        p,
+        Beckmann::anisotropic(ax, ay),
+        HeightCorrelated,
+    )
 }
 
 inventory::submit! {

@@ -14,23 +14,18 @@ use crate::generic::ParamsOf;
 use crate::models::cooktorrance::PARAMS;
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::beckmann::Beckmann;
 use crate::prelude::*;
 
 /// The model over the number type `T`.
 fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Beckmann<T>, Uncorrelated, Cook<T>, T> {
-    Microfacet {
-        name: "CookTorranceWalter",
-        values: p.params().values().to_vec(),
-        albedo: p.rgb_of("albedo"),
-        ndf: Beckmann::isotropic(p.scalar_of("roughness")),
-        masking: Uncorrelated,
-        fresnel: Cook {
-            eta: p.scalar_of("eta"),
-        },
-        normalization: WALTER,
-    }
+    Microfacet::walter_cook(
+        "CookTorranceWalter",
+        p,
+        Beckmann::isotropic(p.scalar_of("roughness")),
+        Uncorrelated,
+    )
 }
 
 inventory::submit! {

@@ -11,7 +11,7 @@ use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::ggx::Ggx;
 use crate::prelude::*;
 
@@ -19,17 +19,12 @@ const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("GGX α"), ET
 
 /// The model over the number type `T`.
 fn ggx<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
-    Microfacet {
-        name: "GGX",
-        values: p.params().values().to_vec(),
-        albedo: p.rgb_of("albedo"),
-        ndf: Ggx::isotropic(p.scalar_of("roughness")),
-        masking: Uncorrelated,
-        fresnel: Cook {
-            eta: p.scalar_of("eta"),
-        },
-        normalization: WALTER,
-    }
+    Microfacet::walter_cook(
+        "GGX",
+        p,
+        Ggx::isotropic(p.scalar_of("roughness")),
+        Uncorrelated,
+    )
 }
 
 inventory::submit! {

@@ -17,7 +17,7 @@ use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::heightcorrelated::HeightCorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::ggx::Ggx;
 use crate::prelude::*;
 
@@ -26,17 +26,7 @@ const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS_XY.describe("GGX (αx,
 /// The model over the number type `T`.
 fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, HeightCorrelated, Cook<T>, T> {
     let [ax, ay] = p.vec2_of("roughness");
-    Microfacet {
-        name: "GGXHeitz",
-        values: p.params().values().to_vec(),
-        albedo: p.rgb_of("albedo"),
-        ndf: Ggx::anisotropic(ax, ay),
-        masking: HeightCorrelated,
-        fresnel: Cook {
-            eta: p.scalar_of("eta"),
-        },
-        normalization: WALTER,
-    }
+    Microfacet::walter_cook("GGXHeitz", p, Ggx::anisotropic(ax, ay), HeightCorrelated)
 }
 
 inventory::submit! {

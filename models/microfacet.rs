@@ -8,10 +8,11 @@
 //! normal m from the NDF and reflects `wo` about it; pdf = pdf_m(wo, h) / (4 |wo·h|).
 //! The reflectance approximation treats the surface as a mirror: albedo · F(o.z) · 4 / N.
 
-use crate::generic::BsdfOf;
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::math::rgb::Rgb;
 use crate::math::{Real, V3};
 use crate::models::albedotable;
+use crate::models::fresnel::cook::Cook;
 use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::{Distribution, Ndf};
@@ -37,6 +38,25 @@ pub struct Microfacet<D, G, F, T = f64> {
     pub fresnel: F,
     /// N in the denominator (see [`WALTER`], [`COOK`]).
     pub normalization: f64,
+}
+
+impl<T: Real, D, G> Microfacet<D, G, Cook<T>, T> {
+    /// A Walter-normalised lobe (N = 4) with Cook's Fresnel at the parameter `eta`, scaled by
+    /// the parameter `albedo`: GGX, CookTorranceWalter, GGXHeitz and CookTorranceHeitz differ
+    /// only in `name`, `ndf` and `masking`.
+    pub fn walter_cook(name: &'static str, p: &dyn ParamsOf<T>, ndf: D, masking: G) -> Self {
+        Microfacet {
+            name,
+            values: p.params().values().to_vec(),
+            albedo: p.rgb_of("albedo"),
+            ndf,
+            masking,
+            fresnel: Cook {
+                eta: p.scalar_of("eta"),
+            },
+            normalization: WALTER,
+        }
+    }
 }
 
 impl<T: Real, D: Distribution<T>, G: MaskingShadowing, F: FresnelOf<T>> Microfacet<D, G, F, T> {
