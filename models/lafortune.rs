@@ -77,13 +77,7 @@ pub struct Lafortune {
 impl Lafortune {
     /// Build from [`PARAMS`] (vec2 `Cxy`) or NganLafortune's table (scalar `Cxy`).
     pub fn from_params(name: &'static str, ngan: bool, p: &Params) -> Lafortune {
-        let (cx, cy) = match p.get("Cxy") {
-            ParamValue::Scalar(c) => (*c, *c),
-            _ => {
-                let c = p.vec2("Cxy");
-                (c[0], c[1])
-            }
-        };
+        let [cx, cy] = p.vec2_or_scalar("Cxy");
         Lafortune {
             name,
             values: p.values().to_vec(),

@@ -11,26 +11,20 @@
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::models::common_params::{ETA, SHARPNESS, SPECULAR_ALBEDO};
-use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::phong::Phong;
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, SHARPNESS.typical(1.0, 1000.0), ETA];
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
-        name: "PhongWalter",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: Phong::new(p.scalar("sharpness")),
-        masking: Uncorrelated,
-        fresnel: Cook {
-            eta: p.scalar("eta"),
-        },
-        normalization: WALTER,
-    }))
+    Ok(Box::new(Microfacet::walter_cook(
+        "PhongWalter",
+        p,
+        Phong::new(p.scalar("sharpness")),
+        Uncorrelated,
+    )))
 }
 
 inventory::submit! {

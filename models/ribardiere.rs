@@ -11,9 +11,8 @@
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
-use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::studentt::StudentT;
 use crate::prelude::*;
 
@@ -25,17 +24,12 @@ pub(crate) const GAMMA: ParamSpec =
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("STD α"), GAMMA, ETA];
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
-        name: "Ribardiere",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: StudentT::isotropic(p.scalar("roughness"), p.scalar("gamma")),
-        masking: Uncorrelated,
-        fresnel: Cook {
-            eta: p.scalar("eta"),
-        },
-        normalization: WALTER,
-    }))
+    Ok(Box::new(Microfacet::walter_cook(
+        "Ribardiere",
+        p,
+        StudentT::isotropic(p.scalar("roughness"), p.scalar("gamma")),
+        Uncorrelated,
+    )))
 }
 
 inventory::submit! {

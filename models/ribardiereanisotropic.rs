@@ -12,9 +12,8 @@
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
-use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
-use crate::models::microfacet::{Microfacet, WALTER};
+use crate::models::microfacet::Microfacet;
 use crate::models::ndf::studentt::StudentT;
 use crate::models::ribardiere::GAMMA;
 use crate::prelude::*;
@@ -28,17 +27,12 @@ const PARAMS: &[ParamSpec] = &[
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
     let [ax, ay] = p.vec2("roughness");
-    Ok(Box::new(Microfacet {
-        name: "RibardiereAnisotropic",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: StudentT::anisotropic(ax, ay, p.scalar("gamma")),
-        masking: Uncorrelated,
-        fresnel: Cook {
-            eta: p.scalar("eta"),
-        },
-        normalization: WALTER,
-    }))
+    Ok(Box::new(Microfacet::walter_cook(
+        "RibardiereAnisotropic",
+        p,
+        StudentT::anisotropic(ax, ay, p.scalar("gamma")),
+        Uncorrelated,
+    )))
 }
 
 inventory::submit! {

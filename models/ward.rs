@@ -122,13 +122,7 @@ pub struct Ward {
 impl Ward {
     /// Build from [`PARAMS`] (vec2 roughness) or [`ISOTROPIC_PARAMS`] (scalar roughness).
     pub fn from_params(name: &'static str, form: WardForm, p: &Params) -> Ward {
-        let (ax, ay) = match p.get("roughness") {
-            ParamValue::Scalar(a) => (*a, *a),
-            _ => {
-                let r = p.vec2("roughness");
-                (r[0], r[1])
-            }
-        };
+        let [ax, ay] = p.vec2_or_scalar("roughness");
         Ward {
             name,
             values: p.values().to_vec(),

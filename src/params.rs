@@ -560,6 +560,14 @@ impl Params {
             v => panic!("{name} is {:?}, not a 2-vector", v.kind()),
         }
     }
+    /// A 2-vector, or a scalar standing for both numbers (the isotropic table of a model
+    /// whose other table has the anisotropic 2-vector).
+    pub fn vec2_or_scalar(&self, name: &str) -> [f64; 2] {
+        match self.get(name) {
+            ParamValue::Scalar(v) => [*v, *v],
+            _ => self.vec2(name),
+        }
+    }
     pub fn rgb(&self, name: &str) -> Spectrum {
         match self.get(name) {
             ParamValue::Rgb(v) => Spectrum(*v),
