@@ -19,7 +19,7 @@
 
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::fresnel::Fresnel;
-use crate::models::microfacet::sample_reflected;
+use crate::models::microfacet::sample_half_vector_lobe;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
 
@@ -207,15 +207,11 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
         self.lobe.eval(wi, wo)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
-        if !c.has_specular() {
-            return None;
-        }
-        // The half-vector density stays the lobe's own (in log form, so that it does not
-        // overflow where the lobe is sharp), not microfacet::reflected_pdf.
-        sample_reflected(
+        sample_half_vector_lobe(
             wo,
             u,
-            |_, u| self.lobe.sample_half(u),
+            c,
+            |u| self.lobe.sample_half(u),
             |wi| self.lobe.pdf(wi, wo),
         )
     }

@@ -18,6 +18,7 @@
 //! The model struct is shared with NganLafortune, which adds Ngan's normalisation.
 
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
+use crate::models::directsample::{outside_specular, sample_specular};
 use crate::models::phong::PhongLobe;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
@@ -165,18 +166,15 @@ impl Bsdf for Lafortune {
         c: Component,
         unit: TransportMode,
     ) -> Option<BsdfSample> {
-        if !c.has_specular() || !valid_u(u) {
-            return None;
-        }
-        let wi = self.lobe.sample(self.axis(wo)?, u);
-        Some(BsdfSample {
-            direction: wi,
-            pdf: self.pdf(wi, wo, c, unit),
-            component: Component::SPECULAR,
-        })
+        sample_specular(
+            u,
+            c,
+            |u| Some(self.lobe.sample(self.axis(wo)?, u)),
+            |wi| self.pdf(wi, wo, c, unit),
+        )
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
+        if outside_specular(wi, wo, c) {
             return 0.0;
         }
         match self.axis(wo) {

@@ -19,6 +19,7 @@
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::models::common_params::ETA;
+use crate::models::directsample::{outside_specular, sample_specular};
 use crate::models::fresnel::cook::Cook;
 use crate::models::fresnel::ior_to_r0;
 use crate::prelude::*;
@@ -74,6 +75,27 @@ impl LowSmooth {
         (0.5 * (b * (1.0 - r2) + sm1)).ln_1p()
     }
 
+    /// A direction from the density of `pdf` for the uniform numbers `u`.
+    #[inline]
+    fn sample_wi(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
+        let r2 = spherical::sin2_theta(wo);
+        let b = self.b;
+        let ri2 = if b > 0.0 {
+            let l = self.ln_term(r2);
+            let e = 2.0 * (u[0] * l).exp();
+            // (E − 2)(E + 2B r²)/(2EB) with E − 2 = 2 expm1(u0 L).
+            (u[0] * l).exp_m1() * (e + 2.0 * b * r2) / (e * b)
+        } else {
+            u[0]
+        };
+        let ri = ri2.clamp(0.0, 1.0).sqrt();
+        let ro = r2.sqrt();
+        let scale = ((1.0 + b * (ri + ro).powi(2)) / (1.0 + b * (ri - ro).powi(2))).sqrt();
+        let phi = 2.0 * ((PI * u[1]).tan() * scale).atan() + spherical::phi(wo);
+        let (s, co) = phi.sin_cos();
+        DVec3::new(co * ri, s * ri, safe_sqrt(1.0 - ri * ri)).normalize()
+    }
+
     /// B/L, the normalisation of the disk density times π; its limit 1 for B → 0.
     #[inline]
     fn b_over_l(&self, r2: f64) -> f64 {
@@ -110,33 +132,15 @@ impl Bsdf for LowSmooth {
         c: Component,
         unit: TransportMode,
     ) -> Option<BsdfSample> {
-        if !c.has_specular() || !valid_u(u) {
-            return None;
-        }
-        let r2 = spherical::sin2_theta(wo);
-        let b = self.b;
-        let ri2 = if b > 0.0 {
-            let l = self.ln_term(r2);
-            let e = 2.0 * (u[0] * l).exp();
-            // (E − 2)(E + 2B r²)/(2EB) with E − 2 = 2 expm1(u0 L).
-            (u[0] * l).exp_m1() * (e + 2.0 * b * r2) / (e * b)
-        } else {
-            u[0]
-        };
-        let ri = ri2.clamp(0.0, 1.0).sqrt();
-        let ro = r2.sqrt();
-        let scale = ((1.0 + b * (ri + ro).powi(2)) / (1.0 + b * (ri - ro).powi(2))).sqrt();
-        let phi = 2.0 * ((PI * u[1]).tan() * scale).atan() + spherical::phi(wo);
-        let (s, co) = phi.sin_cos();
-        let wi = DVec3::new(co * ri, s * ri, safe_sqrt(1.0 - ri * ri)).normalize();
-        Some(BsdfSample {
-            direction: wi,
-            pdf: self.pdf(wi, wo, c, unit),
-            component: Component::SPECULAR,
-        })
+        sample_specular(
+            u,
+            c,
+            |u| Some(self.sample_wi(wo, u)),
+            |wi| self.pdf(wi, wo, c, unit),
+        )
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
+        if outside_specular(wi, wo, c) {
             return 0.0;
         }
         let r2 = spherical::sin2_theta(wo);

@@ -127,6 +127,24 @@ pub fn reflected_pdf(wi: DVec3, wo: DVec3, normal_pdf: impl FnOnce(DVec3, DVec3)
     reflected_pdf_of(wi.into(), wo.into(), h.into(), normal_pdf(wo, h))
 }
 
+/// The specular component's sample of a lobe that draws half vectors with `sample_half(u)`
+/// and keeps its own solid-angle density `pdf(wi)` (Ward's and Ashikhmin & Shirley's, in log
+/// form so that it does not overflow where the lobe is sharp, rather than
+/// [`reflected_pdf`]); none for a request without the specular component.
+#[inline]
+pub fn sample_half_vector_lobe(
+    wo: DVec3,
+    u: [f64; 2],
+    c: Component,
+    sample_half: impl FnOnce([f64; 2]) -> DVec3,
+    pdf: impl FnOnce(DVec3) -> f64,
+) -> Option<BsdfSample> {
+    if !c.has_specular() {
+        return None;
+    }
+    sample_reflected(wo, u, |_, u| sample_half(u), pdf)
+}
+
 /// Sample `wi` by reflecting `wo` about the microfacet normal `sample_normal(wo, u)` (none
 /// for an invalid u, `wo` below the horizon or a failed normal), with density `pdf(wi)`.
 #[inline]

@@ -10,6 +10,7 @@ pub mod common_params;
 pub mod cooktorrance;
 pub mod cooktorranceheitz;
 pub mod cooktorrancewalter;
+pub mod directsample;
 pub mod disneyprincipled;
 pub mod energycompensated;
 pub mod epd;

@@ -13,6 +13,7 @@
 //! The lobe ([`PhongLobe`]) and the parameter table are shared with `NganBlinnPhong`.
 
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
+use crate::models::directsample::{outside_specular, sample_specular};
 use crate::prelude::*;
 
 /// Parameter table of Phong and NganBlinnPhong.
@@ -104,18 +105,15 @@ impl Bsdf for Phong {
         c: Component,
         unit: TransportMode,
     ) -> Option<BsdfSample> {
-        if !c.has_specular() || !valid_u(u) {
-            return None;
-        }
-        let wi = self.lobe.sample(reflect_z(wo), u);
-        Some(BsdfSample {
-            direction: wi,
-            pdf: self.pdf(wi, wo, c, unit),
-            component: Component::SPECULAR,
-        })
+        sample_specular(
+            u,
+            c,
+            |u| Some(self.lobe.sample(reflect_z(wo), u)),
+            |wi| self.pdf(wi, wo, c, unit),
+        )
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
+        if outside_specular(wi, wo, c) {
             return 0.0;
         }
         self.lobe.density(Self::cos_alpha(wi, wo))

@@ -12,7 +12,7 @@
 
 pub mod g1table;
 
-use super::{projected_normal_pdf, Distribution, Ndf};
+use super::{finite_or_zero, projected_normal_pdf, Distribution, Ndf};
 use crate::math::special::{gamma_q_inv, ln_gamma};
 use crate::math::V3;
 use crate::math::{DVec3, EPS};
@@ -72,11 +72,7 @@ impl Distribution<f64> for Epd {
         let t2 = (1.0 - c2).max(0.0) / c2;
         let e = (t2 / (self.beta * self.beta)).powf(self.p);
         let d = (self.ln_norm - e - 2.0 * c2.ln()).exp();
-        if d.is_finite() {
-            d
-        } else {
-            0.0
-        }
+        finite_or_zero(d)
     }
 
     fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {

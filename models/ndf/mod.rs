@@ -74,6 +74,17 @@ pub(crate) fn density_or_zero<T: Real>(p: T) -> T {
     T::select(p.gt(0.0) & p.is_finite(), p, T::from(0.0))
 }
 
+/// `x`, or 0 where it over- or underflowed to ±∞ or NaN (an NDF value or a masking term in
+/// closed form near the horizon).
+#[inline]
+pub(crate) fn finite_or_zero(x: f64) -> f64 {
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
+}
+
 /// The density D(m) m.z of sampling the normal m from D itself (not visible normals); 0 for
 /// m.z ≤ 0 or where it is not a positive finite number.
 #[inline]

@@ -17,7 +17,7 @@
 //!
 //! Parameters: roughness (αx, αy) and the shape γ > 1.5 (γ → ∞ tends to Beckmann, γ = 2 is GGX).
 
-use super::{projected_normal_pdf, Distribution, Ndf};
+use super::{finite_or_zero, projected_normal_pdf, Distribution, Ndf};
 use crate::math::special::ln_gamma;
 use crate::math::V3;
 use crate::math::{safe_sqrt, DVec3, EPS};
@@ -126,11 +126,7 @@ impl Distribution<f64> for StudentT {
         let q = (m.x / self.alpha_x).powi(2) + (m.y / self.alpha_y).powi(2);
         let ln_den = (4.0 - 2.0 * g) * m.z.ln() + g * (m.z * m.z + q / (g - 1.0)).ln();
         let d = (self.ln_norm - ln_den).exp();
-        if d.is_finite() {
-            d
-        } else {
-            0.0
-        }
+        finite_or_zero(d)
     }
 
     fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
@@ -140,11 +136,7 @@ impl Distribution<f64> for StudentT {
             return 0.0;
         }
         let g = 1.0 / (1.0 + self.lambda(v));
-        if g.is_finite() {
-            g
-        } else {
-            0.0
-        }
+        finite_or_zero(g)
     }
 
     fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
