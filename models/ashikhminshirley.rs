@@ -312,9 +312,7 @@ pub(crate) mod tests {
     fn sampling_matches_pdf() {
         for (nu, nv) in [(20.0, 20.0), (5.0, 60.0), (0.0, 3.0)] {
             let m = as_model(nu, nv);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, nu >= 5.0);
-            check_chi_square(&m, &[1.0, 0.6, 0.2]);
+            check_sampling(&m, nu >= 5.0, &[1.0, 0.6, 0.2]);
         }
         let m = AshikhminShirley {
             name: "AshikhminShirley",

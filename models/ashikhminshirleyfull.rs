@@ -250,9 +250,7 @@ mod tests {
             (0.0, 0.2, 10.0, 10.0),
         ] {
             let m = full(rd, r0, nu, nv);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, true);
-            check_chi_square(&m, &[1.0, 0.5, 0.15]);
+            check_sampling(&m, true, &[1.0, 0.5, 0.15]);
             check_chi_square_component(&m, &[0.7], Component::DIFFUSE);
             check_chi_square_component(&m, &[0.7], Component::SPECULAR);
         }

@@ -264,9 +264,7 @@ pub(crate) mod tests {
             (DVec3::new(0.3, 0.5, 0.8), 5.0),
         ] {
             let m = lafortune(c, n, false);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, true);
-            check_chi_square(&m, &[0.95, 0.5, 0.2]);
+            check_sampling(&m, true, &[0.95, 0.5, 0.2]);
         }
     }
 

@@ -84,9 +84,7 @@ mod tests {
     fn sampling_matches_pdf() {
         let m = crate::parse_bsdf("LowAshikhminShirley(sharpness = 25, fresnelReflectance = 1.6)")
             .unwrap();
-        check_sample_pdf_consistency(m.as_ref());
-        check_pdf_integral(m.as_ref(), true);
-        check_chi_square(m.as_ref(), &[0.9, 0.3]);
+        check_sampling(m.as_ref(), true, &[0.9, 0.3]);
     }
 
     #[test]

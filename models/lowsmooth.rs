@@ -244,9 +244,7 @@ mod tests {
     fn sampling_matches_pdf() {
         for b in [0.0, 1.0, 20.0, 500.0] {
             let m = low(b, 1.0, 1.5);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, true);
-            check_chi_square(&m, &[1.0, 0.6, 0.1]);
+            check_sampling(&m, true, &[1.0, 0.6, 0.1]);
         }
     }
 

@@ -82,9 +82,7 @@ mod tests {
     #[test]
     fn sampling_matches_pdf() {
         let m = crate::parse_bsdf("NganAshikhminShirley(sharpness = 8)").unwrap();
-        check_sample_pdf_consistency(m.as_ref());
-        check_pdf_integral(m.as_ref(), true);
-        check_chi_square(m.as_ref(), &[1.0, 0.4]);
+        check_sampling(m.as_ref(), true, &[1.0, 0.4]);
     }
 
     #[test]

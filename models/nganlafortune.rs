@@ -112,9 +112,7 @@ mod tests {
     #[test]
     fn sampling_matches_pdf() {
         let m = lafortune(DVec3::new(-0.6, -0.6, 0.5), 15.0, true);
-        check_sample_pdf_consistency(&m);
-        check_pdf_integral(&m, true);
-        check_chi_square(&m, &[0.9, 0.4]);
+        check_sampling(&m, true, &[0.9, 0.4]);
     }
 
     #[test]

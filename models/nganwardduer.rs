@@ -49,9 +49,7 @@ mod tests {
     #[test]
     fn sampling_matches_pdf() {
         let m = crate::parse_bsdf("NganWardDuer(roughness = 0.25)").unwrap();
-        check_sample_pdf_consistency(m.as_ref());
-        check_pdf_integral(m.as_ref(), false);
-        check_chi_square(m.as_ref(), &[0.95, 0.4]);
+        check_sampling(m.as_ref(), false, &[0.95, 0.4]);
     }
 
     #[test]

@@ -145,9 +145,7 @@ mod tests {
     #[test]
     fn sampling_matches_pdf() {
         let m = OrenNayar::new(Spectrum::splat(0.5), 0.5);
-        check_sample_pdf_consistency(&m);
-        check_pdf_integral(&m, true);
-        check_chi_square(&m, &[1.0, 0.3]);
+        check_sampling(&m, true, &[1.0, 0.3]);
     }
 
     #[test]

@@ -174,9 +174,7 @@ mod tests {
     fn sampling_matches_pdf() {
         for n in [0.0, 3.0, 20.0] {
             let m = phong(n);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, true);
-            check_chi_square(&m, &[0.0, 0.5, 0.9]);
+            check_sampling(&m, true, &[0.0, 0.5, 0.9]);
         }
     }
 

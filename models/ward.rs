@@ -264,9 +264,7 @@ pub(crate) mod tests {
     fn sampling_matches_pdf() {
         for (ax, ay) in [(0.1, 0.1), (0.3, 0.3), (0.15, 0.45)] {
             let m = ward(WARD, ax, ay);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, ax < 0.2);
-            check_chi_square(&m, &[1.0, 0.6, 0.15]);
+            check_sampling(&m, ax < 0.2, &[1.0, 0.6, 0.15]);
         }
     }
 

@@ -68,9 +68,7 @@ mod tests {
     #[test]
     fn sampling_matches_pdf() {
         let m = ward(DUER, 0.15, 0.4);
-        check_sample_pdf_consistency(&m);
-        check_pdf_integral(&m, false);
-        check_chi_square(&m, &[0.8, 0.3]);
+        check_sampling(&m, false, &[0.8, 0.3]);
     }
 
     #[test]

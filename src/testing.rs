@@ -349,6 +349,14 @@ pub fn assert_sample_pdf_consistent(b: &dyn Bsdf, n: usize, seed: u64) {
     }
 }
 
+/// The three sampling checks a sampling model's tests run: [`check_sample_pdf_consistency`],
+/// [`check_pdf_integral`] (`full` as there) and [`check_chi_square`] at the cosines `zs`.
+pub fn check_sampling(m: &dyn Bsdf, full: bool, zs: &[f64]) {
+    check_sample_pdf_consistency(m);
+    check_pdf_integral(m, full);
+    check_chi_square(m, zs);
+}
+
 /// [`assert_sample_matches_pdf`] over a grid of u (edges included) and 300 random ones, for
 /// outgoing directions from the normal to the horizon and every component; `m` must sample.
 pub fn check_sample_pdf_consistency(m: &dyn Bsdf) {
