@@ -19,7 +19,7 @@
 
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::fresnel::Fresnel;
-use crate::models::microfacet::sample_reflected;
+use crate::models::microfacet::sample_half_vector_lobe;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
 
@@ -207,15 +207,11 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
         self.lobe.eval(wi, wo)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
-        if !c.has_specular() {
-            return None;
-        }
-        // The half-vector density stays the lobe's own (in log form, so that it does not
-        // overflow where the lobe is sharp), not microfacet::reflected_pdf.
-        sample_reflected(
+        sample_half_vector_lobe(
             wo,
             u,
-            |_, u| self.lobe.sample_half(u),
+            c,
+            |u| self.lobe.sample_half(u),
             |wi| self.lobe.pdf(wi, wo),
         )
     }
@@ -316,9 +312,7 @@ pub(crate) mod tests {
     fn sampling_matches_pdf() {
         for (nu, nv) in [(20.0, 20.0), (5.0, 60.0), (0.0, 3.0)] {
             let m = as_model(nu, nv);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, nu >= 5.0);
-            check_chi_square(&m, &[1.0, 0.6, 0.2]);
+            check_sampling(&m, nu >= 5.0, &[1.0, 0.6, 0.2]);
         }
         let m = AshikhminShirley {
             name: "AshikhminShirley",

@@ -18,6 +18,7 @@
 //! The model struct is shared with NganLafortune, which adds Ngan's normalisation.
 
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
+use crate::models::directsample::{outside_specular, sample_specular};
 use crate::models::phong::PhongLobe;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
@@ -77,13 +78,7 @@ pub struct Lafortune {
 impl Lafortune {
     /// Build from [`PARAMS`] (vec2 `Cxy`) or NganLafortune's table (scalar `Cxy`).
     pub fn from_params(name: &'static str, ngan: bool, p: &Params) -> Lafortune {
-        let (cx, cy) = match p.get("Cxy") {
-            ParamValue::Scalar(c) => (*c, *c),
-            _ => {
-                let c = p.vec2("Cxy");
-                (c[0], c[1])
-            }
-        };
+        let [cx, cy] = p.vec2_or_scalar("Cxy");
         Lafortune {
             name,
             values: p.values().to_vec(),
@@ -171,18 +166,15 @@ impl Bsdf for Lafortune {
         c: Component,
         unit: TransportMode,
     ) -> Option<BsdfSample> {
-        if !c.has_specular() || !valid_u(u) {
-            return None;
-        }
-        let wi = self.lobe.sample(self.axis(wo)?, u);
-        Some(BsdfSample {
-            direction: wi,
-            pdf: self.pdf(wi, wo, c, unit),
-            component: Component::SPECULAR,
-        })
+        sample_specular(
+            u,
+            c,
+            |u| Some(self.lobe.sample(self.axis(wo)?, u)),
+            |wi| self.pdf(wi, wo, c, unit),
+        )
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
+        if outside_specular(wi, wo, c) {
             return 0.0;
         }
         match self.axis(wo) {
@@ -272,9 +264,7 @@ pub(crate) mod tests {
             (DVec3::new(0.3, 0.5, 0.8), 5.0),
         ] {
             let m = lafortune(c, n, false);
-            check_sample_pdf_consistency(&m);
-            check_pdf_integral(&m, true);
-            check_chi_square(&m, &[0.95, 0.5, 0.2]);
+            check_sampling(&m, true, &[0.95, 0.5, 0.2]);
         }
     }
 

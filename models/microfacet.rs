@@ -8,10 +8,11 @@
 //! normal m from the NDF and reflects `wo` about it; pdf = pdf_m(wo, h) / (4 |wo·h|).
 //! The reflectance approximation treats the surface as a mirror: albedo · F(o.z) · 4 / N.
 
-use crate::generic::BsdfOf;
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::math::rgb::Rgb;
 use crate::math::{Real, V3};
 use crate::models::albedotable;
+use crate::models::fresnel::cook::Cook;
 use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::{Distribution, Ndf};
@@ -37,6 +38,25 @@ pub struct Microfacet<D, G, F, T = f64> {
     pub fresnel: F,
     /// N in the denominator (see [`WALTER`], [`COOK`]).
     pub normalization: f64,
+}
+
+impl<T: Real, D, G> Microfacet<D, G, Cook<T>, T> {
+    /// A Walter-normalised lobe (N = 4) with Cook's Fresnel at the parameter `eta`, scaled by
+    /// the parameter `albedo`: GGX, CookTorranceWalter, GGXHeitz and CookTorranceHeitz differ
+    /// only in `name`, `ndf` and `masking`.
+    pub fn walter_cook(name: &'static str, p: &dyn ParamsOf<T>, ndf: D, masking: G) -> Self {
+        Microfacet {
+            name,
+            values: p.params().values().to_vec(),
+            albedo: p.rgb_of("albedo"),
+            ndf,
+            masking,
+            fresnel: Cook {
+                eta: p.scalar_of("eta"),
+            },
+            normalization: WALTER,
+        }
+    }
 }
 
 impl<T: Real, D: Distribution<T>, G: MaskingShadowing, F: FresnelOf<T>> Microfacet<D, G, F, T> {
@@ -105,6 +125,24 @@ pub fn reflected_pdf(wi: DVec3, wo: DVec3, normal_pdf: impl FnOnce(DVec3, DVec3)
     }
     let h = halfway(wi, wo);
     reflected_pdf_of(wi.into(), wo.into(), h.into(), normal_pdf(wo, h))
+}
+
+/// The specular component's sample of a lobe that draws half vectors with `sample_half(u)`
+/// and keeps its own solid-angle density `pdf(wi)` (Ward's and Ashikhmin & Shirley's, in log
+/// form so that it does not overflow where the lobe is sharp, rather than
+/// [`reflected_pdf`]); none for a request without the specular component.
+#[inline]
+pub fn sample_half_vector_lobe(
+    wo: DVec3,
+    u: [f64; 2],
+    c: Component,
+    sample_half: impl FnOnce([f64; 2]) -> DVec3,
+    pdf: impl FnOnce(DVec3) -> f64,
+) -> Option<BsdfSample> {
+    if !c.has_specular() {
+        return None;
+    }
+    sample_reflected(wo, u, |_, u| sample_half(u), pdf)
 }
 
 /// Sample `wi` by reflecting `wo` about the microfacet normal `sample_normal(wo, u)` (none
