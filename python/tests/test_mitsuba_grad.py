@@ -19,8 +19,10 @@ import drjit as dr  # noqa: E402
 import bbm  # noqa: E402
 from conftest import mitsuba_llvm_or_skip  # noqa: E402
 
-#: float32's relative precision, with the headroom of a few operations.
-FLOAT_PRECISION = 2e-5
+#: float32's precision, with the headroom of a few operations: the largest difference,
+#: relative to the largest magnitude over the directions (a derivative that crosses zero
+#: inside the lobe has float32 rounding far above its own size near the crossing).
+FLOAT_PRECISION = 1e-5
 
 
 def _directions(rng, n):
@@ -46,8 +48,9 @@ def _mitsuba_gradients(plugin, key, light, view):
 
 
 def _close(got, want):
-    scale = np.maximum(np.abs(want), 1e-3 * np.max(np.abs(want)))
-    return np.max(np.abs(got - want) / scale)
+    """The largest difference relative to the largest magnitude (0 when both vanish)."""
+    scale = np.max(np.abs(want))
+    return np.max(np.abs(got - want)) / scale if scale > 0 else np.max(np.abs(got))
 
 
 CASES = [
