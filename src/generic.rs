@@ -79,8 +79,8 @@ impl<'a> Lift<'a> {
             .iter()
             .enumerate()
             .map(|(i, &v)| match start {
-                Some(k) if k + i >= self.window => Grad::variable(v, k + i - self.window),
-                _ => Grad::constant(v),
+                Some(k) => Grad::input(v, k + i, self.window),
+                None => Grad::constant(v),
             })
             .collect()
     }

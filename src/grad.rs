@@ -138,10 +138,7 @@ impl<'a> Differentiable<'a> {
 
     /// A direction as dual numbers whose components are inputs `first..first + 3`.
     fn direction(&self, v: DVec3, first: usize, window: usize) -> V3<Grad> {
-        let c = |x: f64, k: usize| match (first + k).checked_sub(window) {
-            Some(slot) => Grad::variable(x, slot),
-            None => Grad::constant(x),
-        };
+        let c = |x: f64, k: usize| Grad::input(x, first + k, window);
         V3::new(c(v.x, 0), c(v.y, 1), c(v.z, 2))
     }
 

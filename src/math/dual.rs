@@ -38,6 +38,15 @@ impl<const N: usize> Dual<N> {
         }
         Dual { v, d }
     }
+    /// Input number `index` of a computation whose dual numbers carry the inputs from
+    /// `window` on: a variable in slot `index − window`, a constant outside the window.
+    #[inline(always)]
+    pub fn input(v: f64, index: usize, window: usize) -> Self {
+        match index.checked_sub(window) {
+            Some(slot) => Dual::variable(v, slot),
+            None => Dual::constant(v),
+        }
+    }
     /// The chain rule for a function of one argument: value `v`, derivative `dv` at self.
     #[inline(always)]
     fn chain(self, v: f64, dv: f64) -> Self {

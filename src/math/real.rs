@@ -109,16 +109,6 @@ pub trait Real:
     fn safe_sqrt(self) -> Self {
         self.max(Self::from(0.0)).sqrt()
     }
-    /// self².
-    #[inline(always)]
-    fn sq(self) -> Self {
-        self * self
-    }
-    /// min(max(self, lo), hi).
-    #[inline(always)]
-    fn clamp(self, lo: f64, hi: f64) -> Self {
-        self.max(Self::from(lo)).min(Self::from(hi))
-    }
 }
 
 impl Real for f64 {

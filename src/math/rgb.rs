@@ -19,11 +19,6 @@ impl<T: Real> Rgb<T> {
     pub fn zero() -> Self {
         Rgb::splat(T::from(0.0))
     }
-    /// A triple of constants.
-    #[inline(always)]
-    pub fn constant(s: Spectrum) -> Self {
-        Rgb(s.0.map(T::from))
-    }
     #[inline(always)]
     pub fn map(self, f: impl Fn(T) -> T) -> Self {
         Rgb(self.0.map(f))

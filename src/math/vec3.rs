@@ -27,11 +27,6 @@ impl<T: Real> V3<T> {
         let z = T::from(0.0);
         V3 { x: z, y: z, z }
     }
-    /// A vector of constants.
-    #[inline(always)]
-    pub fn constant(v: DVec3) -> Self {
-        V3::new(T::from(v.x), T::from(v.y), T::from(v.z))
-    }
     /// glam's `dot`: (x·x') + (y·y') + (z·z').
     #[inline(always)]
     pub fn dot(self, o: Self) -> T {
@@ -87,11 +82,6 @@ impl<T: Real> V3<T> {
     #[inline(always)]
     pub fn value(self) -> DVec3 {
         DVec3::new(self.x.value(), self.y.value(), self.z.value())
-    }
-    /// Apply `f` to each component.
-    #[inline(always)]
-    pub fn map<U: Real>(self, f: impl Fn(T) -> U) -> V3<U> {
-        V3::new(f(self.x), f(self.y), f(self.z))
     }
 }
 
