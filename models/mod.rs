@@ -17,6 +17,7 @@ pub mod epd;
 pub mod fresnel;
 pub mod ggx;
 pub mod ggxheitz;
+pub mod halfvectorlobe;
 pub mod he;
 pub mod lafortune;
 pub mod lambertian;

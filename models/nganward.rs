@@ -6,12 +6,8 @@
 //!
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (scalar, 0.1, [eps, 1]).
 
-use crate::models::ward::{Ward, ISOTROPIC_PARAMS, WARD};
+use crate::models::ward::{Original, Ward, ISOTROPIC_PARAMS};
 use crate::prelude::*;
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Ward::from_params("NganWard", WARD, p)))
-}
 
 inventory::submit! {
     ModelRegistration {
@@ -19,7 +15,8 @@ inventory::submit! {
         description: "isotropic Ward lobe (Ngan et al.'s fits)",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; Ward 1992, SIGGRAPH",
         params: ISOTROPIC_PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(Ward::new("NganWard", Original, p))),
+        differentiable: Some(|p, _| Ok(Box::new(Ward::new("NganWard", Original, p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -8,12 +8,8 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (scalar, 0.1, [eps, 1]).
 
 use crate::models::ward::{Ward, ISOTROPIC_PARAMS};
-use crate::models::wardduer::DUER;
+use crate::models::wardduer::Duer;
 use crate::prelude::*;
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Ward::from_params("NganWardDuer", DUER, p)))
-}
 
 inventory::submit! {
     ModelRegistration {
@@ -21,7 +17,8 @@ inventory::submit! {
         description: "isotropic Ward lobe with Duer's normalisation (Ngan et al.'s fits)",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; Dür 2006, JGT 11(1)",
         params: ISOTROPIC_PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(Ward::new("NganWardDuer", Duer, p))),
+        differentiable: Some(|p, _| Ok(Box::new(Ward::new("NganWardDuer", Duer, p)))),
         ..ModelRegistration::DEFAULT
     }
 }

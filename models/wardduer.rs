@@ -10,13 +10,15 @@ use crate::models::ward::{Ward, WardForm, PARAMS};
 use crate::prelude::*;
 
 /// Dür's normalisation, G = 1/(i.z o.z).
-pub const DUER: WardForm = WardForm {
-    ln_geometry: |wi, wo, _| -(wi.z.ln() + wo.z.ln()),
-    strict_horizon: true,
-};
+#[derive(Debug, Clone, Copy)]
+pub struct Duer;
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Ward::from_params("WardDuer", DUER, p)))
+impl WardForm for Duer {
+    const STRICT_HORIZON: bool = true;
+    #[inline(always)]
+    fn ln_geometry<T: Real>(wi: V3<T>, wo: V3<T>, _: V3<T>) -> T {
+        -(wi.z.ln() + wo.z.ln())
+    }
 }
 
 inventory::submit! {
@@ -25,7 +27,8 @@ inventory::submit! {
         description: "anisotropic Ward lobe with Duer's normalisation",
         citation: "Dür 2006, An Improved Normalization for the Ward Reflectance Model, JGT 11(1)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(Ward::new("WardDuer", Duer, p))),
+        differentiable: Some(|p, _| Ok(Box::new(Ward::new("WardDuer", Duer, p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }
@@ -40,13 +43,13 @@ mod tests {
     #[test]
     fn eval_matches_the_formula_and_bbm_reference_values() {
         let (i, o) = spec_directions();
-        let m = ward(DUER, 0.1, 0.2);
+        let m = ward(Duer, 0.1, 0.2);
         let h = i + o;
         let e = 0.5 * (-((h.x / 0.1).powi(2) + (h.y / 0.2).powi(2)) / (h.z * h.z)).exp()
             / (4.0 * PI * 0.02 * i.z * o.z);
         let f = m.eval(i, o, Component::ALL, TransportMode::Radiance).r();
         assert!(rel_close(f, e, 1e-12), "{f} vs {e}");
-        let f = ward(DUER, 0.1, 0.1)
+        let f = ward(Duer, 0.1, 0.1)
             .eval(i, o, Component::ALL, TransportMode::Radiance)
             .r();
         assert!(rel_close(f, 2.61309, 1e-5), "{f}");
@@ -67,7 +70,7 @@ mod tests {
 
     #[test]
     fn sampling_matches_pdf() {
-        let m = ward(DUER, 0.15, 0.4);
+        let m = ward(Duer, 0.15, 0.4);
         check_sampling(&m, false, &[0.8, 0.3]);
     }
 
