@@ -17,9 +17,11 @@
 //! The lobe ([`AsLobe`]) is generic over its Fresnel term and shared by AshikhminShirleyFull,
 //! LowAshikhminShirley (Cook-Torrance Fresnel) and NganAshikhminShirley (isotropic).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::fresnel::schlick::Schlick;
-use crate::models::fresnel::Fresnel;
-use crate::models::microfacet::sample_half_vector_lobe;
+use crate::models::fresnel::{Fresnel, FresnelOf};
+use crate::models::halfvectorlobe::{HalfVectorLobe, HalfVectorSampler};
+use crate::models::scaled::Scaled;
 use crate::models::ward::exp_capped;
 use crate::prelude::*;
 
@@ -46,19 +48,19 @@ pub const SHARPNESS_VEC2: ParamSpec = ParamSpec::vec2(
 
 const PARAMS: &[ParamSpec] = &[R0_RGB, SHARPNESS_VEC2];
 
-/// The Ashikhmin-Shirley specular lobe with Fresnel term `F`.
+/// The Ashikhmin-Shirley specular lobe with Fresnel term `F`, over the number type `T`.
 #[derive(Debug, Clone)]
-pub struct AsLobe<F> {
-    pub nu: f64,
-    pub nv: f64,
+pub struct AsLobe<F, T = f64> {
+    pub nu: T,
+    pub nv: T,
     /// Use the isotropic forms (exponent n, normalisation n + 1); requires nu = nv.
     pub isotropic: bool,
     pub fresnel: F,
 }
 
-impl<F: Fresnel> AsLobe<F> {
+impl<F, T: Real> AsLobe<F, T> {
     /// Anisotropic lobe.
-    pub fn anisotropic(nu: f64, nv: f64, fresnel: F) -> Self {
+    pub fn anisotropic(nu: T, nv: T, fresnel: F) -> Self {
         AsLobe {
             nu,
             nv,
@@ -67,7 +69,7 @@ impl<F: Fresnel> AsLobe<F> {
         }
     }
     /// Isotropic lobe.
-    pub fn isotropic(n: f64, fresnel: F) -> Self {
+    pub fn isotropic(n: T, fresnel: F) -> Self {
         AsLobe {
             nu: n,
             nv: n,
@@ -77,50 +79,72 @@ impl<F: Fresnel> AsLobe<F> {
     }
 
     /// The exponent e(h) = (nu h.x² + nv h.y²)/(h.x² + h.y²) (n for the isotropic lobe).
-    #[inline]
-    fn exponent(&self, h: DVec3) -> f64 {
+    #[inline(always)]
+    fn exponent(&self, h: V3<T>) -> T {
         if self.isotropic {
             return self.nu;
         }
         let (x2, y2) = (h.x * h.x, h.y * h.y);
         let s = x2 + y2;
-        if s > 0.0 {
-            (self.nu * x2 + self.nv * y2) / s
-        } else {
-            0.0 // h = ẑ: h.z^e = 1 for any e
-        }
+        // At h = ẑ, h.z^e = 1 for any e.
+        T::select(s.gt(0.0), (self.nu * x2 + self.nv * y2) / s, T::from(0.0))
     }
 
     /// ln √((nu + 1)(nv + 1)) (ln(n + 1) for the isotropic lobe).
-    #[inline]
-    fn ln_norm(&self) -> f64 {
+    #[inline(always)]
+    fn ln_norm(&self) -> T {
         if self.isotropic {
             (self.nu + 1.0).ln()
         } else {
-            0.5 * ((self.nu + 1.0).ln() + (self.nv + 1.0).ln())
+            ((self.nu + 1.0).ln() + (self.nv + 1.0).ln()) * 0.5
         }
     }
+}
 
+impl<F: FresnelOf<T>, T: Real> AsLobe<F, T> {
     /// The specular value (i.z, o.z > 0, else 0).
-    #[inline]
-    pub fn eval(&self, wi: DVec3, wo: DVec3) -> Spectrum {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
+    #[inline(always)]
+    pub fn eval_of(&self, wi: V3<T>, wo: V3<T>) -> Rgb<T> {
+        let below = wi.z.le(0.0) | wo.z.le(0.0);
+        if below.all() {
+            return Rgb::zero();
         }
-        let h = halfway(wi, wo);
+        let h = wi.halfway(wo);
         let hi = h.dot(wi);
-        if hi <= 0.0 || h.z <= 0.0 {
-            return Spectrum::ZERO;
+        let none = below | hi.le(0.0) | h.z.le(0.0);
+        if none.all() {
+            return Rgb::zero();
         }
         let ln_s = self.ln_norm() - (8.0 * PI).ln() + self.exponent(h) * h.z.ln()
             - hi.ln()
             - wi.z.max(wo.z).ln();
-        self.fresnel.eval(hi) * exp_capped(ln_s)
+        let f = self.fresnel.fresnel(hi) * exp_capped(ln_s);
+        Rgb::select(none, Rgb::zero(), f)
     }
 
+    /// Approximate albedo F(o.z) (o.z > 0, else 0).
+    #[inline(always)]
+    pub fn reflectance_of(&self, wo: V3<T>) -> Rgb<T> {
+        let above = wo.z.gt(0.0);
+        if !above.any() {
+            return Rgb::zero();
+        }
+        Rgb::select(above, self.fresnel.fresnel(wo.z), Rgb::zero())
+    }
+}
+
+impl<F, T: Real> HalfVectorLobe<T> for AsLobe<F, T> {
+    /// ln(p_h(h)/(4 h·i)) with p_h(h) = √((nu + 1)(nv + 1))/(2π) · h.z^e.
+    #[inline(always)]
+    fn ln_pdf(&self, h: V3<T>, hi: T) -> T {
+        self.ln_norm() - (2.0 * PI).ln() + self.exponent(h) * h.z.ln() - (hi * 4.0).ln()
+    }
+}
+
+impl<F> HalfVectorSampler for AsLobe<F> {
     /// Half-vector sample (the paper's eq. 9–10).
     #[inline]
-    pub fn sample_half(&self, u: [f64; 2]) -> DVec3 {
+    fn sample_half(&self, u: [f64; 2]) -> DVec3 {
         let t = 2.0 * PI * u[0];
         let (cs, exponent) = if self.isotropic {
             let (s, c) = t.sin_cos();
@@ -136,60 +160,84 @@ impl<F: Fresnel> AsLobe<F> {
         let sin_t = safe_sqrt(1.0 - cos_t * cos_t);
         DVec3::new(cs.x * sin_t, cs.y * sin_t, cos_t)
     }
+}
 
-    /// Sample `wi` by reflecting `wo` about a sampled half vector.
+impl<F: Fresnel> AsLobe<F> {
+    /// [`AsLobe::eval_of`] on f64.
     #[inline]
-    pub fn sample(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
-        reflect(wo, self.sample_half(u)).normalize()
+    pub fn eval(&self, wi: DVec3, wo: DVec3) -> Spectrum {
+        self.eval_of(wi.into(), wo.into()).into()
     }
-
-    /// Density of [`AsLobe::sample`] (i.z, o.z ≥ 0, else 0).
-    #[inline]
-    pub fn pdf(&self, wi: DVec3, wo: DVec3) -> f64 {
-        if wi.z < 0.0 || wo.z < 0.0 {
-            return 0.0;
-        }
-        let h = halfway(wi, wo);
-        let hi = h.dot(wi);
-        if hi <= 0.0 || h.z <= 0.0 {
-            return 0.0;
-        }
-        exp_capped(self.ln_norm() - (2.0 * PI).ln() + self.exponent(h) * h.z.ln() - (4.0 * hi).ln())
-    }
-
-    /// Approximate albedo F(o.z) (o.z > 0, else 0).
+    /// [`AsLobe::reflectance_of`] on f64.
     #[inline]
     pub fn reflectance(&self, wo: DVec3) -> Spectrum {
-        if wo.z > 0.0 {
-            self.fresnel.eval(wo.z)
-        } else {
-            Spectrum::ZERO
+        self.reflectance_of(wo.into()).into()
+    }
+}
+
+/// The specular-only Ashikhmin-Shirley model with Fresnel term `F`, over the number type `T`.
+#[derive(Debug, Clone)]
+pub struct AshikhminShirley<F, T = f64> {
+    pub name: &'static str,
+    pub values: Vec<ParamValue>,
+    pub lobe: AsLobe<F, T>,
+}
+
+impl<T: Real> AshikhminShirley<Schlick<T>, T> {
+    /// The registered model over the number type `T`.
+    fn new(p: &dyn ParamsOf<T>) -> Self {
+        let [nu, nv] = p.vec2_of("sharpness");
+        AshikhminShirley {
+            name: "AshikhminShirley",
+            values: p.params().values().to_vec(),
+            lobe: AsLobe::anisotropic(
+                nu,
+                nv,
+                Schlick {
+                    r0: p.rgb_of("fresnelReflectance"),
+                },
+            ),
         }
     }
 }
 
-/// The specular-only Ashikhmin-Shirley model with Fresnel term `F`.
-#[derive(Debug, Clone)]
-pub struct AshikhminShirley<F> {
-    pub name: &'static str,
-    pub values: Vec<ParamValue>,
-    pub lobe: AsLobe<F>,
+/// The isotropic lobe of the parameter `sharpness` with the Fresnel term `fresnel`, scaled by
+/// the parameter `albedo` (NganAshikhminShirley, LowAshikhminShirley).
+pub fn scaled_isotropic<F, T: Real>(
+    name: &'static str,
+    p: &dyn ParamsOf<T>,
+    fresnel: F,
+) -> Scaled<AshikhminShirley<F, T>, Rgb<T>> {
+    Scaled {
+        name,
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        inner: AshikhminShirley {
+            name,
+            values: vec![],
+            lobe: AsLobe::isotropic(p.scalar_of("sharpness"), fresnel),
+        },
+    }
 }
 
-impl AshikhminShirley<Schlick> {
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        let n = p.vec2("sharpness");
-        Ok(Box::new(AshikhminShirley {
-            name: "AshikhminShirley",
-            values: p.values().to_vec(),
-            lobe: AsLobe::anisotropic(
-                n[0],
-                n[1],
-                Schlick {
-                    r0: p.rgb("fresnelReflectance").into(),
-                },
-            ),
-        }))
+impl<F: FresnelOf<T> + Send + Sync, T: Real> BsdfOf<T> for AshikhminShirley<F, T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        self.lobe.eval_of(wi, wo)
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        if !c.has_specular() {
+            return T::from(0.0);
+        }
+        self.lobe.pdf_of(wi, wo)
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        self.lobe.reflectance_of(wo)
     }
 }
 
@@ -200,32 +248,17 @@ impl<F: Fresnel + 'static> Bsdf for AshikhminShirley<F> {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        self.lobe.eval(wi, wo)
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
-        sample_half_vector_lobe(
-            wo,
-            u,
-            c,
-            |u| self.lobe.sample_half(u),
-            |wi| self.lobe.pdf(wi, wo),
-        )
+        self.lobe.sample_specular(wo, u, c)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() {
-            return 0.0;
-        }
-        self.lobe.pdf(wi, wo)
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        self.lobe.reflectance(wo)
+    fn reflectance(&self, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        self.reflectance_of(wo.into(), c, mode).into()
     }
 }
 
@@ -235,7 +268,8 @@ inventory::submit! {
         description: "anisotropic Phong specular lobe with Schlick Fresnel (Ashikhmin-Shirley)",
         citation: "Ashikhmin, Shirley 2000, An Anisotropic Phong BRDF Model, JGT 5(2)",
         params: PARAMS,
-        build: AshikhminShirley::build,
+        build: |p, _| Ok(Box::new(AshikhminShirley::new(p))),
+        differentiable: Some(|p, _| Ok(Box::new(AshikhminShirley::new(p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }

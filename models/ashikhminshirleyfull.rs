@@ -16,9 +16,11 @@
 //! Parameters: `diffuseReflectance` Rd (RGB, 0.5, [0, 1]), `fresnelReflectance` R0 (RGB, 0.1,
 //! [0, 1]), `sharpness` (nu, nv) (32 each, [0, FLT_MAX]).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::ashikhminshirley::{AsLobe, R0_RGB, SHARPNESS_VEC2};
 use crate::models::fresnel::schlick::Schlick;
-use crate::models::lambertian::{pdf_cosine, sample_cosine};
+use crate::models::halfvectorlobe::{HalfVectorLobe, HalfVectorSampler};
+use crate::models::lambertian::{pdf_cosine_of, sample_cosine};
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[
@@ -34,50 +36,106 @@ const PARAMS: &[ParamSpec] = &[
     SHARPNESS_VEC2,
 ];
 
+/// The model over the number type `T`.
 #[derive(Debug, Clone)]
-pub struct AshikhminShirleyFull {
+pub struct AshikhminShirleyFull<T = f64> {
     pub values: Vec<ParamValue>,
-    pub rd: Spectrum,
-    pub r0: Spectrum,
-    pub lobe: AsLobe<Schlick>,
+    pub rd: Rgb<T>,
+    pub r0: Rgb<T>,
+    pub lobe: AsLobe<Schlick<T>, T>,
     /// Probability of sampling the specular lobe when both components are requested.
-    pub p_spec: f64,
+    pub p_spec: T,
 }
 
-impl AshikhminShirleyFull {
-    pub fn new(values: Vec<ParamValue>, rd: Spectrum, r0: Spectrum, nu: f64, nv: f64) -> Self {
+/// The sum of the channels of `s` clamped at 0 from below.
+#[inline(always)]
+fn positive_sum<T: Real>(s: Rgb<T>) -> T {
+    let [r, g, b] = s.map(|v| v.max(T::from(0.0))).0;
+    r + g + b
+}
+
+impl<T: Real> AshikhminShirleyFull<T> {
+    pub fn new(values: Vec<ParamValue>, rd: Rgb<T>, r0: Rgb<T>, nu: T, nv: T) -> Self {
         // Approximate albedos of the two terms, each ≥ 0 (clamped for out-of-bound values).
-        let ws = r0.map(|v| v.max(0.0)).sum();
-        let wd = (rd * (Spectrum::ONE - r0)).map(|v| v.max(0.0)).sum();
-        let p_spec = if ws + wd > 0.0 { ws / (ws + wd) } else { 1.0 };
+        let ws = positive_sum(r0);
+        let wd = positive_sum(rd * (Rgb::splat(T::from(1.0)) - r0));
+        let total = ws + wd;
         AshikhminShirleyFull {
             values,
             rd,
             r0,
-            lobe: AsLobe::anisotropic(nu, nv, Schlick { r0: r0.into() }),
-            p_spec,
+            lobe: AsLobe::anisotropic(nu, nv, Schlick { r0 }),
+            p_spec: T::select(total.gt(0.0), ws / total, T::from(1.0)),
         }
     }
 
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        let n = p.vec2("sharpness");
-        Ok(Box::new(AshikhminShirleyFull::new(
-            p.values().to_vec(),
-            p.rgb("diffuseReflectance"),
-            p.rgb("fresnelReflectance"),
-            n[0],
-            n[1],
-        )))
+    fn from_params(p: &dyn ParamsOf<T>) -> Self {
+        let [nu, nv] = p.vec2_of("sharpness");
+        AshikhminShirleyFull::new(
+            p.params().values().to_vec(),
+            p.rgb_of("diffuseReflectance"),
+            p.rgb_of("fresnelReflectance"),
+            nu,
+            nv,
+        )
+    }
+
+    /// The diffuse albedo Rd(1 − R0).
+    #[inline(always)]
+    fn diffuse_albedo(&self) -> Rgb<T> {
+        self.rd * (Rgb::splat(T::from(1.0)) - self.r0)
     }
 
     /// The diffuse term (i.z, o.z > 0).
-    #[inline]
-    pub fn eval_diffuse(&self, wi: DVec3, wo: DVec3) -> Spectrum {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
+    #[inline(always)]
+    pub fn eval_diffuse(&self, wi: V3<T>, wo: V3<T>) -> Rgb<T> {
+        let below = wi.z.le(0.0) | wo.z.le(0.0);
+        if below.all() {
+            return Rgb::zero();
         }
-        let g = |z: f64| 1.0 - (1.0 - 0.5 * z).powi(5);
-        self.rd * (Spectrum::ONE - self.r0) * (28.0 / (23.0 * PI) * g(wi.z) * g(wo.z))
+        let g = |z: T| T::from(1.0) - (T::from(1.0) - z * 0.5).powi(5);
+        let f = self.diffuse_albedo() * (g(wi.z) * (28.0 / (23.0 * PI)) * g(wo.z));
+        Rgb::select(below, Rgb::zero(), f)
+    }
+}
+
+impl<T: Real> BsdfOf<T> for AshikhminShirleyFull<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let mut f = Rgb::zero();
+        if c.has_specular() {
+            f = f + self.lobe.eval_of(wi, wo);
+        }
+        if c.has_diffuse() {
+            f = f + self.eval_diffuse(wi, wo);
+        }
+        f
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        match (c.has_diffuse(), c.has_specular()) {
+            (false, false) => T::from(0.0),
+            (true, false) => pdf_cosine_of(wi, wo),
+            (false, true) => self.lobe.pdf_of(wi, wo),
+            (true, true) => {
+                let ps = self.p_spec;
+                let p = ps * self.lobe.pdf_of(wi, wo);
+                let mixed = p + (T::from(1.0) - ps) * pdf_cosine_of(wi, wo);
+                T::select(ps.lt(1.0), mixed, p)
+            }
+        }
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let below = wo.z.le(0.0);
+        if below.all() {
+            return Rgb::zero();
+        }
+        let mut r = Rgb::zero();
+        if c.has_specular() {
+            r = r + self.lobe.reflectance_of(wo);
+        }
+        if c.has_diffuse() {
+            r = r + self.diffuse_albedo();
+        }
+        Rgb::select(below, Rgb::zero(), r)
     }
 }
 
@@ -88,15 +146,8 @@ impl Bsdf for AshikhminShirleyFull {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        let mut f = Spectrum::ZERO;
-        if c.has_specular() {
-            f += self.lobe.eval(wi, wo);
-        }
-        if c.has_diffuse() {
-            f += self.eval_diffuse(wi, wo);
-        }
-        f
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(
         &self,
@@ -112,7 +163,7 @@ impl Bsdf for AshikhminShirleyFull {
             (false, false) => None,
             (true, false) => sample_cosine(wo, u),
             (false, true) => {
-                let wi = self.lobe.sample(wo, u);
+                let wi = self.lobe.sample_reflected(wo, u);
                 Some(BsdfSample {
                     direction: wi,
                     pdf: self.lobe.pdf(wi, wo),
@@ -123,7 +174,10 @@ impl Bsdf for AshikhminShirleyFull {
                 let ps = self.p_spec;
                 let (wi, component) = if u[0] < ps || ps >= 1.0 {
                     let u0 = (u[0] / ps).min(1.0);
-                    (self.lobe.sample(wo, [u0, u[1]]), Component::SPECULAR)
+                    (
+                        self.lobe.sample_reflected(wo, [u0, u[1]]),
+                        Component::SPECULAR,
+                    )
                 } else {
                     let u0 = ((u[0] - ps) / (1.0 - ps)).clamp(0.0, 1.0);
                     (sample_cosine(wo, [u0, u[1]])?.direction, Component::DIFFUSE)
@@ -136,33 +190,11 @@ impl Bsdf for AshikhminShirleyFull {
             }
         }
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        match (c.has_diffuse(), c.has_specular()) {
-            (false, false) => 0.0,
-            (true, false) => pdf_cosine(wi, wo),
-            (false, true) => self.lobe.pdf(wi, wo),
-            (true, true) => {
-                let ps = self.p_spec;
-                let mut p = ps * self.lobe.pdf(wi, wo);
-                if ps < 1.0 {
-                    p += (1.0 - ps) * pdf_cosine(wi, wo);
-                }
-                p
-            }
-        }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let mut r = Spectrum::ZERO;
-        if c.has_specular() {
-            r += self.lobe.reflectance(wo);
-        }
-        if c.has_diffuse() {
-            r += self.rd * (Spectrum::ONE - self.r0);
-        }
-        r
+    fn reflectance(&self, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        self.reflectance_of(wo.into(), c, mode).into()
     }
 }
 
@@ -172,7 +204,8 @@ inventory::submit! {
         description: "Ashikhmin-Shirley anisotropic Phong specular lobe with its coupled diffuse term",
         citation: "Ashikhmin, Shirley 2000, An Anisotropic Phong BRDF Model, JGT 5(2)",
         params: PARAMS,
-        build: AshikhminShirleyFull::build,
+        build: |p, _| Ok(Box::new(AshikhminShirleyFull::from_params(p))),
+        differentiable: Some(|p, _| Ok(Box::new(AshikhminShirleyFull::from_params(p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }
@@ -184,7 +217,7 @@ mod tests {
     use crate::testing::*;
 
     fn full(rd: f64, r0: f64, nu: f64, nv: f64) -> AshikhminShirleyFull {
-        AshikhminShirleyFull::new(vec![], Spectrum::splat(rd), Spectrum::splat(r0), nu, nv)
+        AshikhminShirleyFull::new(vec![], Rgb::splat(rd), Rgb::splat(r0), nu, nv)
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `fresnelReflectance` (a scalar index of
 //! refraction η despite its name, 1.3, [1, 5]), `sharpness` n (32, [0, FLT_MAX]).
 
-use crate::models::ashikhminshirley::{AsLobe, AshikhminShirley};
+use crate::generic::ParamsOf;
+use crate::models::ashikhminshirley::{scaled_isotropic, AshikhminShirley};
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::scaled::Scaled;
@@ -29,22 +30,15 @@ const PARAMS: &[ParamSpec] = &[
     SHARPNESS,
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Scaled {
-        name: "LowAshikhminShirley",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
-        inner: AshikhminShirley {
-            name: "LowAshikhminShirley",
-            values: vec![],
-            lobe: AsLobe::isotropic(
-                p.scalar("sharpness"),
-                Cook {
-                    eta: p.scalar("fresnelReflectance"),
-                },
-            ),
+/// The model over the number type `T`.
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Scaled<AshikhminShirley<Cook<T>, T>, Rgb<T>> {
+    scaled_isotropic(
+        "LowAshikhminShirley",
+        p,
+        Cook {
+            eta: p.scalar_of("fresnelReflectance"),
         },
-    }))
+    )
 }
 
 inventory::submit! {
@@ -53,7 +47,8 @@ inventory::submit! {
         description: "isotropic Ashikhmin-Shirley specular lobe with Cook-Torrance Fresnel (Low et al.'s fits)",
         citation: "Low, Kronander, Ynnerman, Unger 2012, BRDF Models for Accurate and Efficient Rendering of Glossy Surfaces, ACM TOG 31(1); Ashikhmin, Shirley 2000, JGT 5(2)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -9,7 +9,8 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `fresnelReflectance` R0 (scalar, 0.1, [0, 1]),
 //! `sharpness` n (32, [0, FLT_MAX]).
 
-use crate::models::ashikhminshirley::{AsLobe, AshikhminShirley};
+use crate::generic::ParamsOf;
+use crate::models::ashikhminshirley::{scaled_isotropic, AshikhminShirley};
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::scaled::Scaled;
@@ -28,22 +29,15 @@ const PARAMS: &[ParamSpec] = &[
     SHARPNESS,
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Scaled {
-        name: "NganAshikhminShirley",
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
-        inner: AshikhminShirley {
-            name: "NganAshikhminShirley",
-            values: vec![],
-            lobe: AsLobe::isotropic(
-                p.scalar("sharpness"),
-                Schlick {
-                    r0: Spectrum::splat(p.scalar("fresnelReflectance")).into(),
-                },
-            ),
+/// The model over the number type `T`.
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Scaled<AshikhminShirley<Schlick<T>, T>, Rgb<T>> {
+    scaled_isotropic(
+        "NganAshikhminShirley",
+        p,
+        Schlick {
+            r0: Rgb::splat(p.scalar_of("fresnelReflectance")),
         },
-    }))
+    )
 }
 
 inventory::submit! {
@@ -52,7 +46,8 @@ inventory::submit! {
         description: "isotropic Ashikhmin-Shirley specular lobe with Schlick Fresnel (Ngan et al.'s fits)",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; Ashikhmin, Shirley 2000, JGT 5(2)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         ..ModelRegistration::DEFAULT
     }
 }
