@@ -15,7 +15,9 @@
 //! [0, FLT_MAX]).
 //!
 //! The lobe ([`AsLobe`]) is generic over its Fresnel term and shared by AshikhminShirleyFull,
-//! LowAshikhminShirley (Cook-Torrance Fresnel) and NganAshikhminShirley (isotropic).
+//! LowAshikhminShirley (Cook-Torrance Fresnel) and NganAshikhminShirley (isotropic). It is
+//! written over bbm's number type (exact derivatives, docs/gradients.md); its pdf's guards
+//! and its sampling are the half-vector lobe's shared with Ward (models/halfvectorlobe.rs).
 
 use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::fresnel::schlick::Schlick;
