@@ -164,6 +164,34 @@ impl<'a> Differentiable<'a> {
         })
     }
 
+    /// Eval and its derivatives with respect to the parameter inputs only (what a fit
+    /// needs): `d[k * parameter_count() + j]`. Skips the passes that carry only directions.
+    pub fn eval_parameters(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        mode: TransportMode,
+        value: &mut [Spectrum],
+        d: &mut [[f64; 3]],
+    ) -> Result<(), GradError> {
+        let n = self.params;
+        self.check_shapes_for(wi, wo, value.len(), d.len(), n)?;
+        if n == 0 {
+            for (k, (&i, &o)) in wi.iter().zip(wo).enumerate() {
+                value[k] = self.bsdf.eval(i, o, c, mode);
+            }
+            return Ok(());
+        }
+        self.passes_over(n, wi, wo, |model, k, wi, wo, window| {
+            let f = model.eval_of(wi, wo, c, mode);
+            value[k] = f.value();
+            for slot in 0..WIDTH.min(n - window) {
+                d[k * n + window + slot] = f.0.map(|ch| ch.d[slot]);
+            }
+        })
+    }
+
     /// The pdf and its derivatives for each pair (laid out as in [`Differentiable::eval`]).
     pub fn pdf(
         &self,
@@ -192,11 +220,23 @@ impl<'a> Differentiable<'a> {
         values: usize,
         d: usize,
     ) -> Result<(), GradError> {
+        self.check_shapes_for(wi, wo, values, d, self.names.len())
+    }
+
+    /// Shapes for `inputs` derivatives per pair.
+    fn check_shapes_for(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        values: usize,
+        d: usize,
+        inputs: usize,
+    ) -> Result<(), GradError> {
         let n = wi.len();
         let shape = |what, got, want| (got != want).then_some(GradError::Shape { what, got, want });
         let problem = shape("wo", wo.len(), n)
             .or_else(|| shape("values", values, n))
-            .or_else(|| shape("derivatives", d, n * self.names.len()));
+            .or_else(|| shape("derivatives", d, n * inputs));
         problem.map_or(Ok(()), Err)
     }
 
@@ -205,9 +245,20 @@ impl<'a> Differentiable<'a> {
         &self,
         wi: &[DVec3],
         wo: &[DVec3],
+        each: impl FnMut(&dyn BsdfOf<Grad>, usize, V3<Grad>, V3<Grad>, usize),
+    ) -> Result<(), GradError> {
+        self.passes_over(self.names.len(), wi, wo, each)
+    }
+
+    /// [`Self::passes`] over the first `inputs` inputs only.
+    fn passes_over(
+        &self,
+        inputs: usize,
+        wi: &[DVec3],
+        wo: &[DVec3],
         mut each: impl FnMut(&dyn BsdfOf<Grad>, usize, V3<Grad>, V3<Grad>, usize),
     ) -> Result<(), GradError> {
-        for window in (0..self.names.len()).step_by(WIDTH) {
+        for window in (0..inputs).step_by(WIDTH) {
             let model = self.lift(window)?;
             for (k, (&i, &o)) in wi.iter().zip(wo).enumerate() {
                 let i = self.direction(i, self.params, window);

@@ -228,3 +228,52 @@ fn a_shipped_fit_is_returned_by_fitting_its_own_model_to_it() {
         "ngan_cooktorrance:alum-bronze",
     );
 }
+
+#[test]
+fn exact_gradients_reach_the_loss_of_the_previous_default() {
+    // The default optimiser for differentiable models (L-BFGS with exact gradients) against
+    // Nelder-Mead (the default before derivatives): the same or a lower loss on each fitting
+    // case, "the same" meaning within 1e-6 relative or both at the recovery floor (below 1e-12
+    // of the starting loss, where the remaining loss is rounding).
+    let alum = bbm::fits::load_reference("ngan_cooktorrance", "alum-bronze").unwrap();
+    let mut cases: Vec<(&str, &dyn Bsdf, FitSettings)> = vec![];
+    let truths: Vec<Box<dyn Bsdf>> = FAMILIES
+        .iter()
+        .map(|f| parse_bsdf(f.truth).unwrap())
+        .collect();
+    for (f, t) in FAMILIES.iter().zip(&truths) {
+        cases.push((
+            f.start,
+            t.as_ref(),
+            settings(LossKind::L2, DirectionChoice::Stratified),
+        ));
+    }
+    cases.push((
+        "Aggregate(Lambertian(albedo = 0.5), NganCookTorrance(albedo = 0.5, eta = 0.8, roughness = 0.4))",
+        alum.bsdf.as_ref(),
+        settings(LossKind::Ngan, DirectionChoice::Merl),
+    ));
+    for (start, reference, s) in cases {
+        let auto = run(start, reference, &s);
+        assert_eq!(auto.gradients, "exact", "{start}");
+        let nm = run(
+            start,
+            reference,
+            &FitSettings {
+                optimizer: bbm::tools::fit::OptimizerKind::NelderMead,
+                ..s.clone()
+            },
+        );
+        eprintln!(
+            "{start}: L-BFGS {} in {:.2} s, Nelder-Mead {} in {:.2} s",
+            auto.loss, auto.seconds, nm.loss, nm.seconds
+        );
+        let floor = 1e-12 * auto.initial_loss;
+        assert!(
+            auto.loss <= nm.loss * (1.0 + 1e-6) || (auto.loss < floor && nm.loss < floor),
+            "{start}: L-BFGS {} vs Nelder-Mead {}",
+            auto.loss,
+            nm.loss
+        );
+    }
+}

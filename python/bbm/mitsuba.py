@@ -22,6 +22,15 @@ directions are above the surface, and a draw below the horizon is a failed sampl
 bbm's pdf may keep the mass a sampler puts below the horizon, which Mitsuba's χ² test would
 count against the histogram of the valid draws.
 
+Differentiable parameters. For a model with exact derivatives (``Bsdf.eval_grad``), the
+plugin exposes its parameter vector through ``traverse`` (keys like ``GGX.roughness`` or
+``Lambertian.albedo[r]``, flagged differentiable), so ``mi.traverse(scene)`` and
+``mi.ad.Adam`` optimise them; ``parameters_changed`` rebuilds the model (numbers clamped into
+their bounds). In AD variants, ``eval`` and ``eval_pdf`` carry bbm's exact derivatives into
+Dr.Jit's graph: the value is bbm's, plus Σ_j (θ_j − detach(θ_j)) · ∂f/∂θ_j, which is zero in
+value and has the derivative ∂f/∂θ_j for each parameter θ_j (forward and reverse mode).
+Derivatives with respect to the directions are not propagated (a moving surface's normal).
+
 JIT variants (``llvm_*``, ``cuda_*``): the plugin evaluates on numpy arrays, so Dr.Jit must run
 loops and virtual calls in evaluated mode; registering the plugin on such a variant turns
 ``dr.JitFlag.SymbolicLoops`` and ``dr.JitFlag.SymbolicCalls`` off (needed for any
@@ -103,10 +112,43 @@ def _define():
                 raise ValueError('the "bbm" plugin needs a "bsdf" property, e.g. "GGX(roughness = 0.2)"')
             importer = props["importer"] if "importer" in props else None
             self.model = bbm.parse(str(text), importer=importer)
+            self._init_parameters()
             diffuse = mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide
             glossy = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.FrontSide
             self.m_components = [diffuse, glossy]
             self.m_flags = diffuse | glossy
+
+        # -- differentiable parameters -----------------------------------------------------------
+        def _init_parameters(self):
+            """The parameter vector as Mitsuba floats, for a model with derivatives."""
+            self._base, self._params = self.model, {}
+            try:
+                names, values = self.model.parameter_vector()
+                one = np.array([[0.0, 0.0, 1.0]])
+                self.model.eval_grad(one, one)
+            except (TypeError, ValueError):
+                return  # no derivatives: nothing for traverse to expose
+            self._lower, self._upper = self.model.parameter_bounds()
+            self._params = {n: mi.Float(float(v)) for n, v in zip(names, values)}
+
+        def traverse(self, cb):
+            flag = mi.ParamFlags.Differentiable
+            put = cb.put if hasattr(cb, "put") else cb.put_parameter  # Mitsuba < 3.6
+            for name, value in self._params.items():
+                put(name, value, flag)
+
+        def parameters_changed(self, keys=()):
+            if not self._params:
+                return
+            x = np.array([float(dr.detach(v)[0]) for v in self._params.values()])
+            x = np.clip(x, self._lower, self._upper)
+            self.model = self._base.with_parameter_vector(x)
+
+        def _tracked(self):
+            """The parameters whose gradients Dr.Jit tracks now (AD variants only)."""
+            if not self._params or not dr.is_diff_v(mi.Float):
+                return []
+            return [(j, v) for j, v in enumerate(self._params.values()) if dr.grad_enabled(v)]
 
         # -- the query of a Mitsuba call in bbm's terms -------------------------------------------
         @staticmethod
@@ -119,28 +161,42 @@ def _define():
         def _unit(ctx) -> str:
             return "importance" if ctx.mode == mi.TransportMode.Importance else "radiance"
 
-        def _eval(self, ctx, si, wo):
-            """(f · |cos θ_wo| (N, 3), pdf (N,)) as numpy arrays."""
+        def _eval(self, ctx, si, wo, tracked=()):
+            """(f · |cos θ_wo| (N, 3), pdf (N,), d(f · |cos|)/dθ_j (N, P, 3) or None) as numpy
+            arrays; the derivatives only when parameters are `tracked`."""
             c = self._component(ctx)
             wi_b, wo_b = _n3(wo), _n3(si.wi)
             if c is None:
-                return np.zeros((len(wi_b), 3)), np.zeros(len(wi_b))
+                return np.zeros((len(wi_b), 3)), np.zeros(len(wi_b)), None
             unit = self._unit(ctx)
-            f = self.model.eval(wi_b, wo_b, component=c, unit=unit) * np.abs(wi_b[:, 2:3])
+            cos = np.abs(wi_b[:, 2:3])
             p = self.model.pdf(wi_b, wo_b, component=c, unit=unit)
-            return f, p
+            if not tracked:
+                return self.model.eval(wi_b, wo_b, component=c, unit=unit) * cos, p, None
+            f, df, _ = self.model.eval_grad(wi_b, wo_b, component=c, unit=unit)
+            return f * cos, p, df[:, :len(self._params)] * cos[:, None, :]
+
+        def _value(self, f, df, tracked):
+            """bbm's value with its parameter derivatives attached for Dr.Jit's AD."""
+            value = _color(f)
+            for j, theta in tracked:
+                value += (theta - dr.detach(theta)) * _color(df[:, j])
+            return value
 
         def eval(self, ctx, si, wo, active=True):
-            f, _ = self._eval(ctx, si, wo)
-            return dr.select(active, _color(f), 0.0)
+            tracked = self._tracked()
+            f, _, df = self._eval(ctx, si, wo, tracked)
+            return dr.select(active, self._value(f, df, tracked), 0.0)
 
         def pdf(self, ctx, si, wo, active=True):
-            _, p = self._eval(ctx, si, wo)
+            _, p, _ = self._eval(ctx, si, wo)
             return dr.select(active, _float(p), 0.0)
 
         def eval_pdf(self, ctx, si, wo, active=True):
-            f, p = self._eval(ctx, si, wo)
-            return dr.select(active, _color(f), 0.0), dr.select(active, _float(p), 0.0)
+            tracked = self._tracked()
+            f, p, df = self._eval(ctx, si, wo, tracked)
+            return (dr.select(active, self._value(f, df, tracked), 0.0),
+                    dr.select(active, _float(p), 0.0))
 
         def sample(self, ctx, si, sample1, sample2, active=True):
             c = self._component(ctx)
@@ -170,9 +226,6 @@ def _define():
                 bs.sampled_type = int(types[0])
                 bs.sampled_component = int(comps[0])
             return bs, dr.select(active, _color(weight), 0.0)
-
-        def traverse(self, cb):
-            pass
 
         def to_string(self):
             return f"BbmBSDF[bsdf = {self.model}]"

@@ -6,9 +6,10 @@ use crate::node::Node;
 use bbm::bsdf::{Bsdf, Component, TransportMode};
 use bbm::grad::{Differentiable, GradError};
 use bbm::math::DVec3;
+use bbm::tools::fit::space::{ModelTree, ParamSpace};
 use bbm::Spectrum;
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::sync::Arc;
 
@@ -111,4 +112,72 @@ pub fn pdf_grad<'py>(
         PyArray1::from_vec(py, dp).reshape([n, m])?.into_any(),
         names,
     ))
+}
+
+/// The free numbers of a library model (the gradients' parameter inputs, in their order)
+/// as a parameter space, or a TypeError for a composite with a Python-defined model.
+fn space_of(node: &Node) -> PyResult<ParamSpace> {
+    let Node::Native(b) = node else {
+        return Err(PyTypeError::new_err(
+            "parameter vectors apply to bbm models, not to composites with Python-defined models",
+        ));
+    };
+    let tree =
+        ModelTree::from_bsdf(b.as_ref()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    ParamSpace::new(tree, &[]).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The names and values of the numbers that the derivatives are taken with respect to.
+pub fn parameter_vector<'py>(
+    py: Python<'py>,
+    node: &Node,
+) -> PyResult<(Vec<String>, Bound<'py, PyAny>)> {
+    let space = space_of(node)?;
+    let names = space.free.iter().map(|f| f.name.clone()).collect();
+    Ok((names, PyArray1::from_vec(py, space.start()).into_any()))
+}
+
+/// The bounds of each number of [`parameter_vector`]: (lower, upper).
+pub fn parameter_bounds<'py>(
+    py: Python<'py>,
+    node: &Node,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let space = space_of(node)?;
+    let lower = space.free.iter().map(|f| f.lower).collect();
+    let upper = space.free.iter().map(|f| f.upper).collect();
+    Ok((
+        PyArray1::from_vec(py, lower).into_any(),
+        PyArray1::from_vec(py, upper).into_any(),
+    ))
+}
+
+/// The model with its parameter vector replaced by `x` (same length and order as
+/// [`parameter_vector`]); every number must be finite and within its bounds.
+pub fn with_parameter_vector(node: &Node, x: Vec<f64>) -> PyResult<Arc<dyn Bsdf>> {
+    let space = space_of(node)?;
+    if x.len() != space.free.len() {
+        return Err(PyValueError::new_err(format!(
+            "the parameter vector has {} numbers where the model has {} ({})",
+            x.len(),
+            space.free.len(),
+            space
+                .free
+                .iter()
+                .map(|f| f.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    for (f, &v) in space.free.iter().zip(&x) {
+        if !(v >= f.lower && v <= f.upper) {
+            return Err(PyValueError::new_err(format!(
+                "{} = {v} is outside its bounds [{}, {}]",
+                f.name, f.lower, f.upper
+            )));
+        }
+    }
+    let b = space
+        .build(&x)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(Arc::from(b))
 }

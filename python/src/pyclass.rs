@@ -213,6 +213,29 @@ impl PyBsdf {
         crate::grad::pdf_grad(py, &self.node, wi, wo, component, unit)
     }
 
+    /// parameter_vector() -> (names, values): the numbers that the derivatives of
+    /// `eval_grad`/`pdf_grad` are taken with respect to (the numbers `bbm fit` moves, the
+    /// model's then its children's), with their current values.
+    fn parameter_vector<'py>(&self, py: Python<'py>) -> PyResult<(Vec<String>, Bound<'py, PyAny>)> {
+        crate::grad::parameter_vector(py, &self.node)
+    }
+
+    /// parameter_bounds() -> (lower, upper): the bounds of the numbers of
+    /// `parameter_vector` (BBM's bounds; ±3.4e38 where a number is unbounded).
+    fn parameter_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        crate::grad::parameter_bounds(py, &self.node)
+    }
+
+    /// with_parameter_vector(values) -> Bsdf: a copy with those numbers set (the order of
+    /// `parameter_vector`); each must be finite and within its bounds (ValueError otherwise).
+    fn with_parameter_vector(&self, py: Python<'_>, values: Vec<f64>) -> PyResult<Py<PyBsdf>> {
+        let b = crate::grad::with_parameter_vector(&self.node, values)?;
+        wrap(py, Node::Native(b))
+    }
+
     /// eval(wi, wo, component="all", unit="radiance") -> (N, 3) (or (3,) for single
     /// directions): the BSDF without the cosine, for transport from -wi to wo.
     #[pyo3(signature = (wi, wo, component = "all", unit = "radiance"))]

@@ -59,7 +59,7 @@ pub struct FitArgs {
     #[arg(long, value_enum, default_value_t = LossKind::L2)]
     pub loss: LossKind,
     /// The optimiser
-    #[arg(long, value_enum, default_value_t = OptimizerKind::NelderMead)]
+    #[arg(long, value_enum, default_value_t = OptimizerKind::Auto)]
     pub optimizer: OptimizerKind,
     /// Starts per fit: the model's own values, then random points in the parameters'
     /// typical ranges (from --seed)

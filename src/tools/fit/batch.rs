@@ -253,11 +253,17 @@ fn summary(j: &FitJob, rep: &FitReport) -> String {
         .map(|p| format!(" -> {}", p.display()))
         .unwrap_or_default();
     format!(
-        "{}: {} loss {:.6e} (from {:.6e}; best of {} starts, {} evaluations, {:.2} s){to}",
+        "{}: {} loss {:.6e} (from {:.6e}; {}{}, best of {} starts, {} evaluations, {:.2} s){to}",
         j.name,
         rep.loss_kind.name(),
         rep.loss,
         rep.initial_loss,
+        rep.optimizer.name(),
+        match rep.gradients {
+            "exact" => " with exact gradients",
+            "central differences" => " with central-difference gradients",
+            _ => "",
+        },
         rep.starts.len(),
         rep.starts
             .iter()

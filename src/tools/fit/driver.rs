@@ -64,7 +64,7 @@ impl FitSettings {
             merl_stride: [1, 1, 1],
             strata: 16,
             max_theta: None,
-            optimizer: OptimizerKind::NelderMead,
+            optimizer: OptimizerKind::Auto,
             starts: 4,
             options: OptOptions {
                 max_iterations: 2000,
@@ -157,7 +157,10 @@ pub struct FitReport {
     pub best_start: usize,
     pub samples: usize,
     pub directions: String,
+    /// The optimiser that ran (`Auto` resolved).
     pub optimizer: OptimizerKind,
+    /// How the optimiser got its gradients: "exact", "central differences" or "none".
+    pub gradients: &'static str,
     pub seconds: f64,
 }
 
@@ -186,6 +189,11 @@ pub fn fit(
     let space = ParamSpace::new(ModelTree::from_bsdf(model)?, &s.fixed)?;
     let initial_loss = target.loss_of(space.build(&space.start())?.as_ref());
     let mut problem = Problem::new(space, target, s.closed_form);
+    let settings = FitSettings {
+        optimizer: s.optimizer.resolve(problem.has_gradient()),
+        ..s.clone()
+    };
+    let s = &settings;
     if let Some(x) = warm_start(&problem, s, ticker) {
         problem.base = x;
     }
@@ -235,6 +243,11 @@ pub fn fit(
         samples: target.len(),
         directions: target.description.clone(),
         optimizer: s.optimizer,
+        gradients: match (s.optimizer, problem.has_gradient()) {
+            (OptimizerKind::Lbfgs, true) => "exact",
+            (OptimizerKind::Lbfgs, false) => "central differences",
+            _ => "none",
+        },
         seconds: clock.elapsed().as_secs_f64(),
     })
 }
@@ -252,7 +265,11 @@ fn warm_start(problem: &Problem, s: &FitSettings, ticker: &Ticker) -> Option<Vec
     let warm = Problem::new(problem.space.clone(), &l2, true);
     warm.scales.as_ref()?;
     let mut ws = s.clone();
-    ws.optimizer = OptimizerKind::NelderMead;
+    // Exact gradients make L-BFGS the quicker warm start where the user's fit uses them.
+    ws.optimizer = match (s.optimizer, warm.has_gradient()) {
+        (OptimizerKind::Lbfgs, true) => OptimizerKind::Lbfgs,
+        _ => OptimizerKind::NelderMead,
+    };
     ws.options.step = 0.5;
     let seen = Arc::new(AtomicU64::new(f64::INFINITY.to_bits()));
     let r = run_start(&warm, &ws, 0, ticker, &seen);
@@ -328,9 +345,12 @@ fn run_start(
         optimizer::compass(&f, &from, &lo, &hi, s.options, on_iteration)
     } else {
         let f = |y: &[f64]| problem.evaluate(&problem.to_x(y)).0;
+        let fg = |y: &[f64]| gradient_in_y(problem, y);
+        let exact: Option<&optimizer::GradientFn<'_>> = problem.has_gradient().then_some(&fg);
         let mut o = optimizer::minimize_unbounded(
             s.optimizer,
             &f,
+            exact,
             &problem.to_y(&from),
             s.options,
             on_iteration,
@@ -349,6 +369,19 @@ fn run_start(
         initial_loss,
         outcome,
         x,
+    }
+}
+
+/// The loss and its exact gradient in the optimiser's unbounded coordinates `y` (the chain
+/// rule through each number's transform).
+fn gradient_in_y(problem: &Problem, y: &[f64]) -> (f64, Vec<f64>) {
+    let z = problem.to_x(y);
+    match problem.evaluate_with_gradient(&z) {
+        Some((loss, g, _)) => {
+            let slopes = problem.slopes(y);
+            (loss, g.iter().zip(slopes).map(|(g, s)| g * s).collect())
+        }
+        None => (f64::NAN, vec![0.0; y.len()]),
     }
 }
 
@@ -384,6 +417,7 @@ impl FitReport {
             "closed_form": self.closed_form,
             "closed_form_note": self.closed_form_note,
             "optimizer": self.optimizer.name(),
+            "gradients": self.gradients,
             "best_start": self.best_start,
             "starts": starts,
             "samples": self.samples,

@@ -24,6 +24,7 @@
 use super::directions::{sin_theta, Samples};
 use crate::bsdf::{Bsdf, Component, TransportMode};
 use crate::error::{Error, Result};
+use crate::grad::Differentiable;
 use crate::math::DVec3;
 use crate::spectrum::Spectrum;
 use crate::stream::FIT_UNIT_PAIRS;
@@ -106,6 +107,53 @@ impl LossKind {
             s += d * d;
         }
         s * self.weight(wi, wo, measure)
+    }
+
+    /// One pair's term and its derivative with respect to each channel of f (the same
+    /// arithmetic as [`LossKind::term`] for the term).
+    #[inline]
+    pub fn term_and_slope(
+        self,
+        wi: DVec3,
+        wo: DVec3,
+        measure: f64,
+        f: Spectrum,
+        r: Spectrum,
+    ) -> (f64, [f64; 3]) {
+        let c = wi.z.max(0.0);
+        let w = self.weight(wi, wo, measure);
+        let (mut s, mut slope) = (0.0, [0.0; 3]);
+        for k in 0..3 {
+            let (d, dd) = if self.is_log() {
+                let d = (1.0 + f[k] * c).ln() - (1.0 + r[k] * c).ln();
+                (d, c / (1.0 + f[k] * c))
+            } else {
+                ((f[k] - r[k]) * c, c)
+            };
+            s += d * d;
+            slope[k] = 2.0 * d * dd * w;
+        }
+        (s * w, slope)
+    }
+
+    /// The loss and its gradient from the sum of the terms and the sum of their gradients.
+    pub fn finish_gradient(
+        self,
+        sum: f64,
+        grad: &[f64],
+        n: usize,
+        total_measure: f64,
+    ) -> (f64, Vec<f64>) {
+        let loss = self.finish(sum, n, total_measure);
+        let scale = if self.is_bbm() {
+            1.0 / n as f64
+        } else if loss > 0.0 {
+            // d√(S/(3M)) = dS / (2·3M·√(S/(3M))).
+            1.0 / (6.0 * total_measure * loss)
+        } else {
+            0.0
+        };
+        (loss, grad.iter().map(|g| g * scale).collect())
     }
 
     /// The loss from the sum of the terms, the number of pairs and their total measure.
@@ -320,6 +368,56 @@ impl Target {
         self.loss.finish(sum, self.len(), self.total_measure)
     }
 
+    /// The loss of a model and its gradient with respect to the model's parameter inputs
+    /// (in the order of `d`, which must be the same model): exact, from the model's
+    /// derivatives. Summed per work unit in order, so independent of the thread count.
+    pub fn loss_and_gradient(&self, d: &Differentiable) -> Result<(f64, Vec<f64>)> {
+        let p = d.parameter_count();
+        let parts: Vec<(f64, Vec<f64>)> = chunks(self.len())
+            .map(|r| self.partial_gradient(d, r))
+            .collect::<Result<_>>()?;
+        let mut sum = 0.0;
+        let mut grad = vec![0.0; p];
+        for (s, g) in &parts {
+            sum += s;
+            grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+        }
+        Ok(self
+            .loss
+            .finish_gradient(sum, &grad, self.len(), self.total_measure))
+    }
+
+    /// The sum of the terms of the pairs in `r` and of their gradients.
+    fn partial_gradient(
+        &self,
+        d: &Differentiable,
+        r: std::ops::Range<usize>,
+    ) -> Result<(f64, Vec<f64>)> {
+        let (s, p) = (&self.samples, d.parameter_count());
+        let mut f = vec![Spectrum::ZERO; r.len()];
+        let mut df = vec![[0.0; 3]; r.len() * p];
+        d.eval_parameters(
+            &s.wi[r.clone()],
+            &s.wo[r.clone()],
+            Component::ALL,
+            TransportMode::Radiance,
+            &mut f,
+            &mut df,
+        )
+        .map_err(|e| Error::Input(e.to_string()))?;
+        let (mut sum, mut grad) = (0.0, vec![0.0; p]);
+        for (j, k) in r.enumerate() {
+            let (t, slope) =
+                self.loss
+                    .term_and_slope(s.wi[k], s.wo[k], s.measure[k], f[j], self.reference[k]);
+            sum += t;
+            for (g, dfj) in grad.iter_mut().zip(&df[j * p..(j + 1) * p]) {
+                *g += slope[0] * dfj[0] + slope[1] * dfj[1] + slope[2] * dfj[2];
+            }
+        }
+        Ok((sum, grad))
+    }
+
     /// The first pair where a model's value or its loss term is not finite, for messages.
     pub fn first_non_finite(&self, model: &dyn Bsdf) -> Option<String> {
         let f = eval_all(model, &self.samples);
@@ -423,6 +521,42 @@ mod tests {
             .unwrap()
             .install(|| t.loss_of(m.as_ref()));
         assert_eq!(one.to_bits(), three.to_bits());
+    }
+
+    #[test]
+    fn the_exact_gradient_of_every_loss_agrees_with_differences() {
+        let set = DirectionSet::Stratified { n: 6, seed: 3 };
+        let reference = "Aggregate(Lambertian(albedo = 0.2), GGX(roughness = 0.2, eta = 1.6))";
+        let at = |rough: f64, eta: f64| {
+            format!("Aggregate(Lambertian(albedo = 0.3), GGX(roughness = {rough}, eta = {eta}))")
+        };
+        for loss in [LossKind::L2, LossKind::Log, LossKind::Ngan, LossKind::E2] {
+            let t = target(reference, loss, set.clone());
+            let m = parse_bsdf(&at(0.3, 1.4)).unwrap();
+            let d = Differentiable::new(m.as_ref()).unwrap();
+            let (value, grad) = t.loss_and_gradient(&d).unwrap();
+            assert_eq!(value.to_bits(), t.loss_of(m.as_ref()).to_bits(), "{loss:?}");
+            let names = &d.inputs()[..d.parameter_count()];
+            let k = names.iter().position(|n| n == "GGX.roughness").unwrap();
+            let e = names.iter().position(|n| n == "GGX.eta").unwrap();
+            let h = 1e-5;
+            let diff = |a: &str, b: &str| {
+                let f = |s: &str| t.loss_of(parse_bsdf(s).unwrap().as_ref());
+                (f(a) - f(b)) / (2.0 * h)
+            };
+            let dk = diff(&at(0.3 + h, 1.4), &at(0.3 - h, 1.4));
+            let de = diff(&at(0.3, 1.4 + h), &at(0.3, 1.4 - h));
+            assert!(
+                (grad[k] - dk).abs() <= 1e-5 * dk.abs(),
+                "{loss:?}: {} vs {dk}",
+                grad[k]
+            );
+            assert!(
+                (grad[e] - de).abs() <= 1e-5 * de.abs(),
+                "{loss:?}: {} vs {de}",
+                grad[e]
+            );
+        }
     }
 
     #[test]

@@ -21,17 +21,31 @@ use std::sync::{Arc, Mutex};
 /// Which optimiser.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OptimizerKind {
+    /// L-BFGS with exact gradients where every model of the tree has derivatives, else
+    /// Nelder-Mead
+    Auto,
     /// Nelder-Mead simplex (argmin), restarted from its best point until it stops improving
     NelderMead,
-    /// L-BFGS with More-Thuente line search (argmin), central-difference gradients
+    /// L-BFGS with More-Thuente line search (argmin): exact gradients where the model has
+    /// derivatives, else central differences
     Lbfgs,
     /// BBM's compass (pattern) search, in the parameters' own units
     Compass,
 }
 
 impl OptimizerKind {
+    /// The optimiser `Auto` stands for, given whether exact gradients are available.
+    pub fn resolve(self, has_gradient: bool) -> OptimizerKind {
+        match self {
+            OptimizerKind::Auto if has_gradient => OptimizerKind::Lbfgs,
+            OptimizerKind::Auto => OptimizerKind::NelderMead,
+            k => k,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
+            OptimizerKind::Auto => "auto",
             OptimizerKind::NelderMead => "nelder-mead",
             OptimizerKind::Lbfgs => "lbfgs",
             OptimizerKind::Compass => "compass",
@@ -70,21 +84,73 @@ pub type OnIteration = Arc<dyn Fn(f64) + Send + Sync>;
 /// point.
 struct Tracked<'a> {
     f: &'a (dyn Fn(&[f64]) -> f64 + Sync),
+    /// The loss with its exact gradient, where the model gives derivatives.
+    fg: Option<&'a GradientFn<'a>>,
     best: Mutex<(f64, Vec<f64>, u64)>,
+    /// The last point whose gradient was computed with its loss, and that gradient.
+    last_gradient: Mutex<Option<(Vec<f64>, Vec<f64>)>>,
 }
+
+/// The loss and its exact gradient at a point.
+pub type GradientFn<'a> = dyn Fn(&[f64]) -> (f64, Vec<f64>) + Sync + 'a;
 
 /// The loss an optimiser sees for a non-finite one.
 pub const PENALTY: f64 = 1e300;
 
 impl<'a> Tracked<'a> {
-    fn new(f: &'a (dyn Fn(&[f64]) -> f64 + Sync)) -> Self {
+    fn new(f: &'a (dyn Fn(&[f64]) -> f64 + Sync), fg: Option<&'a GradientFn<'a>>) -> Self {
         Tracked {
             f,
+            fg,
             best: Mutex::new((f64::INFINITY, vec![], 0)),
+            last_gradient: Mutex::new(None),
         }
     }
     fn eval(&self, p: &[f64]) -> f64 {
         let v = (self.f)(p);
+        self.record(p, v)
+    }
+    /// The loss and exact gradient at `p` (the gradient kept for [`Tracked::gradient_at`]);
+    /// where the loss is not finite the gradient is 0, so a line search backs off on the
+    /// penalty alone.
+    fn eval_with_gradient(&self, fg: &GradientFn<'_>, p: &[f64]) -> (f64, Vec<f64>) {
+        let (v, mut g) = fg(p);
+        if !v.is_finite() || g.iter().any(|x| !x.is_finite()) {
+            g.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let v = self.record(p, v);
+        *self.last_gradient.lock().unwrap_or_else(|e| e.into_inner()) =
+            Some((p.to_vec(), g.clone()));
+        (v, g)
+    }
+    /// The gradient at `p`: exact where the model gives derivatives (computed with the loss
+    /// at the same point when that was the last one asked), else central differences.
+    fn gradient_at(&self, p: &[f64]) -> Vec<f64> {
+        let Some(fg) = self.fg else {
+            return self.central_differences(p);
+        };
+        if let Some((q, g)) = &*self.last_gradient.lock().unwrap_or_else(|e| e.into_inner()) {
+            if q == p {
+                return g.clone();
+            }
+        }
+        self.eval_with_gradient(fg, p).1
+    }
+    fn central_differences(&self, p: &[f64]) -> Vec<f64> {
+        let mut g = vec![0.0; p.len()];
+        let mut q = p.to_vec();
+        for i in 0..p.len() {
+            let h = 1e-6 * p[i].abs().max(1.0);
+            q[i] = p[i] + h;
+            let up = self.eval(&q);
+            q[i] = p[i] - h;
+            let down = self.eval(&q);
+            q[i] = p[i];
+            g[i] = (up - down) / (2.0 * h);
+        }
+        g
+    }
+    fn record(&self, p: &[f64], v: f64) -> f64 {
         let v = if v.is_finite() { v } else { PENALTY };
         let mut b = self.best.lock().unwrap_or_else(|e| e.into_inner());
         b.2 += 1;
@@ -103,7 +169,12 @@ impl CostFunction for &Tracked<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, p: &Vec<f64>) -> Result<f64, ArgminError> {
-        Ok(self.eval(p))
+        // With exact gradients the line search asks for the gradient at each point whose
+        // cost it asks for: compute both in the one pass over dual numbers.
+        Ok(match self.fg {
+            Some(fg) => self.eval_with_gradient(fg, p).0,
+            None => self.eval(p),
+        })
     }
 }
 
@@ -111,18 +182,7 @@ impl Gradient for &Tracked<'_> {
     type Param = Vec<f64>;
     type Gradient = Vec<f64>;
     fn gradient(&self, p: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
-        let mut g = vec![0.0; p.len()];
-        let mut q = p.clone();
-        for i in 0..p.len() {
-            let h = 1e-6 * p[i].abs().max(1.0);
-            q[i] = p[i] + h;
-            let up = self.eval(&q);
-            q[i] = p[i] - h;
-            let down = self.eval(&q);
-            q[i] = p[i];
-            g[i] = (up - down) / (2.0 * h);
-        }
-        Ok(g)
+        Ok(self.gradient_at(p))
     }
 }
 
@@ -144,15 +204,18 @@ impl<I: State<Float = f64>> Observe<I> for Recorder {
     }
 }
 
-/// Minimise `f` over unbounded coordinates from `y0` with Nelder-Mead or L-BFGS.
+/// Minimise `f` over unbounded coordinates from `y0` with Nelder-Mead or L-BFGS; L-BFGS uses
+/// the exact gradient `fg` where given, else central differences of `f`.
 pub fn minimize_unbounded(
     kind: OptimizerKind,
     f: &(dyn Fn(&[f64]) -> f64 + Sync),
+    fg: Option<&GradientFn<'_>>,
     y0: &[f64],
     opts: OptOptions,
     on_iteration: OnIteration,
 ) -> Outcome {
-    let tracked = Tracked::new(f);
+    let kind = kind.resolve(fg.is_some());
+    let tracked = Tracked::new(f, fg.filter(|_| kind == OptimizerKind::Lbfgs));
     let history = Arc::new(Mutex::new(vec![]));
     let initial = tracked.eval(y0);
     let mut iterations = 0;
@@ -202,7 +265,9 @@ pub fn minimize_unbounded(
                     .timer(false)
                     .run();
             }
-            OptimizerKind::Compass => unreachable!("compass works in bounded numbers"),
+            OptimizerKind::Compass | OptimizerKind::Auto => {
+                unreachable!("compass works in bounded numbers; auto is resolved above")
+            }
         }
         iterations += (history.lock().map(|h| h.len()).unwrap_or(before) - before) as u64;
         let (best, point, _) = tracked.best();
@@ -245,7 +310,7 @@ pub fn compass(
     opts: OptOptions,
     on_iteration: OnIteration,
 ) -> Outcome {
-    let tracked = Tracked::new(f);
+    let tracked = Tracked::new(f, None);
     let mut x = x0.to_vec();
     let mut loss = tracked.eval(&x);
     let mut step = opts.step;
@@ -310,7 +375,7 @@ mod tests {
             step: 0.5,
         };
         for kind in [OptimizerKind::NelderMead, OptimizerKind::Lbfgs] {
-            let o = minimize_unbounded(kind, &rosenbrock, &[-1.2, 1.0], opts, quiet());
+            let o = minimize_unbounded(kind, &rosenbrock, None, &[-1.2, 1.0], opts, quiet());
             assert!(
                 (o.point[0] - 1.0).abs() < 1e-4 && (o.point[1] - 1.0).abs() < 1e-4,
                 "{kind:?}: {o:?}"
@@ -335,7 +400,7 @@ mod tests {
             tolerance: 1e-12,
             step: 0.5,
         };
-        let o = minimize_unbounded(OptimizerKind::NelderMead, &f, &[1.0], opts, quiet());
+        let o = minimize_unbounded(OptimizerKind::NelderMead, &f, None, &[1.0], opts, quiet());
         assert!((o.point[0] - 0.5).abs() < 1e-5, "{o:?}");
     }
 

@@ -137,6 +137,21 @@ impl Transform {
         }
     }
 
+    /// dx/dy at `y` (0 where [`Transform::to_x`] saturates).
+    pub fn slope(self, y: f64) -> f64 {
+        match self {
+            Transform::Logistic { lo, hi } => {
+                let s = 1.0 / (1.0 + (-y).exp());
+                (hi - lo) * s * (1.0 - s)
+            }
+            Transform::LogAbove { .. } if y > 700.0 => 0.0,
+            Transform::LogBelow { .. } if y > 700.0 => 0.0,
+            Transform::LogAbove { .. } => y.exp(),
+            Transform::LogBelow { .. } => -y.exp(),
+            Transform::Linear { s } => s,
+        }
+    }
+
     /// The coordinate of a number, which is first moved a hair inside open bounds.
     pub fn to_y(self, x: f64) -> f64 {
         match self {
