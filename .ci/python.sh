@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Python package and the custom-model example (called by .ci/run).
 # Creates a virtual environment, installs the package exactly as README.md says
-# (`pip install ./python`), plus pytest, numpy and mitsuba, and runs python/tests.
+# (`pip install ./python`), plus pytest, numpy, mitsuba and jax, and runs python/tests.
 # Mitsuba's llvm_ad_rgb variant needs libLLVM >= 15: Debian's libllvm19 is installed with
 # apt-get when apt is there (the tests that need it skip with a message otherwise).
 set -euo pipefail
@@ -43,7 +43,9 @@ python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 # The README's install command:
 "$venv/bin/pip" install --quiet ./python
-"$venv/bin/pip" install --quiet pytest numpy mitsuba
+# JAX for bbm.jax's tests (CPU wheels, ~100 MB; required in CI, so they cannot skip).
+"$venv/bin/pip" install --quiet pytest numpy mitsuba jax
+export BBM_REQUIRE_JAX=1
 
 # The tests compare the package with the CLI; the example's binary is the full CLI.
 export BBM_CLI="$PWD/$custom"

@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._bbm import Bsdf, as_bsdf
+from ._bbm import Bsdf, as_bsdf, parse
 
 Kind = Literal["eval", "pdf"]
 
@@ -16,7 +16,8 @@ class Host:
     """A model whose parameter vector and directions come from an autodiff framework."""
 
     def __init__(self, bsdf: object, component: str = "all", unit: str = "radiance") -> None:
-        self.bsdf: Bsdf = as_bsdf(bsdf)
+        # A string is a BSDF description (as bbm.parse), anything else a BSDF object.
+        self.bsdf: Bsdf = parse(bsdf) if isinstance(bsdf, str) else as_bsdf(bsdf)
         names, values = self.bsdf.parameter_vector()
         self.names: list[str] = list(names)
         self.start = np.asarray(values, dtype=np.float64)

@@ -20,7 +20,7 @@ def scene(bsdf):
                           "intensity": {"type": "rgb", "value": [i, i, i]}}
     return mi.load_dict({
         "type": "scene",
-        "integrator": {"type": "prb", "max_depth": 2},
+        "integrator": {"type": "direct"},
         "sensor": {"type": "perspective", "fov": 32, "to_world": look,
                    "film": {"type": "hdrfilm", "width": 40, "height": 40,
                             "rfilter": {"type": "box"}},
@@ -53,7 +53,8 @@ def test_adam_recovers_the_roughness_of_mitsubas_roughconductor():
     opt[KEY] = params[KEY]
     params.update(opt)
     history = []
-    for it in range(50):
+    for it in range(60):
+        opt.set_learning_rate(0.03 * 0.95 ** max(it - 15, 0))  # settle after the approach
         image = mi.render(s, params, spp=8, seed=100 + it)
         loss = dr.mean(dr.square(image - target), axis=None)
         dr.backward(loss)
@@ -61,5 +62,6 @@ def test_adam_recovers_the_roughness_of_mitsubas_roughconductor():
         opt[KEY] = dr.clip(opt[KEY], 0.02, 1.0)
         params.update(opt)
         history.append(float(params[KEY][0]))
+    print("roughness history", [round(h, 4) for h in history])
     final = np.mean(history[-5:])
     assert abs(final - 0.3) < 0.02, history
