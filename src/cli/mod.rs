@@ -12,6 +12,7 @@ pub mod fit;
 pub mod legacy;
 pub mod list;
 pub mod report;
+pub mod values;
 
 use crate::bsdf::{Component, TransportMode};
 use crate::error::{Error, Result};

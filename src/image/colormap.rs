@@ -9,7 +9,7 @@
 use crate::error::{Error, Result};
 
 /// A colour map, or none (true colour through the exposure).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ColorMap {
     Viridis,
     Magma,
@@ -17,10 +17,8 @@ pub enum ColorMap {
     Plasma,
     Cividis,
     /// Diverging red-blue for signed values (differences)
-    #[value(name = "rdbu", alias = "diverging")]
     RdBu,
     /// True colour (RGB through the exposure, no colour bar)
-    #[value(name = "none")]
     TrueColour,
 }
 

@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 /// Which direction pairs a loss sums over.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DirectionChoice {
     /// BBM's grid for BBM's losses; MERL's grid for a Merl reference, else stratified
     Auto,

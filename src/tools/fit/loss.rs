@@ -31,7 +31,7 @@ use crate::stream::FIT_UNIT_PAIRS;
 use rayon::prelude::*;
 
 /// Which loss.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LossKind {
     /// BBM's nganL2: cosine-weighted L2, weighted by sin θi sin θo
     L2,

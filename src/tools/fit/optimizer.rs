@@ -19,7 +19,7 @@ use argmin::solver::quasinewton::LBFGS;
 use std::sync::{Arc, Mutex};
 
 /// Which optimiser.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OptimizerKind {
     /// L-BFGS with exact gradients where every model of the tree has derivatives, else
     /// Nelder-Mead
