@@ -24,10 +24,11 @@
 //! (RGB, 0.1, [eps, 1]); `p` (RGB, 0.64, [0, FLT_MAX]); `eta` = (F0, F1), a pair of RGB
 //! (default (1, 0), bounds F0 ∈ [0, 1], F1 ∈ [−1, 1]).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::SPECULAR_ALBEDO;
 use crate::models::fresnel::bagher::Bagher as BagherFresnel;
-use crate::models::fresnel::Fresnel;
-use crate::models::microfacet::{reflected_pdf, sample_reflected};
+use crate::models::fresnel::{Fresnel, FresnelOf};
+use crate::models::microfacet::{reflected_pdf, reflected_pdf_of, sample_reflected};
 use crate::models::ndf::sgd::Sgd;
 use crate::prelude::*;
 
@@ -71,17 +72,58 @@ const PARAMS: &[ParamSpec] = &[
     .describe("Fresnel (F0, F1)"),
 ];
 
+/// The model over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct Bagher {
+pub struct Bagher<T = f64> {
     values: Vec<ParamValue>,
-    albedo: Spectrum,
-    ndf: Sgd,
-    fresnel: BagherFresnel,
+    albedo: Rgb<T>,
+    ndf: Sgd<T>,
+    fresnel: BagherFresnel<T>,
 }
 
 impl Bagher {
     fn pdf_specular(&self, wi: DVec3, wo: DVec3) -> f64 {
         reflected_pdf(wi, wo, |wo, h| self.ndf.pdf(wo, h))
+    }
+}
+
+impl<T: Real + PartialEq> BsdfOf<T> for Bagher<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = !(wi.z.le(0.0) | wo.z.le(0.0));
+        if !c.has_specular() || !above.any() {
+            return Rgb::zero();
+        }
+        let h = wi.halfway(wo);
+        let facing = above & !(wi.dot(h).le(0.0) | wo.dot(h).le(0.0));
+        if !facing.any() {
+            return Rgb::zero();
+        }
+        let d = self.ndf.d_of(h);
+        let ok = facing & !(d.0[0].eq(0.0) & d.0[1].eq(0.0) & d.0[2].eq(0.0));
+        if !ok.any() {
+            return Rgb::zero();
+        }
+        let g = self.ndf.g1_of(wi, h) * self.ndf.g1_of(wo, h);
+        let f = self.fresnel.fresnel((wi.dot(h) + wo.dot(h)) * 0.5);
+        // i.z·o.z may underflow; saturate where the exact value exceeds the f64 range at
+        // grazing angles.
+        let v = (self.albedo * d * g * f / T::from(PI))
+            .map(|v| saturate(div_by_product(v, wi.z, wo.z)));
+        Rgb::select(ok, v, Rgb::zero())
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        if !c.has_specular() {
+            return T::from(0.0);
+        }
+        reflected_pdf_of(wi, wo, |wo, h| self.ndf.pdf_of(wo, h))
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = !wo.z.le(0.0);
+        if !c.has_specular() || !above.any() {
+            return Rgb::zero();
+        }
+        let r = self.albedo * self.fresnel.fresnel(wo.z) * T::from(4.0 / PI);
+        Rgb::select(above, r, Rgb::zero())
     }
 }
 
@@ -92,23 +134,8 @@ impl Bsdf for Bagher {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() || wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let h = halfway(wi, wo);
-        if wi.dot(h) <= 0.0 || wo.dot(h) <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let d = self.ndf.d(h);
-        if d.is_zero() {
-            return Spectrum::ZERO;
-        }
-        let g = self.ndf.g1(wi, h) * self.ndf.g1(wo, h);
-        let f = self.fresnel.eval(0.5 * (wi.dot(h) + wo.dot(h)));
-        // i.z·o.z may underflow; saturate where the exact value exceeds the f64 range at
-        // grazing angles.
-        (self.albedo * d * g * f / PI).map(|v| saturate(div_by_product(v, wi.z, wo.z)))
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
@@ -121,46 +148,62 @@ impl Bsdf for Bagher {
             |wi| self.pdf_specular(wi, wo),
         )
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() {
-            return 0.0;
-        }
-        self.pdf_specular(wi, wo)
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
     fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if !c.has_specular() || wo.z <= 0.0 {
             return Spectrum::ZERO;
         }
-        self.albedo * self.fresnel.eval(wo.z) * (4.0 / PI)
+        Spectrum::from(self.albedo) * self.fresnel.eval(wo.z) * (4.0 / PI)
     }
 }
 
 /// The fitted masking parameters, which go together.
 const MASKING: [&str; 4] = ["Lambda", "c", "theta0", "k"];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    let (f0, f1) = p.rgb_pair("eta");
-    let masking: Vec<Option<Spectrum>> = MASKING.iter().map(|n| p.rgb_given(n)).collect();
-    let fitted = match masking.iter().filter(|m| m.is_some()).count() {
-        0 => None,
-        4 => Some(std::array::from_fn(|i| masking[i].unwrap())),
+/// The fitted masking (Λ, c, θ0, k) if the string gives all four, none if it gives none.
+fn fitted_masking<T: Real>(p: &dyn ParamsOf<T>) -> Result<Option<[Rgb<T>; 4]>, ModelError> {
+    let params = p.params();
+    let given: Vec<bool> = MASKING
+        .iter()
+        .map(|n| params.rgb_given(n).is_some())
+        .collect();
+    match given.iter().filter(|&&g| g).count() {
+        0 => Ok(None),
+        4 => Ok(Some(MASKING.map(|n| p.rgb_of(n)))),
         _ => {
             let (given, missing): (Vec<&str>, Vec<&str>) =
-                MASKING.iter().partition(|n| p.rgb_given(n).is_some());
-            return Err(ModelError(format!(
+                MASKING.iter().partition(|n| params.rgb_given(n).is_some());
+            Err(ModelError(format!(
                 "{} given without {}: the four masking parameters are one fit of Smith's G1 \
                  (as in bagher_sgd.fit); give all four, or none for Smith's G1 of alpha and p",
                 given.join(", "),
                 missing.join(", ")
-            )));
+            )))
         }
-    };
-    Ok(Box::new(Bagher {
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo"),
-        ndf: Sgd::new(p.rgb("alpha"), p.rgb("p"), p.rgb_given("K"), fitted),
+    }
+}
+
+/// The model over the number type `T`, with the Fresnel pair (F0, F1) given apart: the
+/// parameter `eta` is an RGB pair, which [`ParamsOf`] does not read over `T` (yet).
+pub fn bagher<T: Real + PartialEq>(
+    p: &dyn ParamsOf<T>,
+    (f0, f1): (Rgb<T>, Rgb<T>),
+) -> Result<Bagher<T>, ModelError> {
+    let fitted = fitted_masking(p)?;
+    let k_norm = p.params().rgb_given("K").map(|_| p.rgb_of("K"));
+    Ok(Bagher {
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        ndf: Sgd::new(p.rgb_of("alpha"), p.rgb_of("p"), k_norm, fitted),
         fresnel: BagherFresnel { f0, f1 },
-    }))
+    })
+}
+
+fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
+    let (f0, f1) = p.rgb_pair("eta");
+    Ok(Box::new(bagher(p, (f0.into(), f1.into()))?))
 }
 
 inventory::submit! {
@@ -315,5 +358,122 @@ mod tests {
         let e = crate::importer::parse_bsdf("Bagher(alpha = 0.4, Lambda = 2, c = 1)").unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("Lambda, c given without theta0, k"), "{msg}");
+    }
+}
+
+/// Exact derivatives through the SGD's quadratures and Smith tables: the model over dual
+/// numbers (the registry's Lift for the RGB parameters, the Fresnel pair seeded by hand, as
+/// the Lift cannot read an RGB pair yet) against Richardson differences of the f64 model.
+#[cfg(test)]
+mod gradient_tests {
+    use super::*;
+    use crate::generic::{is_differentiable, Lift};
+    use crate::math::dual::Grad;
+
+    /// The model's inputs: (parameter index, number index) of every differentiable number.
+    fn inputs(p: &Params) -> Vec<(usize, usize)> {
+        let mut out = vec![];
+        for (k, (s, v)) in p.specs().iter().zip(p.values()).enumerate() {
+            if is_differentiable(s, v) {
+                out.extend((0..v.numbers().len()).map(|i| (k, i)));
+            }
+        }
+        out
+    }
+
+    /// The f64 model with number `i` of parameter `k` moved by `h`.
+    fn moved(p: &Params, (k, i): (usize, usize), h: f64) -> Bagher {
+        let mut values = p.values().to_vec();
+        let mut n = values[k].numbers();
+        n[i] += h;
+        values[k] = ParamValue::from_numbers(p.specs()[k].kind, &n).unwrap();
+        let q = Params::new(p.specs(), values);
+        let (f0, f1) = q.rgb_pair("eta");
+        bagher(&q, (f0.into(), f1.into())).unwrap()
+    }
+
+    /// [eval r, g, b, pdf] of the f64 model.
+    fn values(b: &Bagher, wi: DVec3, wo: DVec3) -> [f64; 4] {
+        let f = b.eval(wi, wo, Component::ALL, TransportMode::Radiance);
+        [
+            f[0],
+            f[1],
+            f[2],
+            b.pdf(wi, wo, Component::ALL, TransportMode::Radiance),
+        ]
+    }
+
+    fn check(s: &str, wi: DVec3, wo: DVec3) {
+        let b = crate::parse_bsdf(s).unwrap();
+        let reg = crate::registry::Registry::global()
+            .unwrap()
+            .get("Bagher")
+            .unwrap();
+        let p = Params::new(reg.params, b.param_values());
+        let numbers = inputs(&p);
+        assert_eq!(numbers.len(), 15, "albedo, alpha, p and (F0, F1)");
+        let eta = numbers
+            .iter()
+            .position(|&(k, _)| p.specs()[k].name == "eta")
+            .unwrap();
+        for window in (0..numbers.len()).step_by(8) {
+            let (f0, f1) = p.rgb_pair("eta");
+            let seed = |v: Spectrum, at: usize| {
+                Rgb(std::array::from_fn(|c| Grad::input(v[c], at + c, window)))
+            };
+            let lift = Lift::new(&p, 0, window);
+            let dual = bagher::<Grad>(&lift, (seed(f0, eta), seed(f1, eta + 3))).unwrap();
+            let constant = |v: DVec3| V3::new(Grad::from(v.x), Grad::from(v.y), Grad::from(v.z));
+            let (di, d_o) = (constant(wi), constant(wo));
+            let f = dual.eval_of(di, d_o, Component::ALL, TransportMode::Radiance);
+            let pdf = dual.pdf_of(di, d_o, Component::ALL, TransportMode::Radiance);
+            let plain = values(&moved(&p, numbers[0], 0.0), wi, wo);
+            let got = [f.0[0].v, f.0[1].v, f.0[2].v, pdf.v];
+            assert_eq!(
+                got.map(f64::to_bits),
+                plain.map(f64::to_bits),
+                "{s}: values"
+            );
+            for (slot, &input) in numbers.iter().enumerate().skip(window).take(8) {
+                let x = p.values()[input.0].numbers()[input.1];
+                let h = 1e-3 * x.abs().max(0.05);
+                let c = |h: f64| {
+                    let (a, b) = (
+                        values(&moved(&p, input, h), wi, wo),
+                        values(&moved(&p, input, -h), wi, wo),
+                    );
+                    [0, 1, 2, 3].map(|k| (a[k] - b[k]) / (2.0 * h))
+                };
+                let (c1, c2) = (c(h), c(h / 2.0));
+                let exact = [f.0[0], f.0[1], f.0[2], pdf].map(|d| d.d[slot - window]);
+                for k in 0..4 {
+                    let numeric = (4.0 * c2[k] - c1[k]) / 3.0;
+                    let tol = 1e-6 * numeric.abs() + 1e-10 * plain[k].abs().max(1e-3);
+                    assert!(
+                        (exact[k] - numeric).abs() <= tol,
+                        "{s}: d[{k}]/d input {input:?}: exact {} vs numeric {numeric}",
+                        exact[k]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_through_the_fitted_masking_are_exact() {
+        let (wi, wo) = (
+            spherical::from_angles(0.4, 1.1),
+            spherical::from_angles(3.0, 0.7),
+        );
+        check("Bagher(albedo = [0.5, 0.6, 0.7], K = [50, 20, 5], Lambda = [2, 3, 4], c = [0.1, 0.2, 0.3], theta0 = [0.2, 0.3, 0.4], k = [2, 3, 4], alpha = [0.1, 0.15, 0.2], p = [0.3, 0.5, 0.9], eta = [[0.5, 0.6, 0.7], [0.1, 0.2, 0.3]])", wi, wo);
+    }
+
+    #[test]
+    fn derivatives_through_the_paper_normalisation_and_smith_tables_are_exact() {
+        let (wi, wo) = (
+            spherical::from_angles(0.4, 0.9),
+            spherical::from_angles(3.0, 0.6),
+        );
+        check("Bagher(albedo = [0.5, 0.6, 0.7], alpha = [0.3, 0.4, 0.5], p = [0.3, 0.64, 1.2], eta = [[0.5, 0.6, 0.7], [0.1, 0.2, 0.3]])", wi, wo);
     }
 }

@@ -12,6 +12,7 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` m (0.1, [eps, 1]), `eta` (index of
 //! refraction, 1.3, [1, 5]).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::vgroove::VGroove;
@@ -26,26 +27,22 @@ pub const PARAMS: &[ParamSpec] = &[
     ETA,
 ];
 
-/// The Cook-Torrance model under a given registered name.
-pub fn cook_torrance(name: &'static str, p: &Params) -> Microfacet<Beckmann, VGroove, Cook> {
+/// The general microfacet form of the model over the number type `T`.
+pub type CookTorranceBase<T = f64> = Microfacet<Beckmann<T>, VGroove, Cook<T>, T>;
+
+/// The Cook-Torrance model under a given registered name, over the number type `T`.
+pub fn cook_torrance<T: Real>(name: &'static str, p: &dyn ParamsOf<T>) -> CookTorranceBase<T> {
     Microfacet {
         name,
-        values: p.values().to_vec(),
-        albedo: p.rgb("albedo").into(),
-        ndf: Beckmann::unnormalized(p.scalar("roughness")),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("albedo"),
+        ndf: Beckmann::unnormalized(p.scalar_of("roughness")),
         masking: VGroove,
         fresnel: Cook {
-            eta: p.scalar("eta"),
+            eta: p.scalar_of("eta"),
         },
         normalization: COOK,
     }
-}
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(CookTorrance::new(cook_torrance(
-        "CookTorrance",
-        p,
-    ))))
 }
 
 /// Below this cosine of either direction eval takes the general path (the fast formula's
@@ -56,76 +53,105 @@ const FAST_MIN_COS: f64 = 1e-6;
 /// keeps the fast formula's product normal; the value is negligible anyway).
 const FAST_MAX_EXPONENT: f64 = 600.0;
 
-/// The Cook-Torrance model with a fast eval: the general [`Microfacet`] path normalises the
-/// half vector and divides about ten times per query; the same value written with the
-/// unnormalised s = i + o (D, G and F are ratios in s) needs three divisions, with the
-/// constants of the roughness, η and albedo computed once here. Sampling, pdf and
-/// reflectance are the base's. Near the horizon and in the far tail of D (and for anything
-/// non-finite) eval falls back to the general path.
+/// The Cook-Torrance model with a fast eval, over the number type `T` (f64 by default): the
+/// general [`Microfacet`] path normalises the half vector and divides about ten times per
+/// query; the same value written with the unnormalised s = i + o (D, G and F are ratios in
+/// s) needs three divisions, with the constants of the roughness, η and albedo computed once
+/// here. Sampling, pdf and reflectance are the base's. Near the horizon and in the far tail
+/// of D (and for anything non-finite) eval falls back to the general path. Both paths are
+/// written over `T`, so the derivatives are those of the value eval returns.
 #[derive(Debug, Clone)]
-pub struct CookTorrance {
-    pub base: Microfacet<Beckmann, VGroove, Cook>,
+pub struct CookTorrance<T = f64> {
+    pub base: CookTorranceBase<T>,
     /// 1/m².
-    inv_m2: f64,
+    inv_m2: T,
     /// ½/(π m²): Fresnel's ½ and D's 1/m² over Cook's π.
-    scale: f64,
+    scale: T,
     /// η² − 1.
-    eta2_minus_1: f64,
+    eta2_minus_1: T,
 }
 
-impl CookTorrance {
-    pub fn new(base: Microfacet<Beckmann, VGroove, Cook>) -> CookTorrance {
+impl<T: Real> CookTorrance<T> {
+    pub fn new(base: CookTorranceBase<T>) -> Self {
         let m2 = base.ndf.alpha_x * base.ndf.alpha_y;
         let eta = base.fresnel.eta;
         CookTorrance {
-            inv_m2: 1.0 / m2,
-            scale: 0.5 / (PI * m2),
+            inv_m2: T::from(1.0) / m2,
+            scale: T::from(0.5) / (m2 * PI),
             eta2_minus_1: eta * eta - 1.0,
             base,
         }
     }
 
-    /// D_u G F / (π i.z o.z) by the fast formula, `None` where the general path must answer.
-    /// With s = i + o, q = s·s, a = i·s, b = o·s: tan²θ_h = (s.x² + s.y²)/s.z²,
-    /// 1/cos⁴θ_h = q²/s.z⁴, G = min(1, 2 s.z min(i.z b, o.z a)/(a b)), F at
-    /// c = ½(a + b)/√q as one fraction; every factor is symmetric in (i, o), so the value is
-    /// reciprocal under round-off like the general path's.
-    #[inline]
-    fn fast_value(&self, wi: DVec3, wo: DVec3) -> Option<f64> {
-        if !(wi.z >= FAST_MIN_COS && wo.z >= FAST_MIN_COS) {
-            return None;
+    /// D_u G F / (π i.z o.z) by the fast formula, and where it answers (elsewhere the
+    /// general path must). With s = i + o, q = s·s, a = i·s, b = o·s:
+    /// tan²θ_h = (s.x² + s.y²)/s.z², 1/cos⁴θ_h = q²/s.z⁴, G = min(1, 2 s.z min(i.z b, o.z a)/(a b)),
+    /// F at c = ½(a + b)/√q as one fraction; every factor is symmetric in (i, o), so the
+    /// value is reciprocal under round-off like the general path's.
+    #[inline(always)]
+    fn fast_value_of(&self, wi: V3<T>, wo: V3<T>) -> (T::Mask, T) {
+        let zero = T::from(0.0);
+        let near = wi.z.ge(FAST_MIN_COS) & wo.z.ge(FAST_MIN_COS);
+        if !near.any() {
+            return (near, zero);
         }
         let s = wi + wo;
         let (a, b) = (wi.dot(s), wo.dot(s));
         let sz2 = s.z * s.z;
         let e = (s.x * s.x + s.y * s.y) * self.inv_m2 / sz2;
-        if !(a > 0.0 && b > 0.0 && e <= FAST_MAX_EXPONENT) {
-            return None;
+        let ok = near & a.gt(0.0) & b.gt(0.0) & e.le(FAST_MAX_EXPONENT);
+        if !ok.any() {
+            return (ok, zero);
         }
-        let q = s.length_squared();
+        let q = s.dot(s);
         // Fresnel: ½ ((g − c)/(g + c))² (1 + (u/v)²), u = c(g + c) − 1, v = c(g − c) + 1.
-        let c = 0.5 * (a + b) / q.sqrt();
-        let g = safe_sqrt(self.eta2_minus_1 + c * c);
+        let c = (a + b) * 0.5 / q.sqrt();
+        let g = (self.eta2_minus_1 + c * c).safe_sqrt();
         let (gm, gp) = (g - c, g + c);
         let (u, v) = (c * gp - 1.0, c * gm + 1.0);
-        let shadow = 2.0 * s.z * (wi.z * b).min(wo.z * a);
-        let (g_num, g_den) = if shadow < a * b {
-            (shadow, a * b)
-        } else {
-            (1.0, 1.0)
-        };
+        let shadow = s.z * 2.0 * (wi.z * b).min(wo.z * a);
+        let unshadowed = shadow.lt(a * b);
+        let one = T::from(1.0);
+        let (g_num, g_den) = (
+            T::select(unshadowed, shadow, one),
+            T::select(unshadowed, a * b, one),
+        );
         let num = (-e).exp() * (gm * gm) * (u * u + v * v) * g_num * (q * q);
         let den = (gp * gp) * (v * v) * g_den * (sz2 * sz2) * (wi.z * wo.z);
         let f = self.scale * num / den;
-        (f.is_finite() && f >= 0.0).then_some(f)
+        (ok & f.is_finite() & f.ge(0.0), f)
     }
+}
 
-    #[inline]
-    fn eval_all(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        match self.fast_value(wi, wo) {
-            Some(f) if c.has_specular() => (Spectrum::from(self.base.albedo) * f).map(saturate),
-            _ => self.base.eval(wi, wo, c, u),
+#[cfg(test)]
+impl CookTorrance {
+    /// [`CookTorrance::fast_value_of`] on f64, `None` where the general path answers.
+    fn fast_value(&self, wi: DVec3, wo: DVec3) -> Option<f64> {
+        let (ok, f) = self.fast_value_of(wi.into(), wo.into());
+        ok.then_some(f)
+    }
+}
+
+impl<T: Real> BsdfOf<T> for CookTorrance<T> {
+    #[inline(always)]
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
         }
+        let (fast, f) = self.fast_value_of(wi, wo);
+        let quick = (self.base.albedo * f).map(saturate);
+        if fast.all() {
+            return quick;
+        }
+        Rgb::select(fast, quick, self.base.eval_of(wi, wo, c, mode))
+    }
+    #[inline(always)]
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T {
+        self.base.pdf_of(wi, wo, c, mode)
+    }
+    #[inline(always)]
+    fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        self.base.reflectance_of(wo, c, mode)
     }
 }
 
@@ -137,7 +163,7 @@ impl Bsdf for CookTorrance {
         self.base.param_values()
     }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
-        self.eval_all(wi, wo, c, u)
+        crate::generic::eval_f64(self, wi, wo, c, u)
     }
     fn eval_batch(
         &self,
@@ -149,7 +175,7 @@ impl Bsdf for CookTorrance {
     ) {
         debug_assert!(wi.len() == wo.len() && wo.len() == out.len());
         for ((r, &i), &o) in out.iter_mut().zip(wi).zip(wo) {
-            *r = self.eval_all(i, o, c, u);
+            *r = crate::generic::eval_f64(self, i, o, c, u);
         }
     }
     fn sample(
@@ -162,7 +188,7 @@ impl Bsdf for CookTorrance {
         self.base.sample(wo, u, c, unit)
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
-        self.base.pdf(wi, wo, c, u)
+        crate::generic::pdf_f64(self, wi, wo, c, u)
     }
     fn sample_batch(
         &self,
@@ -192,13 +218,19 @@ impl Bsdf for CookTorrance {
     }
 }
 
+/// The model under the registered name `name`, over the number type `T`.
+pub fn model<T: Real>(name: &'static str, p: &dyn ParamsOf<T>) -> CookTorrance<T> {
+    CookTorrance::new(cook_torrance(name, p))
+}
+
 inventory::submit! {
     ModelRegistration {
         name: "CookTorrance",
         description: "Cook-Torrance microfacet reflection (unnormalised Beckmann, V-groove masking)",
         citation: "Cook, Torrance 1982, A Reflectance Model for Computer Graphics, ACM TOG 1(1)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model("CookTorrance", p))),
+        differentiable: Some(|p, _| Ok(Box::new(model("CookTorrance", p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -9,15 +9,8 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` m (0.1, [eps, 1]), `eta` (index of
 //! refraction, 1.3, [1, 5]).
 
-use crate::models::cooktorrance::{cook_torrance, CookTorrance, PARAMS};
+use crate::models::cooktorrance::{model, PARAMS};
 use crate::prelude::*;
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(CookTorrance::new(cook_torrance(
-        "LowCookTorrance",
-        p,
-    ))))
-}
 
 inventory::submit! {
     ModelRegistration {
@@ -25,7 +18,8 @@ inventory::submit! {
         description: "Cook-Torrance as fitted by Low et al. 2012 (identical to CookTorrance)",
         citation: "Low, Kronander, Ynnerman, Unger 2012, BRDF Models for Accurate and Efficient Rendering of Glossy Surfaces, ACM TOG 31(1); model: Cook, Torrance 1982",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model("LowCookTorrance", p))),
+        differentiable: Some(|p, _| Ok(Box::new(model("LowCookTorrance", p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -14,6 +14,7 @@
 //! Parameters: `A` (RGB amplitude, 1, [0, FLT_MAX]), `B` (1, [0, FLT_MAX]),
 //! `C` (1, [0, FLT_MAX]), `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::ETA;
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::vgroove::VGroove;
@@ -35,27 +36,23 @@ pub(crate) const PARAMS: &[ParamSpec] = &[
     ETA,
 ];
 
-/// Low et al.'s model with the normalisation `n` (1 for the paper, π for the fits).
-pub(crate) fn build_low(
-    name: &'static str,
-    p: &Params,
-    n: f64,
-) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet {
+/// Low et al.'s model over the number type `T`.
+pub(crate) type LowModel<T> = Microfacet<Low<T>, VGroove, Cook<T>, T>;
+
+/// Low et al.'s model with the normalisation `n` (1 for the paper, π for the fits), over the
+/// number type `T`.
+pub(crate) fn low<T: Real>(name: &'static str, p: &dyn ParamsOf<T>, n: f64) -> LowModel<T> {
+    Microfacet {
         name,
-        values: p.values().to_vec(),
-        albedo: p.rgb("A").into(),
-        ndf: Low::new(p.scalar("B"), p.scalar("C")),
+        values: p.params().values().to_vec(),
+        albedo: p.rgb_of("A"),
+        ndf: Low::new(p.scalar_of("B"), p.scalar_of("C")),
         masking: VGroove,
         fresnel: Cook {
-            eta: p.scalar("eta"),
+            eta: p.scalar_of("eta"),
         },
         normalization: n,
-    }))
-}
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    build_low("LowMicrofacet", p, 1.0)
+    }
 }
 
 inventory::submit! {
@@ -64,7 +61,8 @@ inventory::submit! {
         description: "Low et al.'s microfacet model (paper form, eq. 15, no π)",
         citation: "Low, Kronander, Ynnerman, Unger 2012, BRDF Models for Accurate and Efficient Rendering of Glossy Surfaces, ACM TOG 31(1)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(low("LowMicrofacet", p, 1.0))),
+        differentiable: Some(|p, _| Ok(Box::new(low("LowMicrofacet", p, 1.0)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -12,13 +12,9 @@
 //! Parameters: `A` (RGB amplitude, 1, [0, FLT_MAX]), `B` (1, [0, FLT_MAX]),
 //! `C` (1, [0, FLT_MAX]), `eta` (index of refraction, 1.3, [1, 5]).
 
-use crate::models::lowmicrofacet::{build_low, PARAMS};
+use crate::models::lowmicrofacet::{low, PARAMS};
 use crate::models::microfacet::COOK;
 use crate::prelude::*;
-
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    build_low("LowMicrofacetFit", p, COOK)
-}
 
 inventory::submit! {
     ModelRegistration {
@@ -26,7 +22,8 @@ inventory::submit! {
         description: "Low et al.'s microfacet model as in their published MERL fits (with 1/π)",
         citation: "Low, Kronander, Ynnerman, Unger 2012, BRDF Models for Accurate and Efficient Rendering of Glossy Surfaces, ACM TOG 31(1)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(low("LowMicrofacetFit", p, COOK))),
+        differentiable: Some(|p, _| Ok(Box::new(low("LowMicrofacetFit", p, COOK)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -85,7 +85,7 @@ impl<T: Real, D: Distribution<T>, G: MaskingShadowing, F: FresnelOf<T>> Microfac
             return T::from(0.0);
         }
         let h = wi.halfway(wo);
-        let p = reflected_pdf_of(wi, wo, h, self.ndf.pdf_of(wo, h));
+        let p = reflected_density(wi, wo, h, self.ndf.pdf_of(wo, h));
         T::select(above, p, T::from(0.0))
     }
 }
@@ -124,7 +124,23 @@ pub fn reflected_pdf(wi: DVec3, wo: DVec3, normal_pdf: impl FnOnce(DVec3, DVec3)
         return 0.0;
     }
     let h = halfway(wi, wo);
-    reflected_pdf_of(wi.into(), wo.into(), h.into(), normal_pdf(wo, h))
+    reflected_density(wi.into(), wo.into(), h.into(), normal_pdf(wo, h))
+}
+
+/// [`reflected_pdf`] over any number type.
+#[inline(always)]
+pub fn reflected_pdf_of<T: Real>(
+    wi: V3<T>,
+    wo: V3<T>,
+    normal_pdf: impl FnOnce(V3<T>, V3<T>) -> T,
+) -> T {
+    let above = !(wi.z.le(0.0) | wo.z.le(0.0));
+    if !above.any() {
+        return T::from(0.0);
+    }
+    let h = wi.halfway(wo);
+    let p = reflected_density(wi, wo, h, normal_pdf(wo, h));
+    T::select(above, p, T::from(0.0))
 }
 
 /// The specular component's sample of a lobe that draws half vectors with `sample_half(u)`
@@ -215,7 +231,7 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
             let drawn = valid_u(u[j]) && m[j] != DVec3::ZERO && m[j].is_finite();
             out[j] = drawn.then(|| BsdfSample {
                 direction: wi[j],
-                pdf: reflected_pdf_of(wi[j].into(), wo.into(), h[j].into(), p[j]),
+                pdf: reflected_density(wi[j].into(), wo.into(), h[j].into(), p[j]),
                 component: Component::SPECULAR,
             });
         }
@@ -234,7 +250,7 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
         let mut p = [0.0; VIEW_RUN];
         self.ndf.pdf_many(wo, &h[..n], &mut p[..n]);
         for j in 0..n {
-            out[j] = reflected_pdf_of(wi[j].into(), wo.into(), h[j].into(), p[j]);
+            out[j] = reflected_density(wi[j].into(), wo.into(), h[j].into(), p[j]);
         }
     }
 }
@@ -242,7 +258,7 @@ impl<D: Ndf, G: MaskingShadowing, F: Fresnel> Microfacet<D, G, F> {
 /// [`reflected_pdf`] given the half vector h of (wi, wo) and the normal density p at h, for
 /// wo above the horizon (the batch paths compute p for many h at once).
 #[inline(always)]
-fn reflected_pdf_of<T: Real>(wi: V3<T>, wo: V3<T>, h: V3<T>, p: T) -> T {
+fn reflected_density<T: Real>(wi: V3<T>, wo: V3<T>, h: V3<T>, p: T) -> T {
     let c = wo.dot(h).abs();
     let zero = wi.z.le(0.0) | c.eq(0.0);
     T::select(zero, T::from(0.0), saturate(p / (c * 4.0)))

@@ -10,7 +10,9 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` α (0.1, [eps, 1]),
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
+use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
 use crate::models::microfacet::Microfacet;
 use crate::models::ndf::studentt::StudentT;
@@ -23,13 +25,10 @@ pub(crate) const GAMMA: ParamSpec =
 
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("STD α"), GAMMA, ETA];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet::walter_cook(
-        "Ribardiere",
-        p,
-        StudentT::isotropic(p.scalar("roughness"), p.scalar("gamma")),
-        Uncorrelated,
-    )))
+/// The model over the number type `T`.
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
+    let ndf = StudentT::isotropic(p.scalar_of("roughness"), p.scalar_of("gamma"));
+    Microfacet::walter_cook("Ribardiere", p, ndf, Uncorrelated)
 }
 
 inventory::submit! {
@@ -38,7 +37,8 @@ inventory::submit! {
         description: "Student's t-distribution (STD) microfacet reflection",
         citation: "Ribardière, Bringier, Meneveaux, Simonot 2017, STD: Student's t-Distribution of Slopes for Microfacet Based BSDFs, CGF 36(2)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -11,7 +11,9 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` (αx, αy) (0.1, [eps, 1]),
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
+use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
 use crate::models::microfacet::Microfacet;
 use crate::models::ndf::studentt::StudentT;
@@ -25,14 +27,11 @@ const PARAMS: &[ParamSpec] = &[
     ETA,
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    let [ax, ay] = p.vec2("roughness");
-    Ok(Box::new(Microfacet::walter_cook(
-        "RibardiereAnisotropic",
-        p,
-        StudentT::anisotropic(ax, ay, p.scalar("gamma")),
-        Uncorrelated,
-    )))
+/// The model over the number type `T`.
+fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
+    let [ax, ay] = p.vec2_of("roughness");
+    let ndf = StudentT::anisotropic(ax, ay, p.scalar_of("gamma"));
+    Microfacet::walter_cook("RibardiereAnisotropic", p, ndf, Uncorrelated)
 }
 
 inventory::submit! {
@@ -41,7 +40,8 @@ inventory::submit! {
         description: "anisotropic Student's t-distribution (STD) microfacet reflection",
         citation: "Ribardière, Bringier, Meneveaux, Simonot 2017, STD: Student's t-Distribution of Slopes for Microfacet Based BSDFs, CGF 36(2)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(model(p))),
+        differentiable: Some(|p, _| Ok(Box::new(model(p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }

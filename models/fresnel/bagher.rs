@@ -8,27 +8,22 @@
 
 use super::FresnelOf;
 use crate::math::rgb::Rgb;
-use crate::spectrum::Spectrum;
+use crate::math::Real;
 
+/// The term over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bagher {
+pub struct Bagher<T = f64> {
     /// Normal-incidence Schlick reflectance F0.
-    pub f0: Spectrum,
+    pub f0: Rgb<T>,
     /// The linear correction F1.
-    pub f1: Spectrum,
+    pub f1: Rgb<T>,
 }
 
-impl FresnelOf<f64> for Bagher {
-    fn fresnel(&self, c: f64) -> Rgb<f64> {
-        Rgb::from(self.eval_f64(c))
-    }
-}
-
-impl Bagher {
+impl<T: Real> FresnelOf<T> for Bagher<T> {
     #[inline(always)]
-    fn eval_f64(&self, c: f64) -> Spectrum {
-        let k = (1.0 - c).powi(5);
-        self.f0 + (Spectrum::ONE - self.f0) * k - self.f1 * c
+    fn fresnel(&self, c: T) -> Rgb<T> {
+        let k = (T::from(1.0) - c).powi(5);
+        self.f0 + (Rgb::splat(T::from(1.0)) - self.f0) * k - self.f1 * c
     }
 }
 
@@ -36,21 +31,22 @@ impl Bagher {
 mod tests {
     use super::*;
     use crate::models::fresnel::Fresnel;
+    use crate::spectrum::Spectrum;
 
     #[test]
     fn reduces_to_schlick_without_f1_and_subtracts_f1_linearly() {
         let f0 = Spectrum::new(0.04, 0.5, 0.9);
         let s = super::super::schlick::Schlick { r0: f0.into() };
         let b = Bagher {
-            f0,
-            f1: Spectrum::ZERO,
+            f0: f0.into(),
+            f1: Spectrum::ZERO.into(),
         };
         for c in [0.0, 0.3, 1.0] {
             assert_eq!(b.eval(c), s.eval(c));
         }
         let b = Bagher {
-            f0,
-            f1: Spectrum::new(0.1, 0.2, -0.3),
+            f0: f0.into(),
+            f1: Spectrum::new(0.1, 0.2, -0.3).into(),
         };
         let e = f0 + (Spectrum::ONE - f0) * 0.5f64.powi(5) - Spectrum::new(0.05, 0.1, -0.15);
         let d = b.eval(0.5) - e;

@@ -13,43 +13,46 @@
 //!
 //! Parameters: B ≥ 0 and C ≥ 0.
 
-use super::{density_or_zero, Distribution, Ndf};
-use crate::math::V3;
-use crate::math::{powf_safe, DVec3};
+use super::{density_or_zero, powf_safe_of, Distribution, Ndf};
+use crate::math::{DVec3, Real, V3};
 use std::f64::consts::PI;
 
+/// Low et al.'s distribution over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Low {
-    pub b: f64,
-    pub c: f64,
+pub struct Low<T = f64> {
+    pub b: T,
+    pub c: T,
     /// ln(1 + B).
-    ln1p_b: f64,
+    ln1p_b: T,
     /// (1 + B)^(1−C) − 1 = expm1((1 − C) ln(1 + B)).
-    e: f64,
+    e: T,
     /// B / I: the pdf is S · ratio / (2π).
-    ratio: f64,
+    ratio: T,
 }
 
-impl Low {
-    pub fn new(b: f64, c: f64) -> Self {
+impl<T: Real> Low<T> {
+    pub fn new(b: T, c: T) -> Self {
         let ln1p_b = b.ln_1p();
-        let delta = 1.0 - c;
+        let delta = T::from(1.0) - c;
         let e = (delta * ln1p_b).exp_m1();
-        let i = if delta == 0.0 { ln1p_b } else { e / delta };
-        let ratio = if b > 0.0 && i > 0.0 && (b / i).is_finite() {
-            b / i
-        } else {
-            1.0
-        };
+        // I = e/δ → ln(1 + B) as δ → 0, a removable singularity: there the value is ln(1 + B)
+        // and the derivative that of its series ln(1 + B) + δ ln²(1 + B)/2 (δ = 0 leaves the
+        // value's bits alone), so that d/dC is right at C = 1 itself.
+        let at_one = ln1p_b + delta * (ln1p_b * ln1p_b * 0.5);
+        let i = T::select(delta.eq(0.0), at_one, e / delta);
+        let r = b / i;
+        let usable = b.gt(0.0) & i.gt(0.0) & r.is_finite();
         Low {
             b,
             c,
             ln1p_b,
             e,
-            ratio,
+            ratio: T::select(usable, r, T::from(1.0)),
         }
     }
+}
 
+impl Low {
     /// 1 − cosθ for the sample ξ0 (in [0, 1]).
     fn one_minus_cos(&self, u0: f64) -> f64 {
         if self.b <= 0.0 {
@@ -71,31 +74,23 @@ impl Low {
     }
 }
 
-impl Distribution<f64> for Low {
-    fn d_of(&self, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        powf_safe(1.0 + self.b * (1.0 - m.z), -self.c)
+impl<T: Real> Distribution<T> for Low<T> {
+    #[inline(always)]
+    fn d_of(&self, m: V3<T>) -> T {
+        let s = powf_safe_of(self.b * (T::from(1.0) - m.z) + 1.0, -self.c);
+        T::select(m.z.le(0.0), T::from(0.0), s)
     }
 
-    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
-        let v = DVec3::from(v);
-        let m = DVec3::from(m);
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            0.0
-        } else {
-            1.0
-        }
+    #[inline(always)]
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        let zero = v.z.le(0.0) | v.dot(m).le(0.0);
+        T::select(zero, T::from(0.0), T::from(1.0))
     }
 
-    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        density_or_zero(self.d(m) * self.ratio / (2.0 * PI))
+    #[inline(always)]
+    fn pdf_of(&self, _wo: V3<T>, m: V3<T>) -> T {
+        let p = density_or_zero(self.d_of(m) * self.ratio / (2.0 * PI));
+        T::select(m.z.le(0.0), T::from(0.0), p)
     }
 }
 
@@ -143,6 +138,23 @@ mod tests {
             };
             let l = Low::new(b, c);
             assert!((l.ratio / (b * k) - 1.0).abs() < 1e-12, "{b} {c}");
+        }
+    }
+
+    #[test]
+    fn the_normalisation_has_its_derivative_at_c_one() {
+        // I = ((1 + B)^(1−C) − 1)/(1 − C) is smooth through C = 1, where the value takes the
+        // limit ln(1 + B): its derivative there must be the series' one, not 0.
+        use crate::math::dual::Dual;
+        for b in [0.5, 20.0, 3000.0] {
+            let at = |c: f64| Low::new(b, c).ratio;
+            let h = 1e-3;
+            let c = |h: f64| (at(1.0 + h) - at(1.0 - h)) / (2.0 * h);
+            let numeric = (4.0 * c(h / 2.0) - c(h)) / 3.0;
+            let dual = Low::new(Dual::<1>::from(b), Dual::variable(1.0, 0));
+            assert_eq!(dual.ratio.v, at(1.0));
+            let err = (dual.ratio.d[0] - numeric).abs() / numeric.abs();
+            assert!(err < 1e-7, "B = {b}: {} vs {numeric}", dual.ratio.d[0]);
         }
     }
 

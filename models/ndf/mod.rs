@@ -76,23 +76,30 @@ pub(crate) fn density_or_zero<T: Real>(p: T) -> T {
 
 /// `x`, or 0 where it over- or underflowed to ±∞ or NaN (an NDF value or a masking term in
 /// closed form near the horizon).
-#[inline]
-pub(crate) fn finite_or_zero(x: f64) -> f64 {
-    if x.is_finite() {
-        x
-    } else {
-        0.0
-    }
+#[inline(always)]
+pub(crate) fn finite_or_zero<T: Real>(x: T) -> T {
+    T::select(x.is_finite(), x, T::from(0.0))
+}
+
+/// x^n with 0^0 = 1 and 0^n = 0 (n > 0), over any number type: [`crate::math::powf_safe`].
+#[inline(always)]
+pub(crate) fn powf_safe_of<T: Real>(x: T, n: T) -> T {
+    let at_zero = T::select(n.eq(0.0), T::from(1.0), T::from(0.0));
+    T::select(x.le(0.0), at_zero, x.powf(n))
 }
 
 /// The density D(m) m.z of sampling the normal m from D itself (not visible normals); 0 for
 /// m.z ≤ 0 or where it is not a positive finite number.
 #[inline]
 pub(crate) fn projected_normal_pdf<D: Ndf>(ndf: &D, m: DVec3) -> f64 {
-    if m.z <= 0.0 {
-        return 0.0;
-    }
-    density_or_zero(ndf.d(m) * m.z)
+    projected_normal_pdf_of(ndf, m.into())
+}
+
+/// [`projected_normal_pdf`] over any number type.
+#[inline(always)]
+pub(crate) fn projected_normal_pdf_of<T: Real, D: Distribution<T>>(ndf: &D, m: V3<T>) -> T {
+    let p = density_or_zero(ndf.d_of(m) * m.z);
+    T::select(m.z.le(0.0), T::from(0.0), p)
 }
 
 #[cfg(test)]

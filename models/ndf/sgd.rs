@@ -30,9 +30,9 @@
 
 use super::ggx::Ggx;
 use super::smith;
-use super::Ndf;
-use crate::math::quadrature::integrate;
-use crate::math::{powf_safe, spherical, DVec3, EPS};
+use super::{powf_safe_of, Distribution, Ndf};
+use crate::math::rgb::Rgb;
+use crate::math::{DVec3, Mask, Real, EPS, V3};
 use crate::spectrum::Spectrum;
 use std::f64::consts::PI;
 use std::sync::{Arc, OnceLock};
@@ -42,71 +42,75 @@ pub const MASKING_EXPONENT_CAP: f64 = 80.0;
 
 /// The normalisation of D per channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Normalisation {
+pub enum Normalisation<T = f64> {
     /// K as given (BBM's form).
-    Given(Spectrum),
+    Given(Rgb<T>),
     /// The paper's K(α, p), as ln K.
-    Paper(Spectrum),
+    Paper(Rgb<T>),
 }
 
 /// The masking term G1 per channel.
 #[derive(Debug, Clone)]
-pub enum Masking {
+pub enum Masking<T = f64> {
     /// The paper's fitted form with the given Λ, c, θ0, k.
     Fitted {
-        lambda: Spectrum,
-        c: Spectrum,
-        theta0: Spectrum,
-        k: Spectrum,
+        lambda: Rgb<T>,
+        c: Rgb<T>,
+        theta0: Rgb<T>,
+        k: Rgb<T>,
     },
     /// Smith's G1 of the SGD, tabulated on first use (shared by clones).
-    Smith(Arc<[OnceLock<SmithTable>; 3]>),
+    Smith(Arc<[OnceLock<SmithTable<T>>; 3]>),
 }
 
+/// The SGD over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct Sgd {
-    pub norm: Normalisation,
-    pub masking: Masking,
-    pub alpha: Spectrum,
-    pub p: Spectrum,
+pub struct Sgd<T = f64> {
+    pub norm: Normalisation<T>,
+    pub masking: Masking<T>,
+    pub alpha: Rgb<T>,
+    pub p: Rgb<T>,
     /// The sampling distribution: isotropic GGX with the mean α.
-    pub sampler: Ggx,
+    pub sampler: Ggx<T>,
 }
 
 /// ln K for the paper's K = 1/(α Γ(1 − p, α)), which makes ∫ D(m) m.z dω = 1, for α > 0 and
 /// any real p (Γ(1 − p, α) is the upper incomplete gamma function, also for 1 − p ≤ 0).
-pub fn ln_normalisation(alpha: f64, p: f64) -> f64 {
+pub fn ln_normalisation<T: Real>(alpha: T, p: T) -> T {
     // Γ(1 − p, α) = ∫_α^∞ e^(−u) u^(−p) du = α^(1−p) ∫_0^∞ e^φ(s) ds with u = α e^s and
     // φ(s) = (1 − p) s − α e^s, which is concave: integrate e^(φ − φ*) over the interval
-    // around its maximum s* where it exceeds e^(−60).
-    let phi = |s: f64| (1.0 - p) * s - alpha * s.exp();
-    let s_star = if 1.0 - p > alpha {
-        ((1.0 - p) / alpha).ln()
-    } else {
-        0.0
-    };
+    // around its maximum s* where it exceeds e^(−60). The interval's ends move with s*; how
+    // far from it they lie is found on the values (the integrand there is e^(−60) of its
+    // peak).
+    let q = T::from(1.0) - p;
+    let phi = |s: T| q * s - alpha * s.exp();
+    let s_star = T::select(q.gt(alpha), (q / alpha).ln(), T::from(0.0));
     let top = phi(s_star);
-    let inside = |s: f64| phi(s) - top + 60.0;
-    let hi = crossing(&inside, s_star, 1.0);
-    let lo = if s_star > 0.0 && inside(0.0) < 0.0 {
-        crossing(&inside, s_star, -1.0).max(0.0)
+    let inside = |s: T| phi(s) - top + 60.0;
+    let hi = s_star + crossing(&inside, s_star, 1.0);
+    let zero = T::from(0.0);
+    let lo = if (s_star.gt(0.0) & inside(zero).lt(0.0)).any() {
+        (s_star - crossing(&inside, s_star, -1.0)).max(zero)
     } else {
-        0.0
+        zero
     };
-    let j = integrate::<16>(&|s| (phi(s) - top).exp(), lo, hi, 1e-12);
+    let j = smith::integrate_of::<16, T>(&|s| (phi(s) - top).exp(), lo, hi, 1e-12);
     (p - 2.0) * alpha.ln() - top - j.ln()
 }
 
-/// Where the concave `f`, positive at `from`, crosses 0 going in direction `dir` (±1).
-fn crossing(f: &impl Fn(f64) -> f64, from: f64, dir: f64) -> f64 {
+/// How far from `from` the concave `f`, positive there, crosses 0 going in direction `dir`
+/// (±1): a distance found by bisection on the values.
+fn crossing<T: Real>(f: &impl Fn(T) -> T, from: T, dir: f64) -> f64 {
     let at = |d: f64| f(from + dir * d);
+    let ahead = |d: f64| at(d).ge(0.0).any();
+    let behind = |d: f64| at(d).lt(0.0).any();
     let mut d = 1.0;
-    if at(d) < 0.0 {
-        while at(0.5 * d) < 0.0 && d > 1e-300 {
+    if behind(d) {
+        while behind(0.5 * d) && d > 1e-300 {
             d *= 0.5;
         }
     } else {
-        while at(d) >= 0.0 && d < 1e300 {
+        while ahead(d) && d < 1e300 {
             d *= 2.0;
         }
     }
@@ -114,7 +118,7 @@ fn crossing(f: &impl Fn(f64) -> f64, from: f64, dir: f64) -> f64 {
     let (mut a, mut b) = (0.5 * d, d);
     for _ in 0..200 {
         let m = 0.5 * (a + b);
-        if at(m) >= 0.0 {
+        if ahead(m) {
             a = m;
         } else {
             b = m;
@@ -123,23 +127,24 @@ fn crossing(f: &impl Fn(f64) -> f64, from: f64, dir: f64) -> f64 {
             break;
         }
     }
-    from + dir * b
+    b
 }
 
 /// Smith's G1 of one channel of the SGD, tabulated in z = μ/(μ + σ) (μ = cot θ_v, σ the
-/// rms slope), uniform in z from G1 = 0 at the horizon to 1 at the normal.
+/// rms slope), uniform in z from G1 = 0 at the horizon to 1 at the normal; over `T`, every
+/// node carries its derivative with respect to α and p.
 #[derive(Debug, Clone)]
-pub struct SmithTable {
-    sigma: f64,
-    g1: Vec<f64>,
+pub struct SmithTable<T = f64> {
+    sigma: T,
+    g1: Vec<T>,
 }
 
 /// Nodes of a Smith table.
 pub const SMITH_NODES: usize = 257;
 
-impl SmithTable {
+impl<T: Real> SmithTable<T> {
     /// The table of the SGD (α, p) with normalisation ln K.
-    pub fn new(alpha: f64, p: f64, ln_k: f64) -> Self {
+    pub fn new(alpha: T, p: T, ln_k: T) -> Self {
         // E[ρ²] = α (E[t] − α), E[t] = Γ(2 − p, α)/Γ(1 − p, α).
         let mean_t = (ln_k - ln_normalisation(alpha, p - 1.0)).exp();
         let sigma = (alpha * (mean_t - alpha)).sqrt();
@@ -147,64 +152,71 @@ impl SmithTable {
             .map(|j| {
                 let z = j as f64 / (SMITH_NODES - 1) as f64;
                 if j == 0 {
-                    0.0
+                    T::from(0.0)
                 } else if j + 1 == SMITH_NODES {
-                    1.0
+                    T::from(1.0)
                 } else {
-                    1.0 / (1.0 + smith_lambda(alpha, p, ln_k, sigma * z / (1.0 - z)))
+                    let mu = sigma * z / (1.0 - z);
+                    T::from(1.0) / (smith_lambda(alpha, p, ln_k, mu) + 1.0)
                 }
             })
             .collect();
         SmithTable { sigma, g1 }
     }
 
-    /// G1 at μ = cot θ_v ≥ 0 (linear interpolation in z).
-    pub fn at(&self, mu: f64) -> f64 {
-        if mu.is_nan() || mu <= 0.0 {
-            return 0.0;
-        }
-        if !mu.is_finite() {
-            return 1.0;
-        }
+    /// G1 at μ = cot θ_v ≥ 0 (linear interpolation in z; the derivative is that of the
+    /// interpolant, constant in μ within a cell). The cell is chosen by the value (a packet
+    /// type gathers per lane).
+    pub fn at(&self, mu: T) -> T {
         let x = mu / (mu + self.sigma) * (SMITH_NODES - 1) as f64;
-        let j = (x as usize).min(SMITH_NODES - 2);
+        let j = (x.value() as usize).min(SMITH_NODES - 2);
         let w = x - j as f64;
-        self.g1[j] + w * (self.g1[j + 1] - self.g1[j])
+        let v = self.g1[j] + w * (self.g1[j + 1] - self.g1[j]);
+        let v = T::select(mu.is_finite(), v, T::from(1.0));
+        T::select(mu.gt(0.0), v, T::from(0.0))
     }
 }
 
 /// Smith's Λ(μ) of the SGD (α, p): P22(ρ) = K e^(−t)/(π t^p), t = α + ρ²/α, written as
 /// scale · e^(−(t − α) − p ln(t/α)) (at most `scale`, at ρ = 0).
-pub fn smith_lambda(alpha: f64, p: f64, ln_k: f64, mu: f64) -> f64 {
+pub fn smith_lambda<T: Real>(alpha: T, p: T, ln_k: T, mu: T) -> T {
     // ρ_max: where e^(−(t − α)) or (t/α)^(−p) falls below e^(−50) (the mass beyond is
     // below 1e-20).
-    let ln_rho2 = (50.0 * alpha)
+    let ln_rho2 = (alpha * 50.0)
         .ln()
-        .min(2.0 * alpha.ln() + (50.0 / p).exp_m1().ln());
-    let Some(u_max) = smith::u_max(0.5 * ln_rho2, mu.ln()) else {
-        return 0.0;
-    };
+        .min(alpha.ln() * 2.0 + (T::from(50.0) / p).exp_m1().ln());
+    let (some, u_max) = smith::u_max_of(ln_rho2 * 0.5, mu.ln());
+    if !some.any() {
+        return T::from(0.0);
+    }
     let scale = (ln_k - alpha - p * alpha.ln()).exp() / PI;
-    let p22 = |rho: f64| {
+    let p22 = |rho: T| {
         let x = rho * rho / alpha; // t − α
         (-x - p * (x / alpha).ln_1p()).exp()
     };
-    2.0 * scale * smith::lambda_integral::<6>(mu, u_max, 1e-7, p22)
+    let l = scale * 2.0 * smith::lambda_integral_of::<6, T>(mu, u_max, 1e-7, p22);
+    T::select(some, l, T::from(0.0))
 }
 
-impl Sgd {
+/// The polar angle of v (v.z > 0) as [`crate::math::spherical::theta`] computes it there:
+/// 2 asin(|v − ẑ|/2).
+#[inline(always)]
+fn theta_of<T: Real>(v: V3<T>) -> T {
+    let d = V3::new(v.x, v.y, v.z - 1.0);
+    (d.length() * 0.5).min(T::from(1.0)).asin() * 2.0
+}
+
+impl<T: Real + PartialEq> Sgd<T> {
     /// An SGD with α and p and, where given, K and the fitted masking (Λ, c, θ0, k).
     pub fn new(
-        alpha: Spectrum,
-        p: Spectrum,
-        k_norm: Option<Spectrum>,
-        fitted: Option<[Spectrum; 4]>,
+        alpha: Rgb<T>,
+        p: Rgb<T>,
+        k_norm: Option<Rgb<T>>,
+        fitted: Option<[Rgb<T>; 4]>,
     ) -> Self {
         let norm = match k_norm {
             Some(k) => Normalisation::Given(k),
-            None => Normalisation::Paper(Spectrum(std::array::from_fn(|c| {
-                ln_normalisation(alpha[c], p[c])
-            }))),
+            None => Normalisation::Paper(alpha.zip(p, ln_normalisation)),
         };
         let masking = match fitted {
             Some([lambda, c, theta0, k]) => Masking::Fitted {
@@ -215,103 +227,126 @@ impl Sgd {
             },
             None => Masking::Smith(Arc::new([const { OnceLock::new() }; 3])),
         };
+        let [a0, a1, a2] = alpha.0;
         Sgd {
             norm,
             masking,
             alpha,
             p,
-            sampler: Ggx::isotropic(alpha.mean()),
+            sampler: Ggx::isotropic((a0 + a1 + a2) / 3.0),
         }
     }
 
     /// The paper's ln K of channel `ch`: Smith's masking is that of the normalised
     /// distribution, whatever K the string gives.
-    fn paper_ln_k(&self, ch: usize) -> f64 {
+    fn paper_ln_k(&self, ch: usize) -> T {
         match self.norm {
-            Normalisation::Given(_) => ln_normalisation(self.alpha[ch], self.p[ch]),
-            Normalisation::Paper(l) => l[ch],
+            Normalisation::Given(_) => ln_normalisation(self.alpha.0[ch], self.p.0[ch]),
+            Normalisation::Paper(l) => l.0[ch],
         }
     }
 
     /// D(m) per channel; 0 for m.z ≤ 0.
-    pub fn d(&self, m: DVec3) -> Spectrum {
-        if m.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let tan2 = spherical::tan2_theta(m);
+    pub fn d_of(&self, m: V3<T>) -> Rgb<T> {
+        let zero = T::from(0.0);
+        let tan2 = (T::from(1.0) - m.z * m.z).max(zero) / (m.z * m.z);
         let cos4 = (m.z * m.z) * (m.z * m.z);
-        let mut out = Spectrum::ZERO;
-        for ch in 0..3 {
-            let (a, p) = (self.alpha[ch], self.p[ch]);
+        let channel = |ch: usize| {
+            let (a, p) = (self.alpha.0[ch], self.p.0[ch]);
             let t = a + tan2 / a;
             let v = match self.norm {
                 Normalisation::Given(k) => {
-                    let den = powf_safe(t, p);
-                    let p22 = if den > EPS { (-t).exp() / den } else { 0.0 };
-                    k[ch] * p22
+                    let den = powf_safe_of(t, p);
+                    let p22 = T::select(den.gt(EPS), (-t).exp() / den, zero);
+                    k.0[ch] * p22
                 }
                 // ln K − t − p ln t = ln K − p ln α − t − p ln(t/α): no overflow for large p.
                 Normalisation::Paper(l) => {
                     let x = tan2 / (a * a);
-                    (l[ch] - p * a.ln() - t - p * x.ln_1p()).exp()
+                    (l.0[ch] - p * a.ln() - t - p * x.ln_1p()).exp()
                 }
             };
-            if v != 0.0 && v.is_finite() {
-                out[ch] = v / (PI * cos4);
-            }
-        }
-        out
+            let d = T::select(!v.eq(0.0) & v.is_finite(), v / (cos4 * PI), zero);
+            T::select(m.z.le(0.0), zero, d)
+        };
+        Rgb([channel(0), channel(1), channel(2)])
     }
 
     /// G1(v, m) per channel; 0 unless v.z > 0 and v·m > 0.
-    pub fn g1(&self, v: DVec3, m: DVec3) -> Spectrum {
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return Spectrum::ZERO;
+    pub fn g1_of(&self, v: V3<T>, m: V3<T>) -> Rgb<T> {
+        let back = v.z.le(0.0) | v.dot(m).le(0.0);
+        if back.all() {
+            return Rgb::zero();
         }
-        match &self.masking {
+        let g = match &self.masking {
             Masking::Fitted {
                 lambda,
                 c,
                 theta0,
                 k,
             } => {
-                let theta = spherical::theta(v);
-                let mut out = Spectrum::ONE;
-                for ch in 0..3 {
-                    if theta > theta0[ch] {
-                        let x = if c[ch] == 0.0 {
-                            0.0
-                        } else {
-                            c[ch] * powf_safe(theta - theta0[ch], k[ch])
-                        };
-                        let e = if x.is_nan() {
-                            1.0
-                        } else {
-                            x.min(MASKING_EXPONENT_CAP).exp()
-                        };
-                        out[ch] = 1.0 + lambda[ch] * (1.0 - e);
-                    }
-                }
-                out
+                let theta = theta_of(v);
+                let channel = |ch: usize| {
+                    let (c, t0) = (c.0[ch], theta0.0[ch]);
+                    let x = T::select(
+                        c.eq(0.0),
+                        T::from(0.0),
+                        c * powf_safe_of(theta - t0, k.0[ch]),
+                    );
+                    let nan = !x.eq(x);
+                    let e = T::select(
+                        nan,
+                        T::from(1.0),
+                        x.min(T::from(MASKING_EXPONENT_CAP)).exp(),
+                    );
+                    let masked = lambda.0[ch] * (T::from(1.0) - e) + 1.0;
+                    T::select(theta.gt(t0), masked, T::from(1.0))
+                };
+                Rgb([channel(0), channel(1), channel(2)])
             }
             Masking::Smith(tables) => {
-                let mu = v.z / spherical::sin_theta(v);
-                Spectrum(std::array::from_fn(|ch| {
+                let sin = (T::from(1.0) - v.z * v.z).max(T::from(0.0)).sqrt();
+                let mu = v.z / sin;
+                Rgb(std::array::from_fn(|ch| {
                     self.smith_table(tables, ch).at(mu)
                 }))
             }
-        }
+        };
+        Rgb::select(back, Rgb::zero(), g)
     }
 
-    fn smith_table<'a>(&self, tables: &'a [OnceLock<SmithTable>; 3], ch: usize) -> &'a SmithTable {
+    fn smith_table<'a>(
+        &self,
+        tables: &'a [OnceLock<SmithTable<T>>; 3],
+        ch: usize,
+    ) -> &'a SmithTable<T> {
         tables[ch].get_or_init(|| {
-            let (a, p) = (self.alpha[ch], self.p[ch]);
-            // Channels with the same α and p share one table's values.
-            match (0..ch).find(|&o| self.alpha[o] == a && self.p[o] == p) {
+            let (a, p) = (self.alpha.0[ch], self.p.0[ch]);
+            // Channels with the same α and p (and, over dual numbers, the same derivatives)
+            // share one table's values.
+            match (0..ch).find(|&o| self.alpha.0[o] == a && self.p.0[o] == p) {
                 Some(o) => self.smith_table(tables, o).clone(),
                 None => SmithTable::new(a, p, self.paper_ln_k(ch)),
             }
         })
+    }
+
+    /// Density of [`Sgd::sample`] (solid angle over m).
+    #[inline(always)]
+    pub fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T {
+        self.sampler.pdf_of(wo, m)
+    }
+}
+
+impl Sgd {
+    /// D(m) per channel; 0 for m.z ≤ 0.
+    pub fn d(&self, m: DVec3) -> Spectrum {
+        self.d_of(m.into()).into()
+    }
+
+    /// G1(v, m) per channel; 0 unless v.z > 0 and v·m > 0.
+    pub fn g1(&self, v: DVec3, m: DVec3) -> Spectrum {
+        self.g1_of(v.into(), m.into()).into()
     }
 
     /// A microfacet normal for the view `wo` (GGX visible normals with the mean α).
@@ -331,19 +366,23 @@ impl Sgd {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::spherical;
     use crate::testing as checks;
 
     fn sgd(alpha: Spectrum, p: Spectrum, k_norm: Spectrum) -> Sgd {
         Sgd::new(
-            alpha,
-            p,
-            Some(k_norm),
-            Some([
-                Spectrum::splat(2.0),
-                Spectrum::new(0.5, 1.0, 2.0),
-                Spectrum::new(0.3, 0.8, 1.2),
-                Spectrum::new(1.5, 2.0, 0.7),
-            ]),
+            alpha.into(),
+            p.into(),
+            Some(k_norm.into()),
+            Some(
+                [
+                    Spectrum::splat(2.0),
+                    Spectrum::new(0.5, 1.0, 2.0),
+                    Spectrum::new(0.3, 0.8, 1.2),
+                    Spectrum::new(1.5, 2.0, 0.7),
+                ]
+                .map(Rgb::from),
+            ),
         )
     }
 
@@ -406,15 +445,18 @@ mod tests {
     fn huge_fitted_masking_constants_stay_finite() {
         // chrome-steel (fits/bagher_sgd.fit): c = 1.6e109, k = 257.5, θ0 = 1.2, Λ = 68.8.
         let big = Sgd::new(
-            Spectrum::splat(3.13288e-05),
-            Spectrum::splat(0.152758),
-            Some(Spectrum::splat(28628.9)),
-            Some([
-                Spectrum::new(68.7898, f32::MAX as f64, 0.0),
-                Spectrum::new(1.63655e109, f32::MAX as f64, f32::MAX as f64),
-                Spectrum::new(1.2003, -(f32::MAX as f64), 0.0),
-                Spectrum::new(257.536, f32::MAX as f64, 0.0),
-            ]),
+            Spectrum::splat(3.13288e-05).into(),
+            Spectrum::splat(0.152758).into(),
+            Some(Spectrum::splat(28628.9).into()),
+            Some(
+                [
+                    Spectrum::new(68.7898, f32::MAX as f64, 0.0),
+                    Spectrum::new(1.63655e109, f32::MAX as f64, f32::MAX as f64),
+                    Spectrum::new(1.2003, -(f32::MAX as f64), 0.0),
+                    Spectrum::new(257.536, f32::MAX as f64, 0.0),
+                ]
+                .map(Rgb::from),
+            ),
         );
         for t in [0.0, 1.0, 1.3, 1.5, 1.5706] {
             let v = crate::math::spherical::from_angles(0.0, t);
@@ -523,7 +565,7 @@ mod tests {
 
     /// The SGD with everything computed from α and p.
     fn paper(a: f64, p: f64) -> Sgd {
-        Sgd::new(Spectrum::splat(a), Spectrum::splat(p), None, None)
+        Sgd::new(Rgb::splat(a), Rgb::splat(p), None, None)
     }
 
     #[test]
@@ -583,10 +625,10 @@ mod tests {
             (0.678586, 1.2402, 2.09871, 0.0378525, 6.8689, 0.166634),
         ] {
             let fitted = Sgd::new(
-                Spectrum::splat(a),
-                Spectrum::splat(p),
+                Rgb::splat(a),
+                Rgb::splat(p),
                 None,
-                Some([lam, c, t0, k].map(Spectrum::splat)),
+                Some([lam, c, t0, k].map(Rgb::splat)),
             );
             let smith = paper(a, p);
             for deg in [30.0f64, 60.0, 80.0, 85.0, 88.0, 89.5] {

@@ -17,33 +17,32 @@
 //!
 //! Parameters: roughness (αx, αy) and the shape γ > 1.5 (γ → ∞ tends to Beckmann, γ = 2 is GGX).
 
-use super::{finite_or_zero, projected_normal_pdf, Distribution, Ndf};
-use crate::math::special::ln_gamma;
-use crate::math::V3;
-use crate::math::{safe_sqrt, DVec3, EPS};
+use super::{finite_or_zero, projected_normal_pdf_of, Distribution, Ndf};
+use crate::math::{safe_sqrt, DVec3, Mask, Real, EPS, V3};
 use std::f64::consts::PI;
 
+/// The STD over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StudentT {
-    pub alpha_x: f64,
-    pub alpha_y: f64,
-    pub gamma: f64,
+pub struct StudentT<T = f64> {
+    pub alpha_x: T,
+    pub alpha_y: T,
+    pub gamma: T,
     /// −ln(π αx αy), for D in log space.
-    ln_norm: f64,
+    ln_norm: T,
     /// Γ(γ − ½)/(Γ(γ)√π).
-    lambda_scale: f64,
+    lambda_scale: T,
     /// (γ − 1)^γ/(2γ − 3).
-    s1_scale: f64,
-    f22: f64,
-    f23: f64,
+    s1_scale: T,
+    f22: T,
+    f23: T,
 }
 
-impl StudentT {
-    pub fn isotropic(alpha: f64, gamma: f64) -> Self {
+impl<T: Real> StudentT<T> {
+    pub fn isotropic(alpha: T, gamma: T) -> Self {
         Self::anisotropic(alpha, alpha, gamma)
     }
 
-    pub fn anisotropic(alpha_x: f64, alpha_y: f64, gamma: f64) -> Self {
+    pub fn anisotropic(alpha_x: T, alpha_y: T, gamma: T) -> Self {
         let g = gamma;
         let g2 = g * g;
         let g3 = g2 * g;
@@ -51,30 +50,33 @@ impl StudentT {
             alpha_x,
             alpha_y,
             gamma,
-            ln_norm: -(PI * alpha_x * alpha_y).ln(),
-            lambda_scale: (ln_gamma(g - 0.5) - ln_gamma(g)).exp() / PI.sqrt(),
-            s1_scale: (g - 1.0).powf(g) / (2.0 * g - 3.0),
-            f22: (14.402 - 27.145 * g + 20.574 * g2 - 2.745 * g3)
-                / (-30.612 + 86.567 * g - 84.341 * g2 + 29.938 * g3),
-            f23: (-129.404 + 324.987 * g - 299.305 * g2 + 93.268 * g3)
-                / (-92.609 + 256.006 * g - 245.663 * g2 + 86.064 * g3),
+            ln_norm: -(alpha_x * PI * alpha_y).ln(),
+            lambda_scale: (ln_gamma_of(g - 0.5) - ln_gamma_of(g)).exp() / PI.sqrt(),
+            s1_scale: (g - 1.0).powf(g) / (g * 2.0 - 3.0),
+            f22: (T::from(14.402) - g * 27.145 + g2 * 20.574 - g3 * 2.745)
+                / (T::from(-30.612) + g * 86.567 - g2 * 84.341 + g3 * 29.938),
+            f23: (T::from(-129.404) + g * 324.987 - g2 * 299.305 + g3 * 93.268)
+                / (T::from(-92.609) + g * 256.006 - g2 * 245.663 + g3 * 86.064),
         }
     }
 
     /// Smith's Λ(v) (0 at the normal).
-    pub fn lambda(&self, v: DVec3) -> f64 {
-        if v.z >= 1.0 - EPS {
-            return 0.0;
-        }
+    #[inline(always)]
+    pub fn lambda_of(&self, v: V3<T>) -> T {
         let s = ((v.x * self.alpha_x).powi(2) + (v.y * self.alpha_y).powi(2)).sqrt();
-        if s == 0.0 {
-            return 0.0;
-        }
         let z = v.z / s;
         let g = self.gamma;
-        let s1 = ((g - 1.0) + z * z).powf(1.5 - g) / z;
+        let s1 = ((g - 1.0) + z * z).powf(T::from(1.5) - g) / z;
         let s2 = f21(z) * (self.f22 + self.f23 * f24(z));
-        self.lambda_scale * (self.s1_scale * s1 + (g - 1.0).sqrt() * s2) - 0.5
+        let l = self.lambda_scale * (self.s1_scale * s1 + (g - 1.0).sqrt() * s2) - 0.5;
+        T::select(v.z.ge(1.0 - EPS) | s.eq(0.0), T::from(0.0), l)
+    }
+}
+
+impl StudentT {
+    /// Smith's Λ(v) (0 at the normal).
+    pub fn lambda(&self, v: DVec3) -> f64 {
+        self.lambda_of(v.into())
     }
 
     /// The sampler with an arbitrary radial scale N(c, s): the correct one is
@@ -104,44 +106,77 @@ impl StudentT {
     }
 }
 
-fn f21(z: f64) -> f64 {
-    let (z2, z3) = (z * z, z * z * z);
-    (1.066 * z + 2.655 * z2 + 4.892 * z3) / (1.038 + 2.969 * z + 4.305 * z2 + 4.418 * z3)
+/// ln Γ(x) over `T`: [`crate::math::special::ln_gamma`]'s Lanczos sum (g = 7, n = 9) with the
+/// same operations, so that the f64 instance has its bits and the derivative is that of the
+/// value computed (the Lanczos sum's own, within its 1e-15 of the digamma function).
+fn ln_gamma_of<T: Real>(x: T) -> T {
+    let reflected = x.lt(0.5);
+    if !reflected.any() {
+        return lanczos_ln_gamma(x);
+    }
+    // Γ(x) Γ(1 − x) = π / sin(πx).
+    let r = (T::from(PI) / (x * PI).sin()).ln() - lanczos_ln_gamma(T::from(1.0) - x);
+    T::select(reflected, r, lanczos_ln_gamma(x))
 }
 
-fn f24(z: f64) -> f64 {
-    let (z2, z3) = (z * z, z * z * z);
-    (6.537 + 6.074 * z - 0.623 * z2 + 5.223 * z3) / (6.538 + 6.103 * z - 3.218 * z2 + 6.347 * z3)
+/// The Lanczos sum of [`ln_gamma_of`] for x ≥ ½.
+#[inline(always)]
+fn lanczos_ln_gamma<T: Real>(x: T) -> T {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    let x = x - 1.0;
+    let mut a = T::from(C[0]);
+    let t = x + G + 0.5;
+    for (i, c) in C.iter().enumerate().skip(1) {
+        a += T::from(*c) / (x + i as f64);
+    }
+    T::from(0.5 * (2.0 * PI).ln()) + (x + 0.5) * t.ln() - t + a.ln()
 }
 
-impl Distribution<f64> for StudentT {
-    fn d_of(&self, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 {
-            return 0.0;
-        }
+#[inline(always)]
+fn f21<T: Real>(z: T) -> T {
+    let (z2, z3) = (z * z, z * z * z);
+    (z * 1.066 + z2 * 2.655 + z3 * 4.892) / (T::from(1.038) + z * 2.969 + z2 * 4.305 + z3 * 4.418)
+}
+
+#[inline(always)]
+fn f24<T: Real>(z: T) -> T {
+    let (z2, z3) = (z * z, z * z * z);
+    (T::from(6.537) + z * 6.074 - z2 * 0.623 + z3 * 5.223)
+        / (T::from(6.538) + z * 6.103 - z2 * 3.218 + z3 * 6.347)
+}
+
+impl<T: Real> Distribution<T> for StudentT<T> {
+    #[inline(always)]
+    fn d_of(&self, m: V3<T>) -> T {
         // m.z⁴ (1 + q/((γ−1) m.z²))^γ = m.z^(4−2γ) (m.z² + q/(γ−1))^γ, in log space so that
         // neither factor under- or overflows near the horizon.
         let g = self.gamma;
         let q = (m.x / self.alpha_x).powi(2) + (m.y / self.alpha_y).powi(2);
-        let ln_den = (4.0 - 2.0 * g) * m.z.ln() + g * (m.z * m.z + q / (g - 1.0)).ln();
-        let d = (self.ln_norm - ln_den).exp();
-        finite_or_zero(d)
+        let ln_den = (T::from(4.0) - g * 2.0) * m.z.ln() + g * (m.z * m.z + q / (g - 1.0)).ln();
+        let d = finite_or_zero((self.ln_norm - ln_den).exp());
+        T::select(m.z.le(0.0), T::from(0.0), d)
     }
 
-    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
-        let v = DVec3::from(v);
-        let m = DVec3::from(m);
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        let g = 1.0 / (1.0 + self.lambda(v));
-        finite_or_zero(g)
+    #[inline(always)]
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        let g = finite_or_zero(T::from(1.0) / (self.lambda_of(v) + 1.0));
+        T::select(v.z.le(0.0) | v.dot(m).le(0.0), T::from(0.0), g)
     }
 
-    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        projected_normal_pdf(self, m)
+    #[inline(always)]
+    fn pdf_of(&self, _wo: V3<T>, m: V3<T>) -> T {
+        projected_normal_pdf_of(self, m)
     }
 }
 
@@ -155,6 +190,7 @@ impl Ndf for StudentT {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::special::ln_gamma;
     use crate::testing as checks;
 
     #[test]
@@ -167,6 +203,13 @@ mod tests {
         ] {
             let s = checks::projected_area(&t);
             assert!((s - 1.0).abs() < 2e-3, "{t:?}: {s}");
+        }
+    }
+
+    #[test]
+    fn ln_gamma_over_t_is_the_f64_one() {
+        for x in [0.2, 0.5, 1.0 + EPS, 1.5, 2.0, 7.3, 39.5] {
+            assert_eq!(ln_gamma_of(x).to_bits(), ln_gamma(x).to_bits(), "{x}");
         }
     }
 

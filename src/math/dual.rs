@@ -300,6 +300,22 @@ impl<const N: usize> Real for Dual<N> {
             f
         }
     }
+    #[inline(always)]
+    fn ln_1p(self) -> Self {
+        self.chain(self.v.ln_1p(), 1.0 / (1.0 + self.v))
+    }
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        self.chain(self.v.exp_m1(), self.v.exp())
+    }
+    #[inline(always)]
+    fn sinh(self) -> Self {
+        self.chain(self.v.sinh(), self.v.cosh())
+    }
+    #[inline(always)]
+    fn acosh(self) -> Self {
+        self.chain(self.v.acosh(), 1.0 / (self.v * self.v - 1.0).sqrt())
+    }
 }
 
 #[cfg(test)]
@@ -345,6 +361,11 @@ mod tests {
         let small = [-0.6, 0.1, 0.8];
         check_unary("asin", |x| x.asin(), f64::asin, &small);
         check_unary("acos", |x| x.acos(), f64::acos, &small);
+        let near_zero = [-0.4, 1e-3, 0.6];
+        check_unary("ln_1p", |x| x.ln_1p(), f64::ln_1p, &near_zero);
+        check_unary("exp_m1", |x| x.exp_m1(), f64::exp_m1, &near_zero);
+        check_unary("sinh", |x| x.sinh(), f64::sinh, &near_zero);
+        check_unary("acosh", |x| x.acosh(), f64::acosh, &[1.2, 2.0, 30.0]);
     }
 
     #[test]

@@ -109,6 +109,15 @@ pub trait Real:
     fn safe_sqrt(self) -> Self {
         self.max(Self::from(0.0)).sqrt()
     }
+
+    /// ln(1 + self), accurate near 0 (f64::ln_1p).
+    fn ln_1p(self) -> Self;
+    /// e^self − 1, accurate near 0 (f64::exp_m1).
+    fn exp_m1(self) -> Self;
+    /// The hyperbolic sine (f64::sinh).
+    fn sinh(self) -> Self;
+    /// The inverse hyperbolic cosine, for self ≥ 1 (f64::acosh).
+    fn acosh(self) -> Self;
 }
 
 impl Real for f64 {
@@ -221,5 +230,21 @@ impl Real for f64 {
         } else {
             f
         }
+    }
+    #[inline(always)]
+    fn ln_1p(self) -> Self {
+        f64::ln_1p(self)
+    }
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        f64::exp_m1(self)
+    }
+    #[inline(always)]
+    fn sinh(self) -> Self {
+        f64::sinh(self)
+    }
+    #[inline(always)]
+    fn acosh(self) -> Self {
+        f64::acosh(self)
     }
 }
