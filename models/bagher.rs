@@ -185,8 +185,8 @@ fn fitted_masking<T: Real>(p: &dyn ParamsOf<T>) -> Result<Option<[Rgb<T>; 4]>, M
     }
 }
 
-/// The model over the number type `T`, with the Fresnel pair (F0, F1) given apart: the
-/// parameter `eta` is an RGB pair, which [`ParamsOf`] does not read over `T` (yet).
+/// The model over the number type `T`, with the Fresnel pair (F0, F1) given apart (the
+/// registration reads it from the RGB pair `eta`).
 pub fn bagher<T: Real + PartialEq>(
     p: &dyn ParamsOf<T>,
     (f0, f1): (Rgb<T>, Rgb<T>),
@@ -213,6 +213,7 @@ inventory::submit! {
         citation: "Bagher, Soler, Holzschuch 2012, Accurate Fitting of Measured Reflectances Using a Shifted Gamma Micro-facet Distribution, CGF 31(4)",
         params: PARAMS,
         build,
+        differentiable: Some(|p, _| Ok(Box::new(bagher(p, p.rgb_pair_of("eta"))?))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -274,6 +274,8 @@ pub trait ParamsOf<T: Real> {
     fn rgb_of(&self, name: &str) -> Rgb<T>;
     /// Two numbers.
     fn vec2_of(&self, name: &str) -> [T; 2];
+    /// A pair of RGB triples (six numbers, the first triple first).
+    fn rgb_pair_of(&self, name: &str) -> (Rgb<T>, Rgb<T>);
 }
 
 /// The constructor of a model over dual numbers, from its parameters as duals and its

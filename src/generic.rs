@@ -26,6 +26,10 @@ impl ParamsOf<f64> for Params {
     fn vec2_of(&self, name: &str) -> [f64; 2] {
         self.vec2(name)
     }
+    fn rgb_pair_of(&self, name: &str) -> (Rgb<f64>, Rgb<f64>) {
+        let (a, b) = self.rgb_pair(name);
+        (a.into(), b.into())
+    }
 }
 
 /// Whether a parameter's numbers are inputs of the derivatives: every number of a numeric
@@ -100,6 +104,11 @@ impl ParamsOf<Grad> for Lift<'_> {
     fn vec2_of(&self, name: &str) -> [Grad; 2] {
         let n = self.numbers(name, &self.params.vec2(name));
         [n[0], n[1]]
+    }
+    fn rgb_pair_of(&self, name: &str) -> (Rgb<Grad>, Rgb<Grad>) {
+        let (a, b) = self.params.rgb_pair(name);
+        let n = self.numbers(name, &[a.0, b.0].concat());
+        (Rgb([n[0], n[1], n[2]]), Rgb([n[3], n[4], n[5]]))
     }
 }
 

@@ -48,9 +48,14 @@ def test_aggregate_names_its_childrens_parameters_like_fit():
     np.testing.assert_array_equal(df[:, g, [0, 2]], 0.0)
 
 
-def test_models_without_derivatives_and_bad_shapes_raise_value_errors():
+def test_models_without_derivatives_and_bad_shapes_raise_value_errors(tmp_path):
+    # Measured data has no parameters to differentiate: a constant MERL table.
+    merl = tmp_path / "flat.binary"
+    with open(merl, "wb") as f:
+        np.array([90, 90, 180], dtype=np.int32).tofile(f)
+        np.full(3 * 90 * 90 * 180, 0.5).tofile(f)
     with pytest.raises(ValueError, match="has no derivatives"):
-        bbm.parse("Phong()").eval_grad([0, 0, 1], [0, 0, 1])
+        bbm.parse(f'Merl("{merl}")').eval_grad([0, 0, 1], [0, 0, 1])
 
     class Mine:
         def eval(self, wi, wo, component="all", unit="radiance"):
