@@ -24,9 +24,9 @@ pub fn sample_specular(
     })
 }
 
-/// Whether no specular density is defined: the request lacks the specular component, or `wi`
-/// or `wo` lies below the horizon (where the densities are 0).
-#[inline]
-pub fn outside_specular(wi: DVec3, wo: DVec3, c: Component) -> bool {
-    !c.has_specular() || wi.z < 0.0 || wo.z < 0.0
+/// Where no specular density is defined: `wi` or `wo` below the horizon (where the densities
+/// are 0), lane by lane (the pdfs are written over the number type).
+#[inline(always)]
+pub fn below_horizon<T: Real>(wi: V3<T>, wo: V3<T>) -> T::Mask {
+    wi.z.lt(0.0) | wo.z.lt(0.0)
 }

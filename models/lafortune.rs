@@ -17,10 +17,11 @@
 //! Powers are computed in log space and capped at e^700, so huge C or n cannot overflow.
 //! The model struct is shared with NganLafortune, which adds Ngan's normalisation.
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
-use crate::models::directsample::{outside_specular, sample_specular};
+use crate::models::directsample::{below_horizon, sample_specular};
 use crate::models::phong::PhongLobe;
-use crate::models::ward::exp_capped;
+use crate::models::ward::MAX_LN;
 use crate::prelude::*;
 
 /// Smallest positive normal single-precision float (BBM's `numeric_limits<float>::min()`).
@@ -53,96 +54,135 @@ pub const PARAMS: &[ParamSpec] = &[
 /// x^n for x ≥ 0 in log space, capped (0⁰ = 1).
 #[inline]
 pub fn pow_capped(x: f64, n: f64) -> f64 {
-    if x > 0.0 {
-        exp_capped(n * x.ln())
-    } else if n == 0.0 {
-        1.0
-    } else {
-        0.0
-    }
+    pow_capped_of(x, n)
 }
 
-/// A Lafortune lobe, optionally with Ngan et al.'s normalisation.
+/// [`pow_capped`] over the number type: exp(min(n ln x, [`MAX_LN`])) where x > 0.
+#[inline(always)]
+pub fn pow_capped_of<T: Real>(x: T, n: T) -> T {
+    let p = (n * x.ln()).min(T::from(MAX_LN)).exp();
+    let zero_base = T::select(n.eq(0.0), T::from(1.0), T::from(0.0));
+    T::select(x.gt(0.0), p, zero_base)
+}
+
+/// A Lafortune lobe, optionally with Ngan et al.'s normalisation, over the number type `T`
+/// (f64 by default).
 #[derive(Debug, Clone)]
-pub struct Lafortune {
+pub struct Lafortune<T = f64> {
     pub name: &'static str,
     pub values: Vec<ParamValue>,
-    pub albedo: Spectrum,
+    pub albedo: Rgb<T>,
     /// (Cx, Cy, Cz).
-    pub c: DVec3,
-    pub lobe: PhongLobe,
+    pub c: V3<T>,
+    pub lobe: PhongLobe<T>,
     /// Ngan et al.'s normalisation (n + 2)/(2π · max(|Cz|, |Cxy|)ⁿ) (NganLafortune).
     pub ngan: bool,
 }
 
-impl Lafortune {
+impl<T: Real> Lafortune<T> {
     /// Build from [`PARAMS`] (vec2 `Cxy`) or NganLafortune's table (scalar `Cxy`).
-    pub fn from_params(name: &'static str, ngan: bool, p: &Params) -> Lafortune {
-        let [cx, cy] = p.vec2_or_scalar("Cxy");
+    pub fn from_params(name: &'static str, ngan: bool, p: &dyn ParamsOf<T>) -> Self {
+        // A scalar `Cxy` (NganLafortune's table) is Cx = Cy.
+        let [cx, cy] = match p.params().get("Cxy") {
+            ParamValue::Scalar(_) => [p.scalar_of("Cxy"); 2],
+            _ => p.vec2_of("Cxy"),
+        };
         Lafortune {
             name,
-            values: p.values().to_vec(),
-            albedo: p.rgb("albedo"),
-            c: DVec3::new(cx, cy, p.scalar("Cz")),
+            values: p.params().values().to_vec(),
+            albedo: p.rgb_of("albedo"),
+            c: V3::new(cx, cy, p.scalar_of("Cz")),
             lobe: PhongLobe {
-                n: p.scalar("sharpness"),
+                n: p.scalar_of("sharpness"),
             },
             ngan,
         }
     }
 
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(Lafortune::from_params("Lafortune", false, p)))
+    /// max(|Cz|, |Cx|, |Cy|): bounds |C∘o| and C·(i∘o) for unit vectors (glam's
+    /// `abs().max_element()`).
+    #[inline(always)]
+    fn c_max(&self) -> T {
+        let c = self.c;
+        c.x.abs().max(c.y.abs().max(c.z.abs()))
     }
 
-    /// max(|Cz|, |Cx|, |Cy|): bounds |C∘o| and C·(i∘o) for unit vectors.
-    #[inline]
-    fn c_max(&self) -> f64 {
-        self.c.abs().max_element()
-    }
-
-    /// The lobe axis normalize(C∘o), or None where C∘o = 0.
-    #[inline]
-    fn axis(&self, wo: DVec3) -> Option<DVec3> {
-        let a = (self.c * wo).normalize_or_zero();
-        (a != DVec3::ZERO).then_some(a)
+    /// C∘o.
+    #[inline(always)]
+    fn c_times(&self, wo: V3<T>) -> V3<T> {
+        V3::new(self.c.x * wo.x, self.c.y * wo.y, self.c.z * wo.z)
     }
 
     /// The unscaled value: max(C·(i∘o), 0)ⁿ, or for Ngan's form
     /// (n + 2)/(2π) · (max(C·(i∘o), 0)/max|C|)ⁿ, whose base is at most 1, so the power
     /// never overflows and never underflows to 0·∞.
-    #[inline]
-    pub fn eval_unscaled(&self, wi: DVec3, wo: DVec3) -> f64 {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return 0.0;
+    #[inline(always)]
+    pub fn eval_unscaled_of(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        let zero = T::from(0.0);
+        if !above.any() {
+            return zero;
         }
-        let x = self.c.dot(wi * wo).max(0.0);
+        let ioo = V3::new(wi.x * wo.x, wi.y * wo.y, wi.z * wo.z);
+        let x = self.c.dot(ioo).max(zero);
         let n = self.lobe.n;
-        if self.ngan {
+        let v = if self.ngan {
             let m = self.c_max();
-            if m == 0.0 {
-                return 0.0;
-            }
-            (n + 2.0) / (2.0 * PI) * pow_capped((x / m).min(1.0), n)
+            let f = (n + 2.0) / (2.0 * PI) * pow_capped_of((x / m).min(T::from(1.0)), n);
+            T::select(m.eq(0.0), zero, f)
         } else {
-            pow_capped(x, n)
-        }
+            pow_capped_of(x, n)
+        };
+        T::select(above, v, zero)
     }
 
     /// The unscaled reflectance |C∘o|ⁿ 2π/(n + 2), or (|C∘o|/max|C|)ⁿ for Ngan's form.
-    #[inline]
-    pub fn reflectance_unscaled(&self, wo: DVec3) -> f64 {
-        let r = (self.c * wo).length();
+    #[inline(always)]
+    pub fn reflectance_unscaled_of(&self, wo: V3<T>) -> T {
+        let r = self.c_times(wo).length();
         let n = self.lobe.n;
         if self.ngan {
             let m = self.c_max();
-            if m == 0.0 {
-                return 0.0;
-            }
-            pow_capped((r / m).min(1.0), n)
+            let f = pow_capped_of((r / m).min(T::from(1.0)), n);
+            T::select(m.eq(0.0), T::from(0.0), f)
         } else {
-            pow_capped(r, n) * (2.0 * PI / (n + 2.0))
+            pow_capped_of(r, n) * (T::from(2.0 * PI) / (n + 2.0))
         }
+    }
+}
+
+impl Lafortune {
+    /// The lobe axis normalize(C∘o), or None where C∘o = 0.
+    #[inline]
+    fn axis(&self, wo: DVec3) -> Option<DVec3> {
+        let a = DVec3::from(self.c_times(wo.into()).normalize_or_zero());
+        (a != DVec3::ZERO).then_some(a)
+    }
+}
+
+impl<T: Real> BsdfOf<T> for Lafortune<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        self.albedo * self.eval_unscaled_of(wi, wo)
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        let below = below_horizon(wi, wo);
+        let zero = T::from(0.0);
+        if !c.has_specular() || below.all() {
+            return zero;
+        }
+        // The lobe axis normalize(C∘o); no lobe where C∘o = 0.
+        let a = self.c_times(wo).normalize_or_zero();
+        let no_axis = a.x.eq(0.0) & a.y.eq(0.0) & a.z.eq(0.0);
+        T::select(below | no_axis, zero, self.lobe.density_of(a.dot(wi)))
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        self.albedo * self.reflectance_unscaled_of(wo)
     }
 }
 
@@ -153,11 +193,8 @@ impl Bsdf for Lafortune {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        self.albedo * self.eval_unscaled(wi, wo)
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(
         &self,
@@ -173,20 +210,11 @@ impl Bsdf for Lafortune {
             |wi| self.pdf(wi, wo, c, unit),
         )
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if outside_specular(wi, wo, c) {
-            return 0.0;
-        }
-        match self.axis(wo) {
-            Some(a) => self.lobe.density(a.dot(wi)),
-            None => 0.0,
-        }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        self.albedo * self.reflectance_unscaled(wo)
+    fn reflectance(&self, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        self.reflectance_of(wo.into(), c, mode).into()
     }
 }
 
@@ -196,7 +224,8 @@ inventory::submit! {
         description: "one generalised cosine lobe (Lafortune et al.), anisotropic",
         citation: "Lafortune, Foo, Torrance, Greenberg 1997, Non-Linear Approximation of Reflectance Functions, SIGGRAPH",
         params: PARAMS,
-        build: Lafortune::build,
+        build: |p, _| Ok(Box::new(Lafortune::from_params("Lafortune", false, p))),
+        differentiable: Some(|p, _| Ok(Box::new(Lafortune::from_params("Lafortune", false, p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }
@@ -211,8 +240,8 @@ pub(crate) mod tests {
         Lafortune {
             name: "Lafortune",
             values: vec![],
-            albedo: Spectrum::splat(0.5),
-            c,
+            albedo: Spectrum::splat(0.5).into(),
+            c: c.into(),
             lobe: PhongLobe { n },
             ngan,
         }

@@ -18,10 +18,10 @@
 //! Parameters: `A` (RGB, 1, [0, FLT_MAX]), `B` (1, [0, FLT_MAX]), `C` (1, [0, FLT_MAX]),
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::ETA;
-use crate::models::directsample::{outside_specular, sample_specular};
+use crate::models::directsample::{below_horizon, sample_specular};
 use crate::models::fresnel::cook::Cook;
-use crate::models::fresnel::ior_to_r0;
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[
@@ -43,45 +43,79 @@ const PARAMS: &[ParamSpec] = &[
     ETA,
 ];
 
+/// The model over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct LowSmooth {
+pub struct LowSmooth<T = f64> {
     pub values: Vec<ParamValue>,
-    pub a: Spectrum,
-    pub b: f64,
-    pub c: f64,
-    pub fresnel: Cook,
+    pub a: Rgb<T>,
+    pub b: T,
+    pub c: T,
+    pub fresnel: Cook<T>,
 }
 
-impl LowSmooth {
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(LowSmooth {
-            values: p.values().to_vec(),
-            a: p.rgb("A"),
-            b: p.scalar("B"),
-            c: p.scalar("C"),
+/// |p|² of the projection p = (x, y) (glam's `DVec2::length_squared`).
+#[inline(always)]
+fn length_squared_2<T: Real>(x: T, y: T) -> T {
+    x * x + y * y
+}
+
+/// sin²θ of `v` ([`spherical::sin2_theta`]).
+#[inline(always)]
+fn sin2_theta<T: Real>(v: V3<T>) -> T {
+    (T::from(1.0) - v.z * v.z).max(T::from(0.0))
+}
+
+impl<T: Real> LowSmooth<T> {
+    fn new(p: &dyn ParamsOf<T>) -> Self {
+        LowSmooth {
+            values: p.params().values().to_vec(),
+            a: p.rgb_of("A"),
+            b: p.scalar_of("B"),
+            c: p.scalar_of("C"),
             fresnel: Cook {
-                eta: p.scalar("eta"),
+                eta: p.scalar_of("eta"),
             },
-        }))
+        }
     }
 
     /// L(r²) = ln((1 + B(1 − r²) + √(1 + 2B(1 + r²) + B²(1 − r²)²))/2), written as
     /// ln_1p((B(1 − r²) + (√(1 + q) − 1))/2) to stay accurate for small B.
-    #[inline]
-    fn ln_term(&self, r2: f64) -> f64 {
+    #[inline(always)]
+    fn ln_term_of(&self, r2: T) -> T {
         let b = self.b;
-        let q = 2.0 * b * (1.0 + r2) + (b * (1.0 - r2)).powi(2);
-        let sm1 = q / ((1.0 + q).sqrt() + 1.0);
-        (0.5 * (b * (1.0 - r2) + sm1)).ln_1p()
+        let one_m = T::from(1.0) - r2;
+        let q = b * 2.0 * (r2 + 1.0) + (b * one_m).powi(2);
+        let sm1 = q / ((q + 1.0).sqrt() + 1.0);
+        ((b * one_m + sm1) * 0.5).ln_1p()
     }
 
+    /// B/L, the normalisation of the disk density times π; its limit 1 for B → 0.
+    #[inline(always)]
+    fn b_over_l_of(&self, r2: T) -> T {
+        let l = self.ln_term_of(r2);
+        T::select(self.b.gt(0.0) & l.gt(0.0), self.b / l, T::from(1.0))
+    }
+
+    /// K = ∫ of the lobe at normal incidence: 1/2 for B = 0, ln(1 + B)/(2B) for C = 1, else
+    /// (1 − (1 + B)^(1−C))/(2B(C − 1)).
+    #[inline(always)]
+    fn lobe_integral_of(&self) -> T {
+        let (b, cc) = (self.b, self.c);
+        let c_one = b.ln_1p() / (b * 2.0);
+        let general = -((T::from(1.0) - cc) * b.ln_1p()).exp_m1() / (b * 2.0 * (cc - 1.0));
+        let k = T::select((cc - 1.0).abs().lt(EPS), c_one, general);
+        T::select(b.eq(0.0), T::from(0.5), k)
+    }
+}
+
+impl LowSmooth {
     /// A direction from the density of `pdf` for the uniform numbers `u`.
     #[inline]
     fn sample_wi(&self, wo: DVec3, u: [f64; 2]) -> DVec3 {
         let r2 = spherical::sin2_theta(wo);
         let b = self.b;
         let ri2 = if b > 0.0 {
-            let l = self.ln_term(r2);
+            let l = self.ln_term_of(r2);
             let e = 2.0 * (u[0] * l).exp();
             // (E − 2)(E + 2B r²)/(2EB) with E − 2 = 2 expm1(u0 L).
             (u[0] * l).exp_m1() * (e + 2.0 * b * r2) / (e * b)
@@ -95,16 +129,43 @@ impl LowSmooth {
         let (s, co) = phi.sin_cos();
         DVec3::new(co * ri, s * ri, safe_sqrt(1.0 - ri * ri)).normalize()
     }
+}
 
-    /// B/L, the normalisation of the disk density times π; its limit 1 for B → 0.
-    #[inline]
-    fn b_over_l(&self, r2: f64) -> f64 {
-        let l = self.ln_term(r2);
-        if self.b > 0.0 && l > 0.0 {
-            self.b / l
-        } else {
-            1.0
+impl<T: Real> BsdfOf<T> for LowSmooth<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let below = below_horizon(wi, wo);
+        if !c.has_specular() || below.all() {
+            return Rgb::zero();
         }
+        let dp2 = length_squared_2(wi.x + wo.x, wi.y + wo.y);
+        let cos_d = (T::from(1.0) - length_squared_2(wi.x - wo.x, wi.y - wo.y) * 0.25).safe_sqrt();
+        let s = (self.b * dp2 + 1.0).powf(-self.c);
+        Rgb::select(
+            below,
+            Rgb::zero(),
+            self.a * (s * self.fresnel.scalar(cos_d)),
+        )
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        let below = below_horizon(wi, wo);
+        if !c.has_specular() || below.all() {
+            return T::from(0.0);
+        }
+        let r2 = sin2_theta(wo);
+        let dp2 = length_squared_2(wi.x + wo.x, wi.y + wo.y);
+        let p = self.b_over_l_of(r2) / PI / (self.b * dp2 + 1.0) * wi.z;
+        T::select(below, T::from(0.0), p)
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = wo.z.gt(0.0);
+        if !c.has_specular() || !above.any() {
+            return Rgb::zero();
+        }
+        // R0 = ((η − 1)/(η + 1))² (models/fresnel's `ior_to_r0`).
+        let eta = self.fresnel.eta;
+        let r0 = ((eta - 1.0) / (eta + 1.0)).powi(2);
+        let r = self.a * (self.lobe_integral_of() * (2.0 * PI) * r0);
+        Rgb::select(above, r, Rgb::zero())
     }
 }
 
@@ -115,15 +176,8 @@ impl Bsdf for LowSmooth {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
-            return Spectrum::ZERO;
-        }
-        let (ip, op) = (wi.truncate(), wo.truncate());
-        let dp2 = (ip + op).length_squared();
-        let cos_d = safe_sqrt(1.0 - 0.25 * (ip - op).length_squared());
-        let s = (1.0 + self.b * dp2).powf(-self.c);
-        self.a * (s * self.fresnel.scalar(cos_d))
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(
         &self,
@@ -139,27 +193,11 @@ impl Bsdf for LowSmooth {
             |wi| self.pdf(wi, wo, c, unit),
         )
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if outside_specular(wi, wo, c) {
-            return 0.0;
-        }
-        let r2 = spherical::sin2_theta(wo);
-        let dp2 = (wi.truncate() + wo.truncate()).length_squared();
-        self.b_over_l(r2) / PI / (1.0 + self.b * dp2) * wi.z
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let (b, cc) = (self.b, self.c);
-        let k = if b == 0.0 {
-            0.5
-        } else if (cc - 1.0).abs() < EPS {
-            b.ln_1p() / (2.0 * b)
-        } else {
-            -((1.0 - cc) * b.ln_1p()).exp_m1() / (2.0 * b * (cc - 1.0))
-        };
-        self.a * (2.0 * PI * k * ior_to_r0(self.fresnel.eta))
+    fn reflectance(&self, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        self.reflectance_of(wo.into(), c, mode).into()
     }
 }
 
@@ -169,7 +207,8 @@ inventory::submit! {
         description: "Low et al.'s smooth-surface model (projected-deviation lobe with Cook-Torrance Fresnel)",
         citation: "Low, Kronander, Ynnerman, Unger 2012, BRDF Models for Accurate and Efficient Rendering of Glossy Surfaces, ACM TOG 31(1)",
         params: PARAMS,
-        build: LowSmooth::build,
+        build: |p, _| Ok(Box::new(LowSmooth::new(p))),
+        differentiable: Some(|p, _| Ok(Box::new(LowSmooth::new(p)))),
         ..ModelRegistration::DEFAULT
     }
 }
@@ -177,12 +216,13 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::fresnel::ior_to_r0;
     use crate::testing::*;
 
     fn low(b: f64, c: f64, eta: f64) -> LowSmooth {
         LowSmooth {
             values: vec![],
-            a: Spectrum::splat(1.0),
+            a: Spectrum::splat(1.0).into(),
             b,
             c,
             fresnel: Cook { eta },

@@ -11,17 +11,16 @@
 use crate::models::phong::{Phong, PARAMS};
 use crate::prelude::*;
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Phong::from_params("NganBlinnPhong", p)))
-}
-
 inventory::submit! {
     ModelRegistration {
         name: "NganBlinnPhong",
         description: "Ngan et al.'s Phong fit model (the mirror-vector modified Phong lobe)",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(Phong::<Spectrum>::from_params("NganBlinnPhong", p))),
+        differentiable: Some(|p, _| {
+            Ok(Box::new(Phong::<Rgb<_>, _>::from_params("NganBlinnPhong", p)))
+        }),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -44,17 +44,16 @@ const PARAMS: &[ParamSpec] = &[
     SHARPNESS.describe("lobe exponent n"),
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Lafortune::from_params("NganLafortune", true, p)))
-}
-
 inventory::submit! {
     ModelRegistration {
         name: "NganLafortune",
         description: "isotropic Lafortune lobe with Ngan et al.'s normalisation",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; Lafortune et al. 1997, SIGGRAPH",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(Lafortune::from_params("NganLafortune", true, p))),
+        differentiable: Some(|p, _| {
+            Ok(Box::new(Lafortune::from_params("NganLafortune", true, p)))
+        }),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -9,8 +9,9 @@
 //!
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `roughness` σ (0.1, [eps, 1]).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::DIFFUSE_ALBEDO;
-use crate::models::lambertian::{pdf_cosine, sample_cosine};
+use crate::models::lambertian::{pdf_cosine_of, sample_cosine};
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[
@@ -25,30 +26,54 @@ const PARAMS: &[ParamSpec] = &[
     .describe("standard deviation σ of the facet slope angle"),
 ];
 
+/// The Oren-Nayar model over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct OrenNayar {
-    pub albedo: Spectrum,
-    pub roughness: f64,
-    a: f64,
-    b: f64,
+pub struct OrenNayar<T = f64> {
+    pub albedo: Rgb<T>,
+    pub roughness: T,
+    a: T,
+    b: T,
 }
 
-impl OrenNayar {
-    pub fn new(albedo: Spectrum, roughness: f64) -> OrenNayar {
+impl<T: Real> OrenNayar<T> {
+    pub fn new(albedo: Rgb<T>, roughness: T) -> Self {
         let s2 = roughness * roughness;
         OrenNayar {
             albedo,
             roughness,
-            a: 1.0 - 0.5 * s2 / (s2 + 0.33),
-            b: 0.45 * s2 / (s2 + 0.09),
+            a: T::from(1.0) - s2 * 0.5 / (s2 + 0.33),
+            b: s2 * 0.45 / (s2 + 0.09),
         }
     }
 
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(OrenNayar::new(
-            p.rgb("albedo"),
-            p.scalar("roughness"),
-        )))
+    fn from_params(p: &dyn ParamsOf<T>) -> Self {
+        OrenNayar::new(p.rgb_of("albedo"), p.scalar_of("roughness"))
+    }
+}
+
+impl<T: Real> BsdfOf<T> for OrenNayar<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !c.has_diffuse() || !above.any() {
+            return Rgb::zero();
+        }
+        let dot_xy = (wi.x * wo.x + wi.y * wo.y).max(T::from(0.0));
+        let factor = self.a + self.b * dot_xy / wi.z.max(wo.z);
+        Rgb::select(above, self.albedo * (factor / PI), Rgb::zero())
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        if c.has_diffuse() {
+            pdf_cosine_of(wi, wo)
+        } else {
+            T::from(0.0)
+        }
+    }
+    fn reflectance_of(&self, _: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if c.has_diffuse() {
+            self.albedo
+        } else {
+            Rgb::zero()
+        }
     }
 }
 
@@ -62,13 +87,8 @@ impl Bsdf for OrenNayar {
             ParamValue::Scalar(self.roughness),
         ]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_diffuse() || wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let dot_xy = (wi.x * wo.x + wi.y * wo.y).max(0.0);
-        let factor = self.a + self.b * dot_xy / wi.z.max(wo.z);
-        self.albedo * (factor / PI)
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_diffuse() {
@@ -76,16 +96,12 @@ impl Bsdf for OrenNayar {
         }
         sample_cosine(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if c.has_diffuse() {
-            pdf_cosine(wi, wo)
-        } else {
-            0.0
-        }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
     fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_diffuse() {
-            self.albedo
+            self.albedo.into()
         } else {
             Spectrum::ZERO
         }
@@ -98,7 +114,8 @@ inventory::submit! {
         description: "rough diffuse reflection (qualitative Oren-Nayar model)",
         citation: "Oren, Nayar 1994, Generalization of Lambert's Reflectance Model, SIGGRAPH",
         params: PARAMS,
-        build: OrenNayar::build,
+        build: |p, _| Ok(Box::new(OrenNayar::from_params(p))),
+        differentiable: Some(|p, _| Ok(Box::new(OrenNayar::from_params(p)))),
         // Cosine sampling is a placeholder, not an importance sampling of eval.
         importance_samples_eval: false,
         ..ModelRegistration::DEFAULT
@@ -113,7 +130,7 @@ mod tests {
     #[test]
     fn matches_the_spherical_form_of_the_paper() {
         // A + B max(0, cos Δφ) sin α tan β, α = max(θi, θo), β = min(θi, θo).
-        let m = OrenNayar::new(Spectrum::splat(1.0), 0.5);
+        let m = OrenNayar::new(Spectrum::splat(1.0).into(), 0.5);
         let (ti, to, pi, po): (f64, f64, f64, f64) = (0.4, 1.1, 0.3, 0.9);
         let wi = spherical::from_angles(pi, ti);
         let wo = spherical::from_angles(po, to);
@@ -123,14 +140,14 @@ mod tests {
         assert!((f.r() - e).abs() < 1e-12, "{} vs {e}", f.r());
         // Section 7 of the spec.
         let (i, o) = spec_directions();
-        let f = OrenNayar::new(Spectrum::splat(0.5), 0.1).eval(
+        let f = OrenNayar::new(Spectrum::splat(0.5).into(), 0.1).eval(
             i,
             o,
             Component::ALL,
             TransportMode::Radiance,
         );
         assert!(rel_close(f.r(), 0.156814, 1e-5), "{f:?}");
-        let f = OrenNayar::new(Spectrum::splat(0.5), 0.5).eval(
+        let f = OrenNayar::new(Spectrum::splat(0.5).into(), 0.5).eval(
             i,
             o,
             Component::ALL,
@@ -144,7 +161,7 @@ mod tests {
 
     #[test]
     fn sampling_matches_pdf() {
-        let m = OrenNayar::new(Spectrum::splat(0.5), 0.5);
+        let m = OrenNayar::new(Spectrum::splat(0.5).into(), 0.5);
         check_sampling(&m, true, &[1.0, 0.3]);
     }
 

@@ -12,30 +12,38 @@
 //!
 //! The lobe ([`PhongLobe`]) and the parameter table are shared with `NganBlinnPhong`.
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
-use crate::models::directsample::{outside_specular, sample_specular};
+use crate::models::directsample::{below_horizon, sample_specular};
 use crate::prelude::*;
 
 /// Parameter table of Phong and NganBlinnPhong.
 pub const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, SHARPNESS];
 
 /// A normalised cosⁿ lobe about an axis: density (n + 1)/(2π) cosⁿα over the sphere of
-/// directions (the part behind the axis has density 0). Shared by Phong and Lafortune.
+/// directions (the part behind the axis has density 0). Shared by Phong and Lafortune; over
+/// the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PhongLobe {
+pub struct PhongLobe<T = f64> {
     /// The exponent n ≥ 0.
-    pub n: f64,
+    pub n: T,
+}
+
+impl<T: Real> PhongLobe<T> {
+    /// Density of a direction at cosine `cos_alpha` from the lobe axis.
+    #[inline(always)]
+    pub fn density_of(&self, cos_alpha: T) -> T {
+        // The sampler never produces directions behind the axis (not even for n = 0).
+        let p = (self.n + 1.0) / (2.0 * PI) * cos_alpha.min(T::from(1.0)).powf_nonneg(self.n);
+        T::select(cos_alpha.lt(0.0), T::from(0.0), p)
+    }
 }
 
 impl PhongLobe {
-    /// Density of a direction at cosine `cos_alpha` from the lobe axis.
+    /// [`PhongLobe::density_of`] on f64.
     #[inline]
     pub fn density(&self, cos_alpha: f64) -> f64 {
-        // The sampler never produces directions behind the axis (not even for n = 0).
-        if cos_alpha < 0.0 {
-            return 0.0;
-        }
-        (self.n + 1.0) / (2.0 * PI) * cos_alpha.min(1.0).powf(self.n)
+        self.density_of(cos_alpha)
     }
 
     /// A direction of the lobe about the unit `axis` (φ = 2π u0, cos α = u1^(1/(n+1))).
@@ -49,34 +57,71 @@ impl PhongLobe {
     }
 }
 
-/// The modified Phong model (also registered as NganBlinnPhong).
-#[derive(Debug, Clone)]
-pub struct Phong {
-    pub name: &'static str,
-    pub albedo: Spectrum,
-    pub lobe: PhongLobe,
+/// f64::clamp(x, 0, 1) as selects (NaN stays NaN).
+#[inline(always)]
+pub(crate) fn clamp01<T: Real>(x: T) -> T {
+    let x = T::select(x.lt(0.0), T::from(0.0), x);
+    T::select(x.gt(1.0), T::from(1.0), x)
 }
 
-impl Phong {
+/// The modified Phong model (also registered as NganBlinnPhong), over the number type `T`
+/// with its albedo of type `S`: `Spectrum` for f64 (what `bbm::testing` builds), `Rgb<T>`
+/// otherwise.
+#[derive(Debug, Clone)]
+pub struct Phong<S = Spectrum, T = f64> {
+    pub name: &'static str,
+    pub albedo: S,
+    pub lobe: PhongLobe<T>,
+}
+
+impl<T: Real, S: From<Rgb<T>>> Phong<S, T> {
     /// Build from the [`PARAMS`] table under the registered `name`.
-    pub fn from_params(name: &'static str, p: &Params) -> Phong {
+    pub fn from_params(name: &'static str, p: &dyn ParamsOf<T>) -> Self {
         Phong {
             name,
-            albedo: p.rgb("albedo"),
+            albedo: p.rgb_of("albedo").into(),
             lobe: PhongLobe {
-                n: p.scalar("sharpness"),
+                n: p.scalar_of("sharpness"),
             },
         }
     }
+}
 
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(Phong::from_params("Phong", p)))
+/// cos α between the mirror direction of `wi` and `wo`.
+#[inline(always)]
+fn cos_alpha<T: Real>(wi: V3<T>, wo: V3<T>) -> T {
+    V3::new(-wi.x, -wi.y, wi.z).dot(wo)
+}
+
+impl<T, S> BsdfOf<T> for Phong<S, T>
+where
+    T: Real,
+    S: Copy + Into<Rgb<T>> + Send + Sync,
+{
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let below = below_horizon(wi, wo);
+        if !c.has_specular() || below.all() {
+            return Rgb::zero();
+        }
+        let ca = clamp01(cos_alpha(wi, wo));
+        let n = self.lobe.n;
+        let f = self.albedo.into() * ((n + 2.0) / (2.0 * PI) * ca.powf_nonneg(n));
+        Rgb::select(below, Rgb::zero(), f)
     }
-
-    /// cos α between the mirror direction of `wi` and `wo`.
-    #[inline]
-    fn cos_alpha(wi: DVec3, wo: DVec3) -> f64 {
-        reflect_z(wi).dot(wo)
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        let below = below_horizon(wi, wo);
+        if !c.has_specular() || below.all() {
+            return T::from(0.0);
+        }
+        let p = self.lobe.density_of(cos_alpha(wi, wo));
+        T::select(below, T::from(0.0), p)
+    }
+    fn reflectance_of(&self, _: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        if c.has_specular() {
+            self.albedo.into()
+        } else {
+            Rgb::zero()
+        }
     }
 }
 
@@ -90,13 +135,8 @@ impl Bsdf for Phong {
             ParamValue::Scalar(self.lobe.n),
         ]
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() || wi.z < 0.0 || wo.z < 0.0 {
-            return Spectrum::ZERO;
-        }
-        let ca = Self::cos_alpha(wi, wo).clamp(0.0, 1.0);
-        let n = self.lobe.n;
-        self.albedo * ((n + 2.0) / (2.0 * PI) * ca.powf(n))
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, mode)
     }
     fn sample(
         &self,
@@ -112,11 +152,8 @@ impl Bsdf for Phong {
             |wi| self.pdf(wi, wo, c, unit),
         )
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if outside_specular(wi, wo, c) {
-            return 0.0;
-        }
-        self.lobe.density(Self::cos_alpha(wi, wo))
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, mode: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, mode)
     }
     fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() {
@@ -133,7 +170,8 @@ inventory::submit! {
         description: "energy-normalised modified Phong lobe about the mirror direction",
         citation: "Lafortune, Willems 1994, Using the Modified Phong Reflectance Model for Physically Based Rendering, Report CW 197, KU Leuven",
         params: PARAMS,
-        build: Phong::build,
+        build: |p, _| Ok(Box::new(Phong::<Spectrum>::from_params("Phong", p))),
+        differentiable: Some(|p, _| Ok(Box::new(Phong::<Rgb<_>, _>::from_params("Phong", p)))),
         ..ModelRegistration::DEFAULT
     }
 }

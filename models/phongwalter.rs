@@ -10,7 +10,9 @@
 //! Parameters: `albedo` (RGB, 0.5, [0, 1]), `sharpness` n (32, [0, FLT_MAX]),
 //! `eta` (index of refraction, 1.3, [1, 5]).
 
+use crate::generic::ParamsOf;
 use crate::models::common_params::{ETA, SHARPNESS, SPECULAR_ALBEDO};
+use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
 use crate::models::microfacet::Microfacet;
 use crate::models::ndf::phong::Phong;
@@ -18,13 +20,14 @@ use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, SHARPNESS.typical(1.0, 1000.0), ETA];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    Ok(Box::new(Microfacet::walter_cook(
+/// The model over the number type `T`.
+fn phong_walter<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Phong<T>, Uncorrelated, Cook<T>, T> {
+    Microfacet::walter_cook(
         "PhongWalter",
         p,
-        Phong::new(p.scalar("sharpness")),
+        Phong::new(p.scalar_of("sharpness")),
         Uncorrelated,
-    )))
+    )
 }
 
 inventory::submit! {
@@ -33,7 +36,8 @@ inventory::submit! {
         description: "Phong-distribution microfacet reflection (Walter et al.'s Phong NDF)",
         citation: "Walter, Marschner, Li, Torrance 2007, Microfacet Models for Refraction through Rough Surfaces, EGSR",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(phong_walter(p))),
+        differentiable: Some(|p, _| Ok(Box::new(phong_walter(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

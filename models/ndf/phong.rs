@@ -8,65 +8,50 @@
 //!
 //! Parameter: the sharpness n ≥ 0.
 
-use super::{Distribution, Ndf};
-use crate::math::V3;
-use crate::math::{powf_safe, safe_sqrt, spherical, DVec3};
+use super::{beckmann, Distribution, Ndf};
+use crate::math::{safe_sqrt, DVec3, Real, V3};
 use std::f64::consts::PI;
 
+/// The Phong distribution of sharpness n, over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Phong {
+pub struct Phong<T = f64> {
     /// Sharpness n (the exponent of cos θ_m).
-    pub sharpness: f64,
+    pub sharpness: T,
 }
 
-impl Phong {
-    pub fn new(sharpness: f64) -> Self {
+impl<T: Real> Phong<T> {
+    pub fn new(sharpness: T) -> Self {
         Phong { sharpness }
     }
 }
 
-/// Walter et al.'s rational fit of the Beckmann Smith G1 as a function of a = 1/(α tanθ).
-#[inline]
-pub fn rational_g1(a: f64) -> f64 {
-    if a < 1.6 {
-        (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
-    } else {
-        1.0
-    }
-}
-
-impl Distribution<f64> for Phong {
-    fn d_of(&self, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 {
-            return 0.0;
-        }
+impl<T: Real> Distribution<T> for Phong<T> {
+    #[inline(always)]
+    fn d_of(&self, m: V3<T>) -> T {
         let n = self.sharpness;
-        (n + 2.0) / (2.0 * PI) * powf_safe(m.z, n)
+        // The branch taken has m.z > 0 (where BBM's powf_safe is powf).
+        let d = (n + 2.0) / (2.0 * PI) * m.z.powf(n);
+        T::select(m.z.le(0.0), T::from(0.0), d)
     }
 
-    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
-        let v = DVec3::from(v);
-        let m = DVec3::from(m);
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return 0.0;
-        }
-        // tan θ = 0 at the normal gives a = ∞ and G1 = 1.
-        let a = (0.5 * self.sharpness + 1.0).sqrt() / spherical::tan_theta(v);
-        rational_g1(a)
+    #[inline(always)]
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        // tan θ = 0 at the normal gives a = ∞ and G1 = 1 (Walter's rational fit of the
+        // Beckmann Smith G1, shared with models/ndf/beckmann.rs).
+        let tan_theta = (T::from(1.0) - v.z * v.z).safe_sqrt() / v.z;
+        let a = (self.sharpness * 0.5 + 1.0).sqrt() / tan_theta;
+        T::select(
+            v.z.le(0.0) | v.dot(m).le(0.0),
+            T::from(0.0),
+            beckmann::rational_g1(a),
+        )
     }
 
-    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        let p = self.d(m) * m.z;
-        if p > 0.0 {
-            p
-        } else {
-            0.0
-        }
+    #[inline(always)]
+    fn pdf_of(&self, _wo: V3<T>, m: V3<T>) -> T {
+        let p = self.d_of(m) * m.z;
+        let zero = T::from(0.0);
+        T::select(m.z.le(0.0), zero, T::select(p.gt(0.0), p, zero))
     }
 }
 

@@ -300,6 +300,36 @@ impl<const N: usize> Real for Dual<N> {
             f
         }
     }
+    #[inline(always)]
+    fn ln_1p(self) -> Self {
+        self.chain(self.v.ln_1p(), 1.0 / (1.0 + self.v))
+    }
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        self.chain(self.v.exp_m1(), self.v.exp())
+    }
+    fn powf_nonneg(self, e: Self) -> Self {
+        if self.v > 0.0 {
+            return self.powf(e);
+        }
+        // 0ᵉ is 0 for every e > 0 (1 at e = 0): no partial from the exponent, and
+        // e·0^(e−1) (0, 1 or ∞) times only the base's nonzero partials.
+        let db = if e.v == 0.0 {
+            0.0
+        } else {
+            e.v * self.v.powf(e.v - 1.0)
+        };
+        let mut d = [0.0; N];
+        for (x, &p) in d.iter_mut().zip(&self.d) {
+            if p != 0.0 {
+                *x = db * p;
+            }
+        }
+        Dual {
+            v: self.v.powf(e.v),
+            d,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -380,5 +410,39 @@ mod tests {
         assert_eq!(D::from(f64::NAN).max(a).d, [1.0, 0.0]);
         assert_eq!(D::select(a.lt(b), a, b).d, [1.0, 0.0]);
         assert_eq!(Dual::<2>::variable(3.0, 5).d, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn log_and_exp_near_zero_and_powers_of_a_nonnegative_base() {
+        let xs = [1e-9, 0.3, 1.9];
+        check_unary("ln_1p", |x| x.ln_1p(), f64::ln_1p, &xs);
+        check_unary("exp_m1", |x| x.exp_m1(), f64::exp_m1, &[-0.4, 1e-9, 1.9]);
+        let e = D::from(2.5);
+        check_unary(
+            "powf_nonneg",
+            |x| x.powf_nonneg(e),
+            |x| x.powf(2.5),
+            &[0.3, 0.7, 1.9],
+        );
+        // In the exponent, away from a zero base: (aᵉ)' = aᵉ ln a.
+        check_unary(
+            "powf_nonneg e",
+            |e| D::from(0.7).powf_nonneg(e),
+            |e| 0.7f64.powf(e),
+            &xs,
+        );
+        // A base at 0: the value's bits, partials 0 (not NaN) from the exponent and from a
+        // base without partials, e·0^(e−1)·a' from a base with one.
+        let n = D::variable(3.0, 1);
+        let clamped = D::from(0.0).powf_nonneg(n);
+        assert_eq!((clamped.v, clamped.d), (0.0, [0.0, 0.0]));
+        let one = D::from(0.0).powf_nonneg(D::variable(0.0, 1));
+        assert_eq!((one.v, one.d), (1.0, [0.0, 0.0]));
+        let linear = D::variable(0.0, 0).powf_nonneg(D::from(1.0));
+        assert_eq!((linear.v, linear.d), (0.0, [1.0, 0.0]));
+        assert_eq!(
+            (-0.0f64).powf_nonneg(3.0).to_bits(),
+            (-0.0f64).powf(3.0).to_bits()
+        );
     }
 }

@@ -109,6 +109,15 @@ pub trait Real:
     fn safe_sqrt(self) -> Self {
         self.max(Self::from(0.0)).sqrt()
     }
+
+    /// ln(1 + self), accurate for small self (f64::ln_1p).
+    fn ln_1p(self) -> Self;
+    /// exp(self) − 1, accurate for small self (f64::exp_m1).
+    fn exp_m1(self) -> Self;
+    /// self^e for a base self ≥ 0: f64::powf's value. Where the base is 0 its derivative is
+    /// the limit from above: 0ᵉ is constant in e, and the base contributes e·0^(e−1) only
+    /// through partials it has (so a clamped base at 0 gives 0, not 0·∞ = NaN).
+    fn powf_nonneg(self, e: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -221,5 +230,17 @@ impl Real for f64 {
         } else {
             f
         }
+    }
+    #[inline(always)]
+    fn ln_1p(self) -> Self {
+        f64::ln_1p(self)
+    }
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        f64::exp_m1(self)
+    }
+    #[inline(always)]
+    fn powf_nonneg(self, e: Self) -> Self {
+        f64::powf(self, e)
     }
 }
