@@ -51,18 +51,18 @@ pub const PARAMS: &[ParamSpec] = &[
     SHARPNESS.describe("lobe exponent n"),
 ];
 
-/// x^n for x ≥ 0 in log space, capped (0⁰ = 1).
-#[inline]
-pub fn pow_capped(x: f64, n: f64) -> f64 {
-    pow_capped_of(x, n)
-}
-
-/// [`pow_capped`] over the number type: exp(min(n ln x, [`MAX_LN`])) where x > 0.
+/// x^n for x ≥ 0 in log space, capped: exp(min(n ln x, [`MAX_LN`])) where x > 0 (0⁰ = 1),
+/// over the number type (the derivative is 0 where the cap holds).
 #[inline(always)]
-pub fn pow_capped_of<T: Real>(x: T, n: T) -> T {
-    let p = (n * x.ln()).min(T::from(MAX_LN)).exp();
+pub fn pow_capped<T: Real>(x: T, n: T) -> T {
     let zero_base = T::select(n.eq(0.0), T::from(1.0), T::from(0.0));
-    T::select(x.gt(0.0), p, zero_base)
+    let positive = x.gt(0.0);
+    // Outside the lobe (x = 0) there is no power to take: skip ln and exp.
+    if !positive.any() {
+        return zero_base;
+    }
+    let p = (n * x.ln()).min(T::from(MAX_LN)).exp();
+    T::select(positive, p, zero_base)
 }
 
 /// A Lafortune lobe, optionally with Ngan et al.'s normalisation, over the number type `T`
@@ -128,10 +128,10 @@ impl<T: Real> Lafortune<T> {
         let n = self.lobe.n;
         let v = if self.ngan {
             let m = self.c_max();
-            let f = (n + 2.0) / (2.0 * PI) * pow_capped_of((x / m).min(T::from(1.0)), n);
+            let f = (n + 2.0) / (2.0 * PI) * pow_capped((x / m).min(T::from(1.0)), n);
             T::select(m.eq(0.0), zero, f)
         } else {
-            pow_capped_of(x, n)
+            pow_capped(x, n)
         };
         T::select(above, v, zero)
     }
@@ -143,10 +143,10 @@ impl<T: Real> Lafortune<T> {
         let n = self.lobe.n;
         if self.ngan {
             let m = self.c_max();
-            let f = pow_capped_of((r / m).min(T::from(1.0)), n);
+            let f = pow_capped((r / m).min(T::from(1.0)), n);
             T::select(m.eq(0.0), T::from(0.0), f)
         } else {
-            pow_capped_of(r, n) * (T::from(2.0 * PI) / (n + 2.0))
+            pow_capped(r, n) * (T::from(2.0 * PI) / (n + 2.0))
         }
     }
 }

@@ -59,7 +59,7 @@ impl PhongLobe {
 
 /// f64::clamp(x, 0, 1) as selects (NaN stays NaN).
 #[inline(always)]
-pub(crate) fn clamp01<T: Real>(x: T) -> T {
+fn clamp01<T: Real>(x: T) -> T {
     let x = T::select(x.lt(0.0), T::from(0.0), x);
     T::select(x.gt(1.0), T::from(1.0), x)
 }
