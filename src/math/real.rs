@@ -118,6 +118,10 @@ pub trait Real:
     fn sinh(self) -> Self;
     /// The inverse hyperbolic cosine, for self ≥ 1 (f64::acosh).
     fn acosh(self) -> Self;
+    /// self^e for a base self ≥ 0: f64::powf's value. Where the base is 0 its derivative is
+    /// the limit from above: 0ᵉ is constant in e, and the base contributes e·0^(e−1) only
+    /// through partials it has (so a clamped base at 0 gives 0, not 0·∞ = NaN).
+    fn powf_nonneg(self, e: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -246,5 +250,9 @@ impl Real for f64 {
     #[inline(always)]
     fn acosh(self) -> Self {
         f64::acosh(self)
+    }
+    #[inline(always)]
+    fn powf_nonneg(self, e: Self) -> Self {
+        f64::powf(self, e)
     }
 }
