@@ -35,11 +35,12 @@
 //! below, 1.5, [1.01, 5]; any positive η ≠ 1 is accepted, η < 1 describes a less dense medium
 //! below). Differences from Mitsuba 3's `roughdielectric` are listed in docs/deviations.md.
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::math::normalize_safely;
 use crate::models::common_params::ROUGHNESS_XY;
-use crate::models::fresnel::dielectric::Dielectric;
+use crate::models::fresnel::dielectric::{clamp_of, Dielectric};
 use crate::models::ndf::ggx::Ggx;
-use crate::models::ndf::Ndf;
+use crate::models::ndf::{Distribution, Ndf};
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[
@@ -60,103 +61,118 @@ const MIN_LOBE_PROBABILITY: f64 = 0.1;
 /// Closest index to 1 accepted: at η = 1 the refracted lobe is a Dirac delta.
 const MIN_INDEX_CONTRAST: f64 = 1e-4;
 
+/// The rough dielectric over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct WalterDielectric {
+pub struct WalterDielectric<T = f64> {
     values: Vec<ParamValue>,
-    ndf: Ggx,
-    fresnel: Dielectric,
+    ndf: Ggx<T>,
+    fresnel: Dielectric<T>,
 }
 
 /// How a pair of directions scatters: its microfacet normal and kind.
 #[derive(Debug, Clone, Copy)]
-struct Scattering {
+struct Scattering<T: Real> {
+    /// The pair is one this surface connects (the other fields are meaningless elsewhere).
+    valid: T::Mask,
     /// Microfacet normal, m.z > 0.
-    m: DVec3,
-    reflect: bool,
+    m: V3<T>,
+    reflect: T::Mask,
     /// ηi/ηo: the index on wi's side over the index on wo's side (1 for reflection).
-    eta_io: f64,
+    eta_io: T,
     /// |ηo wo + ηi wi|²/ηo² = (wo·m + (ηi/ηo) wi·m)² (refraction only).
-    h2: f64,
+    h2: T,
 }
 
 /// `v` mirrored into the upper hemisphere (Smith's G1 and the visible normals of a
 /// direction below the surface are those of its mirror image).
 #[inline]
-fn upper(v: DVec3) -> DVec3 {
-    if v.z < 0.0 {
-        -v
-    } else {
-        v
-    }
+fn upper<T: Real>(v: V3<T>) -> V3<T> {
+    let below = v.z.lt(0.0);
+    V3::new(
+        T::select(below, -v.x, v.x),
+        T::select(below, -v.y, v.y),
+        T::select(below, -v.z, v.z),
+    )
 }
 
-impl WalterDielectric {
+/// Every component finite.
+#[inline]
+fn finite<T: Real>(v: V3<T>) -> T::Mask {
+    v.x.is_finite() & v.y.is_finite() & v.z.is_finite()
+}
+
+/// [`normalize_safely`] over `T`: v scaled by its largest component first (so that |v|²
+/// cannot overflow or underflow), and whether that was possible.
+#[inline]
+fn normalize_safely_of<T: Real>(v: V3<T>) -> (V3<T>, T::Mask) {
+    let m = v.x.abs().max(v.y.abs().max(v.z.abs()));
+    let ok = finite(v) & m.gt(0.0);
+    (V3::new(v.x / m, v.y / m, v.z / m).normalize(), ok)
+}
+
+impl<T: Real> WalterDielectric<T> {
     /// A dielectric of GGX roughness (αx, αy) and index `eta` below the surface.
-    pub fn new(alpha: [f64; 2], eta: f64) -> Result<Self, ModelError> {
-        if !(eta.is_finite() && eta > 0.0) || (eta - 1.0).abs() < MIN_INDEX_CONTRAST {
+    fn with(alpha: [T; 2], eta: T) -> Result<Self, ModelError> {
+        let (a, e) = (alpha.map(T::value), eta.value());
+        if !(e.is_finite() && e > 0.0) || (e - 1.0).abs() < MIN_INDEX_CONTRAST {
             return Err(ModelError(format!(
-                "eta = {eta} must be a positive index of refraction other than 1 \
+                "eta = {e} must be a positive index of refraction other than 1 \
                  (at 1 the refracted lobe is a Dirac delta)"
             )));
         }
-        if !alpha.iter().all(|a| a.is_finite() && *a > 0.0) {
+        if !a.iter().all(|a| a.is_finite() && *a > 0.0) {
             return Err(ModelError(format!(
-                "roughness = {alpha:?} must be positive and finite"
+                "roughness = {a:?} must be positive and finite"
             )));
         }
         Ok(WalterDielectric {
-            values: vec![ParamValue::Vec2(alpha), ParamValue::Scalar(eta)],
+            values: vec![ParamValue::Vec2(a), ParamValue::Scalar(e)],
             ndf: Ggx::anisotropic(alpha[0], alpha[1]),
             fresnel: Dielectric { eta },
         })
     }
 
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(Self::new(p.vec2("roughness"), p.scalar("eta"))?))
+    /// The model of the parameters `p`.
+    fn of(p: &dyn ParamsOf<T>) -> Result<Self, ModelError> {
+        Self::with(p.vec2_of("roughness"), p.scalar_of("eta"))
     }
 
     /// ηi/ηo for a refraction towards wi from wo's side.
     #[inline]
-    fn eta_across(&self, wo: DVec3) -> f64 {
-        if wo.z > 0.0 {
-            self.fresnel.eta
-        } else {
-            1.0 / self.fresnel.eta
-        }
+    fn eta_across(&self, wo: V3<T>) -> T {
+        let eta = self.fresnel.eta;
+        T::select(wo.z.gt(0.0), eta, T::from(1.0) / eta)
     }
 
-    /// The scattering of (wi, wo), if the pair is one this surface connects.
-    fn scattering(&self, wi: DVec3, wo: DVec3) -> Option<Scattering> {
-        if wi.z == 0.0 || wo.z == 0.0 || !(wi.is_finite() && wo.is_finite()) {
-            return None;
-        }
-        let reflect = (wi.z > 0.0) == (wo.z > 0.0);
-        let eta_io = if reflect { 1.0 } else { self.eta_across(wo) };
+    /// The scattering of (wi, wo), where the pair is one this surface connects.
+    fn scattering(&self, wi: V3<T>, wo: V3<T>) -> Scattering<T> {
+        let valid = !(wi.z.eq(0.0) | wo.z.eq(0.0)) & finite(wi) & finite(wo);
+        let (i_up, o_up) = (wi.z.gt(0.0), wo.z.gt(0.0));
+        let reflect = (i_up & o_up) | !(i_up | o_up);
+        let eta_io = T::select(reflect, T::from(1.0), self.eta_across(wo));
         let h = wo + wi * eta_io;
-        let m = normalize_safely(h)?;
-        let m = if m.z < 0.0 { -m } else { m };
+        let (m, normalized) = normalize_safely_of(h);
+        let m = upper(m);
         // The normal must see each direction from the side its macro-normal does.
-        if m.z <= 0.0 || wo.dot(m) * wo.z <= 0.0 || wi.dot(m) * wi.z <= 0.0 {
-            return None;
-        }
-        let h2 = if reflect { 0.0 } else { h.length_squared() };
-        Some(Scattering {
+        let faces = !(m.z.le(0.0) | (wo.dot(m) * wo.z).le(0.0) | (wi.dot(m) * wi.z).le(0.0));
+        Scattering {
+            valid: valid & normalized & faces,
             m,
             reflect,
             eta_io,
-            h2,
-        })
+            h2: T::select(reflect, T::from(0.0), h.dot(h)),
+        }
     }
 
     /// Smith's separable masking-shadowing of the pair for the normal m.
     #[inline]
-    fn masking(&self, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
-        self.ndf.g1(upper(wi), m) * self.ndf.g1(upper(wo), m)
+    fn masking(&self, wi: V3<T>, wo: V3<T>, m: V3<T>) -> T {
+        self.ndf.g1_of(upper(wi), m) * self.ndf.g1_of(upper(wo), m)
     }
 
     /// f(wi, wo) in the given unit (specular component): importance is the adjoint, the
     /// radiance value with the directions swapped.
-    fn value(&self, wi: DVec3, wo: DVec3, unit: TransportMode) -> f64 {
+    fn value(&self, wi: V3<T>, wo: V3<T>, unit: TransportMode) -> T {
         match unit {
             TransportMode::Radiance => self.radiance(wi, wo),
             TransportMode::Importance => self.radiance(wo, wi),
@@ -164,55 +180,65 @@ impl WalterDielectric {
     }
 
     /// The radiance BSDF f(wi, wo).
-    fn radiance(&self, wi: DVec3, wo: DVec3) -> f64 {
-        let Some(s) = self.scattering(wi, wo) else {
-            return 0.0;
-        };
-        let d = self.ndf.d(s.m);
-        let g = self.masking(wi, wo, s.m);
-        if d == 0.0 || g == 0.0 {
-            return 0.0;
+    fn radiance(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let zero = T::from(0.0);
+        let s = self.scattering(wi, wo);
+        if !s.valid.any() {
+            return zero;
         }
+        let d = self.ndf.d_of(s.m);
+        let g = self.masking(wi, wo, s.m);
         let (ci, co) = (wi.z.abs(), wo.z.abs());
-        let v = if s.reflect {
+        // Each lobe is computed only where a pair needs it.
+        let reflected = if s.reflect.any() {
             let f = self.fresnel.scalar(wo.dot(s.m));
             div_by_product(f * d * g / 4.0, ci, co)
         } else {
+            zero
+        };
+        let refracted = if (!s.reflect).any() {
             let (mi, mo) = (wi.dot(s.m).abs(), wo.dot(s.m).abs());
             let t = Dielectric::transmittance(mo, mi, s.eta_io);
             div_by_product(t * d * g * (mi * mo) / s.h2, ci, co)
+        } else {
+            zero
         };
-        saturate(v)
+        let v = saturate(T::select(s.reflect, reflected, refracted));
+        T::select(s.valid & !(d.eq(0.0) | g.eq(0.0)), v, zero)
     }
 
     /// The probability of sampling reflection for `wo`.
     #[inline]
-    fn reflect_probability(&self, wo: DVec3) -> f64 {
-        self.fresnel
-            .scalar(wo.z)
-            .clamp(MIN_LOBE_PROBABILITY, 1.0 - MIN_LOBE_PROBABILITY)
+    fn reflect_probability(&self, wo: V3<T>) -> T {
+        let f = self.fresnel.scalar(wo.z);
+        clamp_of(f, MIN_LOBE_PROBABILITY, 1.0 - MIN_LOBE_PROBABILITY)
     }
 
     /// The density of [`WalterDielectric::draw`] at wi.
-    fn density(&self, wi: DVec3, wo: DVec3) -> f64 {
-        let Some(s) = self.scattering(wi, wo) else {
-            return 0.0;
-        };
-        let pm = self.ndf.pdf(upper(wo), s.m);
-        if pm == 0.0 {
-            return 0.0;
+    fn density(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let zero = T::from(0.0);
+        let s = self.scattering(wi, wo);
+        if !s.valid.any() {
+            return zero;
         }
+        let pm = self.ndf.pdf_of(upper(wo), s.m);
         let pr = self.reflect_probability(wo);
-        let p = if s.reflect {
-            pr * pm / (4.0 * wo.dot(s.m).abs())
-        } else {
-            (1.0 - pr) * pm * s.eta_io * s.eta_io * wi.dot(s.m).abs() / s.h2
-        };
-        if p.is_finite() && p > 0.0 {
-            saturate(p)
-        } else {
-            0.0
-        }
+        let reflected = pr * pm / (wo.dot(s.m).abs() * 4.0);
+        let refracted = (T::from(1.0) - pr) * pm * s.eta_io * s.eta_io * wi.dot(s.m).abs() / s.h2;
+        let p = T::select(s.reflect, reflected, refracted);
+        let ok = s.valid & !pm.eq(0.0) & p.is_finite() & p.gt(0.0);
+        T::select(ok, saturate(p), zero)
+    }
+}
+
+impl WalterDielectric {
+    /// A dielectric of GGX roughness (αx, αy) and index `eta` below the surface.
+    pub fn new(alpha: [f64; 2], eta: f64) -> Result<Self, ModelError> {
+        Self::with(alpha, eta)
+    }
+
+    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
+        Ok(Box::new(Self::of(p)?))
     }
 
     /// Draw wi for wo: choose the lobe with u₀, a visible normal with the rest.
@@ -220,13 +246,14 @@ impl WalterDielectric {
         if !valid_u(u) || wo.z == 0.0 || !wo.is_finite() {
             return None;
         }
-        let pr = self.reflect_probability(wo);
+        let pr = self.reflect_probability(wo.into());
         let (reflects, u0) = if u[0] < pr {
             (true, u[0] / pr)
         } else {
             (false, ((u[0] - pr) / (1.0 - pr)).min(1.0))
         };
-        let m = self.ndf.sample(upper(wo), [u0, u[1]]);
+        let up: DVec3 = upper(V3::from(wo)).into();
+        let m = self.ndf.sample(up, [u0, u[1]]);
         if m == DVec3::ZERO || !m.is_finite() {
             return None;
         }
@@ -247,9 +274,37 @@ impl WalterDielectric {
         }
         Some(BsdfSample {
             direction: wi,
-            pdf: self.density(wi, wo),
+            pdf: self.density(wi.into(), wo.into()),
             component: Component::SPECULAR,
         })
+    }
+}
+
+impl<T: Real> BsdfOf<T> for WalterDielectric<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, unit: TransportMode) -> Rgb<T> {
+        if !c.has_specular() {
+            return Rgb::zero();
+        }
+        Rgb::splat(self.value(wi, wo, unit))
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        if !c.has_specular() {
+            return T::from(0.0);
+        }
+        self.density(wi, wo)
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, unit: TransportMode) -> Rgb<T> {
+        let valid = !wo.z.eq(0.0) & finite(wo);
+        if !c.has_specular() || !valid.any() {
+            return Rgb::zero();
+        }
+        let f = self.fresnel.scalar(wo.z);
+        let across = self.eta_across(wo);
+        let t = match unit {
+            TransportMode::Radiance => (T::from(1.0) - f) / (across * across),
+            TransportMode::Importance => T::from(1.0) - f,
+        };
+        Rgb::select(valid, Rgb::splat(f + t), Rgb::zero())
     }
 }
 
@@ -264,10 +319,7 @@ impl Bsdf for WalterDielectric {
         self.fresnel.eta
     }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
-        if !c.has_specular() {
-            return Spectrum::ZERO;
-        }
-        Spectrum::splat(self.value(wi, wo, unit))
+        crate::generic::eval_f64(self, wi, wo, c, unit)
     }
     fn sample(&self, wo: DVec3, u: [f64; 2], c: Component, _: TransportMode) -> Option<BsdfSample> {
         if !c.has_specular() {
@@ -275,23 +327,11 @@ impl Bsdf for WalterDielectric {
         }
         self.draw(wo, u)
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        if !c.has_specular() {
-            return 0.0;
-        }
-        self.density(wi, wo)
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, unit)
     }
     fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
-        if !c.has_specular() || wo.z == 0.0 || !wo.is_finite() {
-            return Spectrum::ZERO;
-        }
-        let f = self.fresnel.scalar(wo.z);
-        let across = self.eta_across(wo);
-        let t = match unit {
-            TransportMode::Radiance => (1.0 - f) / (across * across),
-            TransportMode::Importance => 1.0 - f,
-        };
-        Spectrum::splat(f + t)
+        self.reflectance_of(wo.into(), c, unit).into()
     }
 }
 
@@ -304,6 +344,7 @@ inventory::submit! {
         build: WalterDielectric::build,
         anisotropic: true,
         transmission: true,
+        differentiable: Some(|p, _| Ok(Box::new(WalterDielectric::of(p)?))),
         ..ModelRegistration::DEFAULT
     }
 }
@@ -527,7 +568,7 @@ mod tests {
             fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
                 let p = self.0.pdf(wi, wo, c, u);
                 if wi.z * wo.z < 0.0 {
-                    p / self.0.eta_across(wo).powi(2)
+                    p / self.0.eta_across(wo.into()).powi(2)
                 } else {
                     p
                 }

@@ -169,7 +169,9 @@ fn derivatives_agree_with_differences_for_every_differentiable_model() {
     let mut failures = vec![];
     for (m, base) in models.iter().enumerate() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(20 + m as u64);
+        let transmits = bbm::registry::declared_transmission(base.as_ref());
         let base = ModelTree::from_bsdf(base.as_ref()).unwrap();
+        let mut refracted = 0;
         for _ in 0..4 {
             let tree = random_tree(&base, &mut rng);
             let b = tree.build().unwrap();
@@ -177,26 +179,50 @@ fn derivatives_agree_with_differences_for_every_differentiable_model() {
             let d = Differentiable::new(b.as_ref()).unwrap();
             let wi = direction(rng.gen_range(0.15..1.2), rng.gen_range(0.0..6.2));
             let wo = direction(rng.gen_range(0.15..1.2), rng.gen_range(0.0..6.2));
-            let (value, rows) = exact(&d, wi, wo);
-            let plain = values(b.as_ref(), wi, wo);
-            assert_eq!(
-                value.map(f64::to_bits),
-                plain.map(f64::to_bits),
-                "{b}: values"
-            );
-            let probe = Probe {
-                tree: &tree,
-                space: &space,
-                wi,
-                wo,
-            };
-            let numeric = probe.numeric(d.inputs().len());
-            if let Some(f) = disagreement(&rows, &numeric, value, d.inputs()) {
-                failures.push(format!("{b} at wi {wi}, wo {wo}: {f}"));
+            for (wi, wo) in pairs(b.as_ref(), wi, wo) {
+                let probe = Probe {
+                    tree: &tree,
+                    space: &space,
+                    wi,
+                    wo,
+                };
+                if let Some(f) = check_pair(&d, &probe, b.as_ref()) {
+                    failures.push(format!("{b} at wi {wi}, wo {wo}: {f}"));
+                }
+                refracted += (wi.z < 0.0 && values(b.as_ref(), wi, wo)[0] > 0.0) as usize;
             }
+        }
+        // A transmitting model's refraction was compared where it has a value.
+        if transmits && refracted == 0 {
+            failures.push(format!("{}: no refracted pair with a value", base.reg.name));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The direction pairs tested for a model: (wi, wo) above the horizon and, for a model that
+/// transmits, wi below it (refraction), so that the transmitted lobe's derivatives are
+/// compared too.
+fn pairs(b: &dyn Bsdf, wi: DVec3, wo: DVec3) -> Vec<(DVec3, DVec3)> {
+    let mut out = vec![(wi, wo)];
+    if bbm::registry::declared_transmission(b) {
+        out.push((wi * DVec3::new(1.0, 1.0, -1.0), wo));
+    }
+    out
+}
+
+/// Values bit for bit and derivatives against differences at the probe's pair: the first
+/// disagreement, if any.
+fn check_pair(d: &Differentiable, probe: &Probe, b: &dyn Bsdf) -> Option<String> {
+    let (value, rows) = exact(d, probe.wi, probe.wo);
+    let plain = values(b, probe.wi, probe.wo);
+    assert_eq!(
+        value.map(f64::to_bits),
+        plain.map(f64::to_bits),
+        "{b}: values"
+    );
+    let numeric = probe.numeric(d.inputs().len());
+    disagreement(&rows, &numeric, value, d.inputs())
 }
 
 #[test]

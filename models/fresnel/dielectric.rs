@@ -11,63 +11,61 @@
 
 use super::FresnelOf;
 use crate::math::rgb::Rgb;
-use crate::spectrum::Spectrum;
+use crate::math::Real;
 
+/// A dielectric interface, over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dielectric {
+pub struct Dielectric<T = f64> {
     /// Index of refraction of the medium on the −n side relative to the +n side.
-    pub eta: f64,
+    pub eta: T,
 }
 
 /// The reflectance and the refracted direction's cosine at a dielectric interface.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Refraction {
+pub struct Refraction<T = f64> {
     /// Fresnel reflectance F ∈ [0, 1] (1 under total internal reflection).
-    pub reflectance: f64,
+    pub reflectance: T,
     /// Signed cosine of the refracted direction (opposite sign to the incident cosine; 0
     /// under total internal reflection).
-    pub cos_t: f64,
+    pub cos_t: T,
     /// Index of the far side over the incident side (η' above).
-    pub eta_t: f64,
+    pub eta_t: T,
 }
 
-impl Dielectric {
+/// f64::clamp's rule as selects (NaN stays NaN), for the generic model code.
+#[inline(always)]
+pub(crate) fn clamp_of<T: Real>(x: T, lo: f64, hi: f64) -> T {
+    let x = T::select(x.lt(lo), T::from(lo), x);
+    T::select(x.gt(hi), T::from(hi), x)
+}
+
+impl<T: Real> Dielectric<T> {
     /// [`Refraction`] for the signed cosine `cos_i` between the incident direction and n.
-    pub fn refraction(&self, cos_i: f64) -> Refraction {
-        let eta_t = if cos_i >= 0.0 {
-            self.eta
-        } else {
-            1.0 / self.eta
-        };
-        let c = cos_i.abs().min(1.0);
-        if eta_t == 1.0 {
-            // No interface: nothing reflects, the direction goes straight on.
-            return Refraction {
-                reflectance: 0.0,
-                cos_t: -cos_i.clamp(-1.0, 1.0),
-                eta_t,
-            };
-        }
-        let sin2_t = (1.0 - c * c) / (eta_t * eta_t);
-        if sin2_t > 1.0 {
-            return Refraction {
-                reflectance: 1.0,
-                cos_t: 0.0,
-                eta_t,
-            };
-        }
-        let ct = (1.0 - sin2_t).sqrt();
+    /// The special cases (no interface at η' = 1, total internal reflection) are selects,
+    /// so that one code serves values and derivatives.
+    pub fn refraction(&self, cos_i: T) -> Refraction<T> {
+        let (zero, one) = (T::from(0.0), T::from(1.0));
+        let outside = cos_i.ge(0.0);
+        let eta_t = T::select(outside, self.eta, one / self.eta);
+        let c = cos_i.abs().min(one);
+        // At η' = 1 nothing reflects and the direction goes straight on.
+        let matched = eta_t.eq(1.0);
+        let sin2_t = (one - c * c) / (eta_t * eta_t);
+        let tir = sin2_t.gt(1.0);
+        let ct = (one - sin2_t).sqrt();
         let rs = (c - eta_t * ct) / (c + eta_t * ct);
         let rp = (eta_t * c - ct) / (eta_t * c + ct);
         // c = ct = 0 only for η' = 1 at grazing incidence, where nothing is reflected.
-        let f = 0.5 * (rs * rs + rp * rp);
+        let f = (rs * rs + rp * rp) * 0.5;
+        let f = T::select(f.is_finite(), clamp_of(f, 0.0, 1.0), zero);
+        let cos_t = T::select(outside, -ct, ct);
         Refraction {
-            reflectance: if f.is_finite() {
-                f.clamp(0.0, 1.0)
-            } else {
-                0.0
-            },
-            cos_t: if cos_i >= 0.0 { -ct } else { ct },
+            reflectance: T::select(matched, zero, T::select(tir, one, f)),
+            cos_t: T::select(
+                matched,
+                -clamp_of(cos_i, -1.0, 1.0),
+                T::select(tir, zero, cos_t),
+            ),
             eta_t,
         }
     }
@@ -77,34 +75,23 @@ impl Dielectric {
     /// ts = 4 n c1 c2/(c1 + n c2)², tp = 4 n c1 c2/(n c1 + c2)². Written without 1 − F, which
     /// loses all precision where F is near 1 (grazing): swapping the sides (c2, c1, 1/n)
     /// gives the same value to round-off, as generalised reciprocity needs.
-    pub fn transmittance(c1: f64, c2: f64, n21: f64) -> f64 {
-        let p = 4.0 * n21 * c1 * c2;
+    pub fn transmittance(c1: T, c2: T, n21: T) -> T {
+        let p = n21 * 4.0 * c1 * c2;
         let (s, q) = (c1 + n21 * c2, n21 * c1 + c2);
-        let t = 0.5 * (p / (s * s) + p / (q * q));
-        if t.is_finite() {
-            t.clamp(0.0, 1.0)
-        } else {
-            0.0
-        }
+        let t = (p / (s * s) + p / (q * q)) * 0.5;
+        T::select(t.is_finite(), clamp_of(t, 0.0, 1.0), T::from(0.0))
     }
 
     /// The reflectance alone, for the signed cosine `cos_i`.
     #[inline]
-    pub fn scalar(&self, cos_i: f64) -> f64 {
+    pub fn scalar(&self, cos_i: T) -> T {
         self.refraction(cos_i).reflectance
     }
 }
 
-impl FresnelOf<f64> for Dielectric {
-    fn fresnel(&self, cos: f64) -> Rgb<f64> {
-        Rgb::from(self.eval_f64(cos))
-    }
-}
-
-impl Dielectric {
-    #[inline(always)]
-    fn eval_f64(&self, cos: f64) -> Spectrum {
-        Spectrum::splat(self.scalar(cos))
+impl<T: Real> FresnelOf<T> for Dielectric<T> {
+    fn fresnel(&self, cos: T) -> Rgb<T> {
+        Rgb::splat(self.scalar(cos))
     }
 }
 
