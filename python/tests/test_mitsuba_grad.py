@@ -7,7 +7,11 @@ GGX (eval and pdf, uncorrelated Smith masking, visible-normal pdf); the isotropi
 bbm's CookTorranceWalter in eval (Walter's rational Smith G1, as Mitsuba uses); the
 anisotropic GGX one shares its visible-normal pdf with bbm's GGXHeitz (whose eval masks with
 the height-correlated G, so only the pdf is compared); the anisotropic Beckmann one equals
-bbm's CookTorranceHeitz in eval.
+bbm's CookTorranceHeitz in eval. Mitsuba's roughdielectric (GGX, isotropic and anisotropic) is
+bbm's WalterDielectric in eval, reflected and refracted, from outside and inside, in both
+transport modes, with respect to alpha (alpha_u, alpha_v) and eta (measured: largest
+difference relative to the largest magnitude 2.9e-7 to 6.9e-6, the largest for d/dη of
+refraction from inside, near total internal reflection).
 """
 
 import numpy as np
@@ -107,3 +111,89 @@ def test_a_wrong_derivative_differs_from_mitsubas():
     _, mdf, _, _ = _mitsuba_gradients(plugin, "alpha.value", light, view)
     _, df, names = bbm.parse("GGX(roughness = 0.303, eta = 1.5, albedo = 1)").eval_grad(light, view)
     assert _close(mdf, df[:, names.index("GGX.roughness"), 0]) > 100 * FLOAT_PRECISION
+
+
+# roughdielectric against WalterDielectric: reflection and refraction, views outside and
+# inside the medium, radiance and importance. bbm's isotropic roughness is the pair
+# (αx, αy), so Mitsuba's d/dalpha is the sum of bbm's two derivatives. Only eval is compared:
+# the two choose the lobe differently in sampling, so their pdfs differ by design
+# (docs/deviations.md).
+DIELECTRIC_CASES = [
+    ({"type": "roughdielectric", "distribution": "ggx", "alpha": 0.3, "int_ior": 1.5,
+      "ext_ior": 1.0},
+     "WalterDielectric(roughness = 0.3, eta = 1.5)", 1.5,
+     {"alpha.value": ["WalterDielectric.roughness[0]", "WalterDielectric.roughness[1]"],
+      "eta": ["WalterDielectric.eta"]}),
+    ({"type": "roughdielectric", "distribution": "ggx", "alpha_u": 0.2, "alpha_v": 0.5,
+      "int_ior": 1.33, "ext_ior": 1.0},
+     "WalterDielectric(roughness = [0.2, 0.5], eta = 1.33)", 1.33,
+     {"alpha_u.value": ["WalterDielectric.roughness[0]"],
+      "alpha_v.value": ["WalterDielectric.roughness[1]"], "eta": ["WalterDielectric.eta"]}),
+]
+
+
+def _sphere_directions(rng, n):
+    """Unit directions on the whole sphere, |z| > 0.2 (float32 has few digits at grazing)."""
+    v = rng.normal(size=(6 * n, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    return v[np.abs(v[:, 2]) > 0.2][:n]
+
+
+def _mitsuba_eval_gradient(plugin, key, light, view, mode):
+    """Mitsuba's eval/|cos| and its forward-mode derivative along parameter `key`."""
+    b = mi.load_dict(plugin)
+    params = mi.traverse(b)
+    dr.enable_grad(params[key])
+    params.update()
+    si = dr.zeros(mi.SurfaceInteraction3f, len(view))
+    si.wi = mi.Vector3f(view.T)
+    f = b.eval(mi.BSDFContext(mode), si, mi.Vector3f(light.T))
+    dr.forward(params[key], dr.ADFlag.ClearEdges)
+    cos = np.abs(light[:, 2])
+    return np.array(f)[0] / cos, np.array(dr.grad(f))[0] / cos
+
+
+def _near_critical(light, view, eta):
+    """Internal reflections whose microfacet cosine is within 0.02 of the critical angle's,
+    where dF/dη is unbounded and float32 rounding in Mitsuba grows without bound."""
+    m = light + view
+    m /= np.linalg.norm(m, axis=1, keepdims=True)
+    c = np.abs(np.sum(view * m, axis=1))
+    inside = (view[:, 2] < 0) & (light[:, 2] < 0)
+    return inside & (np.abs(c - np.sqrt(1 - 1 / eta**2)) < 0.02)
+
+
+@pytest.mark.parametrize("plugin, model, eta, inputs", DIELECTRIC_CASES)
+@pytest.mark.parametrize("side", ["outside", "inside"])
+@pytest.mark.parametrize("unit", ["radiance", "importance"])
+def test_roughdielectric_gradients_equal_walterdielectrics(plugin, model, eta, inputs, side,
+                                                          unit):
+    mitsuba_llvm_or_skip()
+    mode = mi.TransportMode.Radiance if unit == "radiance" else mi.TransportMode.Importance
+    rng = np.random.default_rng(13)
+    view = _sphere_directions(rng, 256)
+    view[:, 2] = np.abs(view[:, 2]) * (1 if side == "outside" else -1)
+    light = _sphere_directions(rng, 256)
+    f, df, names = bbm.parse(model).eval_grad(light, view, unit=unit)
+    refracted = light[:, 2] * view[:, 2] < 0
+    keep = ~_near_critical(light, view, eta)
+    for key, ours in inputs.items():
+        mf, mdf = _mitsuba_eval_gradient(plugin, key, light, view, mode)
+        d = sum(df[:, names.index(n), 0] for n in ours)
+        assert _close(mf, f[:, 0]) < FLOAT_PRECISION, (model, side, unit, "eval")
+        for lobe, where in (("reflection", ~refracted & keep), ("refraction", refracted)):
+            # Both lobes have derivatives to compare.
+            assert np.count_nonzero(d[where]) > 15, (model, side, unit, lobe)
+            assert _close(mdf[where], d[where]) < FLOAT_PRECISION, (model, side, key, lobe)
+
+
+def test_a_wrong_dielectric_derivative_differs_from_mitsubas():
+    """The dielectric comparison is not vacuous: bbm's derivative at another index fails."""
+    mitsuba_llvm_or_skip()
+    plugin, _, _, _ = DIELECTRIC_CASES[0]
+    rng = np.random.default_rng(14)
+    view, light = np.abs(_sphere_directions(rng, 256)), _sphere_directions(rng, 256)
+    _, mdf = _mitsuba_eval_gradient(plugin, "eta", light, view, mi.TransportMode.Radiance)
+    _, df, names = bbm.parse("WalterDielectric(roughness = 0.3, eta = 1.51)").eval_grad(
+        light, view)
+    assert _close(mdf, df[:, names.index("WalterDielectric.eta"), 0]) > 100 * FLOAT_PRECISION
