@@ -33,12 +33,14 @@
 //! dielectrics; for `metallic = 1` the two define the same specular lobe (pinned by
 //! python/tests/test_mitsuba_principled.py).
 
+use crate::generic::{BsdfOf, ParamsOf};
+use crate::models::fresnel::dielectric::clamp_of;
 use crate::models::fresnel::schlick::Schlick;
-use crate::models::fresnel::Fresnel;
-use crate::models::lambertian::{pdf_cosine, sample_cosine};
-use crate::models::microfacet::{reflected_pdf, sample_reflected};
+use crate::models::fresnel::FresnelOf;
+use crate::models::lambertian::{pdf_cosine_of, sample_cosine};
+use crate::models::microfacet::sample_reflected;
 use crate::models::ndf::ggx::Ggx;
-use crate::models::ndf::Ndf;
+use crate::models::ndf::{Distribution, Ndf};
 use crate::prelude::*;
 
 const fn unit(name: &'static str, default: f64, flags: ParamFlags) -> ParamSpec {
@@ -73,35 +75,37 @@ const PARAMS: &[ParamSpec] = &[
 
 /// Schlick's weight (1 − x)⁵ for x clamped to [0, 1].
 #[inline]
-fn schlick_weight(x: f64) -> f64 {
-    let m = (1.0 - x).clamp(0.0, 1.0);
+fn schlick_weight<T: Real>(x: T) -> T {
+    let m = clamp_of(T::from(1.0) - x, 0.0, 1.0);
     let m2 = m * m;
     m2 * m2 * m
 }
 
 #[inline]
-fn mix(a: Spectrum, b: Spectrum, t: f64) -> Spectrum {
-    a * (1.0 - t) + b * t
+fn mix<T: Real>(a: Rgb<T>, b: Rgb<T>, t: T) -> Rgb<T> {
+    a * (T::from(1.0) - t) + b * t
 }
 
-fn luminance(c: Spectrum) -> f64 {
-    0.3 * c.0[0] + 0.6 * c.0[1] + 0.1 * c.0[2]
+fn luminance<T: Real>(c: Rgb<T>) -> T {
+    let [r, g, b] = c.0;
+    r * 0.3 + g * 0.6 + b * 0.1
 }
 
 /// Burley's GTR1 ("Berry") distribution of the clearcoat, 0.001 ≤ α < 1.
 #[derive(Debug, Clone, Copy)]
-struct Gtr1 {
-    alpha: f64,
+struct Gtr1<T = f64> {
+    alpha: T,
+}
+
+impl<T: Real> Gtr1<T> {
+    fn d(&self, m: V3<T>) -> T {
+        let a2 = self.alpha * self.alpha;
+        let d = (a2 - 1.0) / (a2.ln() * PI * ((a2 - 1.0) * m.z * m.z + 1.0));
+        T::select(m.z.le(0.0), T::from(0.0), d)
+    }
 }
 
 impl Gtr1 {
-    fn d(&self, m: DVec3) -> f64 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        let a2 = self.alpha * self.alpha;
-        (a2 - 1.0) / (PI * a2.ln() * (1.0 + (a2 - 1.0) * m.z * m.z))
-    }
     /// A normal with density D(m) m.z: cos²θ = (1 − α^(2(1 − u0)))/(1 − α²), φ = 2π u1.
     fn sample(&self, u: [f64; 2]) -> DVec3 {
         let a2 = self.alpha * self.alpha;
@@ -116,114 +120,132 @@ impl Gtr1 {
 const DIFFUSE: usize = 0;
 const SPEC: usize = 1;
 
+/// Disney's principled BRDF over the number type `T` (f64 by default).
 #[derive(Debug, Clone)]
-pub struct DisneyPrincipled {
+pub struct DisneyPrincipled<T = f64> {
     values: Vec<ParamValue>,
-    base: Spectrum,
-    metallic: f64,
-    subsurface: f64,
-    roughness: f64,
-    sheen: Spectrum,
-    clearcoat: f64,
+    base: Rgb<T>,
+    metallic: T,
+    subsurface: T,
+    roughness: T,
+    sheen: Rgb<T>,
+    clearcoat: T,
     /// Schlick's Fresnel of the specular lobe, R0 = C_s0.
-    fresnel: Schlick,
-    ggx: Ggx,
-    coat: Gtr1,
-    coat_masking: Ggx,
+    fresnel: Schlick<T>,
+    ggx: Ggx<T>,
+    coat: Gtr1<T>,
+    coat_masking: Ggx<T>,
     /// Unnormalised lobe selection weights (diffuse, specular, clearcoat).
-    weights: [f64; 3],
+    weights: [T; 3],
 }
 
-impl DisneyPrincipled {
-    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        Ok(Box::new(Self::new(p)))
+/// The density of reflecting wo about a normal of density `normal_pdf` at the half vector
+/// ([`crate::models::microfacet::reflected_pdf`] over `T`).
+#[inline]
+fn reflected_pdf_of<T: Real>(wi: V3<T>, wo: V3<T>, normal_pdf: impl FnOnce(V3<T>) -> T) -> T {
+    let above = !(wi.z.le(0.0) | wo.z.le(0.0));
+    if !above.any() {
+        return T::from(0.0);
     }
+    let h = wi.halfway(wo);
+    let c = wo.dot(h).abs();
+    let p = saturate(normal_pdf(h) / (c * 4.0));
+    T::select(above & !c.eq(0.0), p, T::from(0.0))
+}
 
-    pub fn new(p: &Params) -> Self {
-        let s = |n: &str| p.scalar(n).clamp(0.0, 1.0);
-        let base = p.rgb("baseColor").map(|v| v.max(0.0));
+impl<T: Real> DisneyPrincipled<T> {
+    pub fn new(p: &dyn ParamsOf<T>) -> Self {
+        let s = |n: &str| clamp_of(p.scalar_of(n), 0.0, 1.0);
+        let (zero, one) = (T::from(0.0), Rgb::splat(T::from(1.0)));
+        let base = p.rgb_of("baseColor").map(|v| v.max(zero));
         let lum = luminance(base);
-        let tint = if lum > 0.0 { base / lum } else { Spectrum::ONE };
+        let tint = Rgb::select(lum.gt(0.0), base / lum, one);
         let (metallic, r) = (s("metallic"), s("roughness"));
         let spec0 = mix(
-            mix(Spectrum::ONE, tint, s("specularTint")) * (0.08 * s("specular")),
+            mix(one, tint, s("specularTint")) * (s("specular") * 0.08),
             base,
             metallic,
         );
-        let sheen = mix(Spectrum::ONE, tint, s("sheenTint")) * (s("sheen") * (1.0 - metallic));
-        let aspect = (1.0 - 0.9 * s("anisotropic")).sqrt();
-        let ggx = Ggx::anisotropic((r * r / aspect).max(0.001), (r * r * aspect).max(0.001));
+        let sheen = mix(one, tint, s("sheenTint")) * (s("sheen") * (T::from(1.0) - metallic));
+        let aspect = (T::from(1.0) - s("anisotropic") * 0.9).sqrt();
+        let floor = T::from(0.001);
+        let ggx = Ggx::anisotropic((r * r / aspect).max(floor), (r * r * aspect).max(floor));
         let clearcoat = s("clearcoat");
         let gloss = s("clearcoatGloss");
+        let min_weight = T::from(0.02);
         // Rough albedos: a lobe that can reflect gets a share, so every lobe is reachable.
         let weights = [
-            (1.0 - metallic) * (lum + luminance(sheen)).max(0.02),
-            luminance(mix(spec0, Spectrum::ONE, 0.1)).max(0.02),
-            0.25 * clearcoat * 0.1,
+            (T::from(1.0) - metallic) * (lum + luminance(sheen)).max(min_weight),
+            luminance(mix(spec0, one, T::from(0.1))).max(min_weight),
+            clearcoat * 0.25 * 0.1,
         ];
         DisneyPrincipled {
-            values: p.values().to_vec(),
+            values: p.params().values().to_vec(),
             base,
             metallic,
             subsurface: s("subsurface"),
             roughness: r,
             sheen,
             clearcoat,
-            fresnel: Schlick { r0: spec0.into() },
+            fresnel: Schlick { r0: spec0 },
             ggx,
             coat: Gtr1 {
-                alpha: 0.1 * (1.0 - gloss) + 0.001 * gloss,
+                alpha: (T::from(1.0) - gloss) * 0.1 + gloss * 0.001,
             },
-            coat_masking: Ggx::isotropic(0.25),
+            coat_masking: Ggx::isotropic(T::from(0.25)),
             weights,
         }
     }
 
     /// The selection probabilities of the lobes that component `c` includes.
-    fn probabilities(&self, c: Component) -> [f64; 3] {
+    fn probabilities(&self, c: Component) -> [T; 3] {
         let on = [c.has_diffuse(), c.has_specular(), c.has_specular()];
-        let w: [f64; 3] = std::array::from_fn(|k| if on[k] { self.weights[k] } else { 0.0 });
-        let total: f64 = w.iter().sum();
-        if total > 0.0 {
-            w.map(|v| v / total)
-        } else {
-            [0.0; 3]
-        }
+        let zero = T::from(0.0);
+        let w: [T; 3] = std::array::from_fn(|k| if on[k] { self.weights[k] } else { zero });
+        // f64's iterator sum: from −0, in order.
+        let total = w.iter().fold(T::from(-0.0), |a, &b| a + b);
+        let positive = total.gt(0.0);
+        w.map(|v| T::select(positive, v / total, zero))
     }
 
-    fn eval_diffuse(&self, wi: DVec3, wo: DVec3, l: f64) -> Spectrum {
+    fn eval_diffuse(&self, wi: V3<T>, wo: V3<T>, l: T) -> Rgb<T> {
+        let one = T::from(1.0);
         let (fl, fv) = (schlick_weight(wi.z), schlick_weight(wo.z));
         let rl2 = l * l * self.roughness;
-        let fd90 = 0.5 + 2.0 * rl2;
-        let fd = (1.0 + (fd90 - 1.0) * fl) * (1.0 + (fd90 - 1.0) * fv);
-        let fss = (1.0 + (rl2 - 1.0) * fl) * (1.0 + (rl2 - 1.0) * fv);
-        let ss = 1.25 * (fss * (1.0 / (wi.z + wo.z) - 0.5) + 0.5);
+        let fd90 = rl2 * 2.0 + 0.5;
+        let fd = ((fd90 - 1.0) * fl + 1.0) * ((fd90 - 1.0) * fv + 1.0);
+        let fss = ((rl2 - 1.0) * fl + 1.0) * ((rl2 - 1.0) * fv + 1.0);
+        let ss = (fss * (one / (wi.z + wo.z) - 0.5) + 0.5) * 1.25;
         let diffuse = fd + (ss - fd) * self.subsurface;
-        self.base * (diffuse * (1.0 - self.metallic) / PI) + self.sheen * schlick_weight(l)
+        self.base * (diffuse * (one - self.metallic) / PI) + self.sheen * schlick_weight(l)
     }
 
-    fn eval_specular(&self, wi: DVec3, wo: DVec3, h: DVec3, l: f64) -> Spectrum {
+    fn eval_specular(&self, wi: V3<T>, wo: V3<T>, h: V3<T>, l: T) -> Rgb<T> {
         let fh = schlick_weight(l);
-        let spec = self.ggx.d(h) * self.ggx.g1(wi, h) * self.ggx.g1(wo, h);
-        let mut f = self.fresnel.eval(l) * div_by_product(0.25 * spec, wi.z, wo.z);
-        if self.clearcoat > 0.0 {
-            let g = self.coat_masking.g1(wi, h) * self.coat_masking.g1(wo, h);
-            let fc = 0.04 + 0.96 * fh;
-            f += Spectrum::splat(div_by_product(
-                0.0625 * self.clearcoat * self.coat.d(h) * fc * g,
-                wi.z,
-                wo.z,
-            ));
+        let spec = self.ggx.d_of(h) * self.ggx.g1_of(wi, h) * self.ggx.g1_of(wo, h);
+        let f = self.fresnel.fresnel(l) * div_by_product(spec * 0.25, wi.z, wo.z);
+        let coated = self.clearcoat.gt(0.0);
+        if !coated.any() {
+            return f;
         }
-        f
+        let g = self.coat_masking.g1_of(wi, h) * self.coat_masking.g1_of(wo, h);
+        let fc = fh * 0.96 + 0.04;
+        let coat = self.clearcoat * 0.0625 * self.coat.d(h) * fc * g;
+        Rgb::select(coated, f + Rgb::splat(div_by_product(coat, wi.z, wo.z)), f)
     }
 
-    fn lobe_pdf(&self, lobe: usize, wi: DVec3, wo: DVec3) -> f64 {
+    fn lobe_pdf(&self, lobe: usize, wi: V3<T>, wo: V3<T>) -> T {
         match lobe {
-            DIFFUSE => pdf_cosine(wi, wo),
-            SPEC => reflected_pdf(wi, wo, |wo, h| self.ggx.pdf(wo, h)),
-            _ => reflected_pdf(wi, wo, |_, h| self.coat.d(h) * h.z),
+            DIFFUSE => pdf_cosine_of(wi, wo),
+            SPEC => reflected_pdf_of(wi, wo, |h| self.ggx.pdf_of(wo, h)),
+            _ => reflected_pdf_of(wi, wo, |h| self.coat.d(h) * h.z),
         }
+    }
+}
+
+impl DisneyPrincipled {
+    fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
+        Ok(Box::new(Self::new(p)))
     }
 
     fn sample_lobe(&self, lobe: usize, wo: DVec3, u: [f64; 2]) -> Option<DVec3> {
@@ -236,6 +258,53 @@ impl DisneyPrincipled {
     }
 }
 
+impl<T: Real> BsdfOf<T> for DisneyPrincipled<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = !(wi.z.le(0.0) | wo.z.le(0.0));
+        if !above.any() {
+            return Rgb::zero();
+        }
+        let h = wi.halfway(wo);
+        // i·h and o·h agree up to round-off: their mean keeps eval reciprocal.
+        let l = clamp_of((wi.dot(h) + wo.dot(h)) * 0.5, 0.0, 1.0);
+        let mut f = Rgb::zero();
+        if c.has_diffuse() {
+            f = f + self.eval_diffuse(wi, wo, l);
+        }
+        if c.has_specular() {
+            f = f + self.eval_specular(wi, wo, h, l);
+        }
+        Rgb::select(above, f.map(saturate), Rgb::zero())
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
+        let p = self.probabilities(c);
+        let mut sum = T::from(-0.0);
+        for (k, &pk) in p.iter().enumerate() {
+            let on = pk.gt(0.0);
+            if on.any() {
+                sum = T::select(on, sum + pk * self.lobe_pdf(k, wi, wo), sum);
+            }
+        }
+        sum
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        let above = !wo.z.le(0.0);
+        if !above.any() {
+            return Rgb::zero();
+        }
+        let fo = schlick_weight(wo.z);
+        let mut r = Rgb::zero();
+        if c.has_diffuse() {
+            r = r + (self.base * (T::from(1.0) - self.metallic) + self.sheen * fo);
+        }
+        if c.has_specular() {
+            r = r + self.fresnel.fresnel(wo.z);
+            r = r + Rgb::splat(self.clearcoat * 0.25 * (fo * 0.96 + 0.04));
+        }
+        Rgb::select(above, r, Rgb::zero())
+    }
+}
+
 impl Bsdf for DisneyPrincipled {
     fn name(&self) -> &'static str {
         "DisneyPrincipled"
@@ -243,21 +312,8 @@ impl Bsdf for DisneyPrincipled {
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
     }
-    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let h = halfway(wi, wo);
-        // i·h and o·h agree up to round-off: their mean keeps eval reciprocal.
-        let l = (0.5 * (wi.dot(h) + wo.dot(h))).clamp(0.0, 1.0);
-        let mut f = Spectrum::ZERO;
-        if c.has_diffuse() {
-            f += self.eval_diffuse(wi, wo, l);
-        }
-        if c.has_specular() {
-            f += self.eval_specular(wi, wo, h, l);
-        }
-        f.map(saturate)
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
+        crate::generic::eval_f64(self, wi, wo, c, unit)
     }
     fn sample(
         &self,
@@ -292,27 +348,11 @@ impl Bsdf for DisneyPrincipled {
             },
         })
     }
-    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, _: TransportMode) -> f64 {
-        let p = self.probabilities(c);
-        (0..3)
-            .filter(|&k| p[k] > 0.0)
-            .map(|k| p[k] * self.lobe_pdf(k, wi, wo))
-            .sum()
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
+        crate::generic::pdf_f64(self, wi, wo, c, unit)
     }
-    fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let fo = schlick_weight(wo.z);
-        let mut r = Spectrum::ZERO;
-        if c.has_diffuse() {
-            r += self.base * (1.0 - self.metallic) + self.sheen * fo;
-        }
-        if c.has_specular() {
-            r += self.fresnel.eval(wo.z);
-            r += Spectrum::splat(0.25 * self.clearcoat * (0.04 + 0.96 * fo));
-        }
-        r
+    fn reflectance(&self, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
+        self.reflectance_of(wo.into(), c, unit).into()
     }
 }
 
@@ -323,6 +363,7 @@ inventory::submit! {
         citation: "Burley 2012, Physically-Based Shading at Disney, SIGGRAPH course notes",
         params: PARAMS,
         build: DisneyPrincipled::build,
+        differentiable: Some(|p, _| Ok(Box::new(DisneyPrincipled::new(p)))),
         anisotropic: true,
         ..ModelRegistration::DEFAULT
     }
