@@ -34,6 +34,7 @@
 //! line of `cargo bench --bench albedo_table`:
 //! 0.043 s on 2 threads, 1.6 times a 1024 x 1024 CookTorrance render measured beside it).
 
+use crate::models::fresnel::dielectric::clamp_of;
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;
@@ -63,7 +64,7 @@ fn alpha_at(j: usize) -> f64 {
 }
 
 /// The table coordinate v of the view cosine μ in the row of roughness α > 0.
-fn v_of(alpha: f64, mu: f64) -> f64 {
+fn v_of<T: Real>(alpha: f64, mu: T) -> T {
     mu * (1.0 + 2.0 * alpha) / (mu + 2.0 * alpha)
 }
 
@@ -76,10 +77,12 @@ fn v_at(k: usize) -> f64 {
     k as f64 / (MUS - 1) as f64
 }
 
-/// The row j and weight t of α in the table (α clamped to [0, 1]).
-fn alpha_position(alpha: f64) -> (usize, f64) {
-    let x = alpha.clamp(0.0, 1.0).sqrt() * (ALPHAS - 1) as f64;
-    let j = (x as usize).min(ALPHAS - 2);
+/// The row j and weight t of α in the table (α clamped to [0, 1]), over any number type: t
+/// carries the derivative of the interpolation weight. The cell is chosen by the value (a
+/// packet type, whose lanes may fall in different cells, would need a gather here).
+fn alpha_position<T: Real>(alpha: T) -> (usize, T) {
+    let x = clamp_of(alpha, 0.0, 1.0).sqrt() * (ALPHAS - 1) as f64;
+    let j = (x.value() as usize).min(ALPHAS - 2);
     (j, x - j as f64)
 }
 
@@ -143,16 +146,17 @@ impl AlbedoTable {
         }
     }
 
-    /// E(μ) of row j, interpolated linearly in v.
-    fn row(&self, j: usize, mu: f64) -> f64 {
+    /// E(μ) of row j, interpolated linearly in v, over any number type (the derivative of
+    /// the interpolant; the cell chosen by the value).
+    fn row<T: Real>(&self, j: usize, mu: T) -> T {
         if j == 0 {
-            return 1.0;
+            return T::from(1.0);
         }
-        let x = v_of(alpha_at(j), mu.clamp(0.0, 1.0)) * (MUS - 1) as f64;
-        let k = (x as usize).min(MUS - 2);
-        let t = (x - k as f64).clamp(0.0, 1.0);
+        let x = v_of(alpha_at(j), clamp_of(mu, 0.0, 1.0)) * (MUS - 1) as f64;
+        let k = (x.value() as usize).min(MUS - 2);
+        let t = clamp_of(x - k as f64, 0.0, 1.0);
         let r = &self.e[j * MUS..];
-        r[k] * (1.0 - t) + r[k + 1] * t
+        (T::from(1.0) - t) * r[k] + t * r[k + 1]
     }
 
     /// 2 ∫₀¹ E μ dμ of row j as interpolated: Gauss-Legendre on each piece between grid
@@ -176,14 +180,26 @@ impl AlbedoTable {
 
     /// E(μ, α), interpolated.
     pub fn e(&self, alpha: f64, mu: f64) -> f64 {
-        let (j, t) = alpha_position(alpha);
-        self.row(j, mu) * (1.0 - t) + self.row(j + 1, mu) * t
+        self.e_of(alpha, mu)
     }
 
     /// E_avg(α) = 2 ∫₀¹ E(μ, α) μ dμ of the interpolated table.
     pub fn e_avg(&self, alpha: f64) -> f64 {
+        self.e_avg_of(alpha)
+    }
+
+    /// [`AlbedoTable::e`] over any number type: the exact derivative of the interpolant
+    /// (bilinear in (√α, v)), piecewise smooth; on a cell edge it is the derivative of the
+    /// cell above (t = 0 there), and 0 in α beyond the last row (α > 1).
+    pub fn e_of<T: Real>(&self, alpha: T, mu: T) -> T {
         let (j, t) = alpha_position(alpha);
-        self.e_avg[j] * (1.0 - t) + self.e_avg[j + 1] * t
+        self.row(j, mu) * (T::from(1.0) - t) + self.row(j + 1, mu) * t
+    }
+
+    /// [`AlbedoTable::e_avg`] over any number type (as [`AlbedoTable::e_of`]).
+    pub fn e_avg_of<T: Real>(&self, alpha: T) -> T {
+        let (j, t) = alpha_position(alpha);
+        (T::from(1.0) - t) * self.e_avg[j] + t * self.e_avg[j + 1]
     }
 }
 
@@ -357,6 +373,52 @@ mod tests {
     use crate::models::masking::uncorrelated::Uncorrelated;
     use crate::models::ndf::beckmann::Beckmann;
     use crate::models::ndf::ggx::Ggx;
+
+    #[test]
+    fn the_interpolant_has_exact_derivatives_and_f64_values() {
+        use crate::math::dual::Dual;
+        let t = table(&Ggx::isotropic(0.5), &Uncorrelated).unwrap();
+        let rich = |f: &dyn Fn(f64) -> f64, x: f64| {
+            let c = |h: f64| (f(x + h) - f(x - h)) / (2.0 * h);
+            (4.0 * c(5e-7) - c(1e-6)) / 3.0
+        };
+        // Inside cells (α between rows, μ between columns), where the interpolant is smooth.
+        for (alpha, mu) in [(0.3, 0.47), (0.07, 0.83), (0.79, 0.15)] {
+            let (a, m) = (Dual::<2>::variable(alpha, 0), Dual::<2>::variable(mu, 1));
+            let e = t.e_of(a, m);
+            assert_eq!(e.v.to_bits(), t.e(alpha, mu).to_bits());
+            let de_da = rich(&|x| t.e(x, mu), alpha);
+            let de_dmu = rich(&|x| t.e(alpha, x), mu);
+            assert!(
+                (e.d[0] - de_da).abs() < 1e-6 * de_da.abs().max(1e-3),
+                "{alpha} {mu}"
+            );
+            assert!(
+                (e.d[1] - de_dmu).abs() < 1e-6 * de_dmu.abs().max(1e-3),
+                "{alpha} {mu}"
+            );
+            let avg = t.e_avg_of(a);
+            assert_eq!(avg.v.to_bits(), t.e_avg(alpha).to_bits());
+            let want = rich(&|x| t.e_avg(x), alpha);
+            assert!(
+                (avg.d[0] - want).abs() < 1e-6 * want.abs().max(1e-3),
+                "{alpha}"
+            );
+        }
+        // On a row (α = (10/40)²) the derivative is the one of the cell above; beyond the last
+        // row it is 0.
+        let row = 0.0625;
+        let above = (t.e(row + 1e-7, 0.5) - t.e(row, 0.5)) / 1e-7;
+        let d = t.e_of(Dual::<1>::variable(row, 0), Dual::constant(0.5)).d[0];
+        assert!(
+            (d - above).abs() < 1e-4 * above.abs().max(1e-3),
+            "{d} vs {above}"
+        );
+        assert_eq!(
+            t.e_of(Dual::<1>::variable(1.2, 0), Dual::constant(0.5)).d[0],
+            0.0
+        );
+    }
 
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {
