@@ -188,6 +188,10 @@ impl<T: Real> WalterDielectric<T> {
         }
         let d = self.ndf.d_of(s.m);
         let g = self.masking(wi, wo, s.m);
+        let valid = s.valid & !(d.eq(0.0) | g.eq(0.0));
+        if !valid.any() {
+            return zero;
+        }
         let (ci, co) = (wi.z.abs(), wo.z.abs());
         // Each lobe is computed only where a pair needs it.
         let reflected = if s.reflect.any() {
@@ -204,7 +208,7 @@ impl<T: Real> WalterDielectric<T> {
             zero
         };
         let v = saturate(T::select(s.reflect, reflected, refracted));
-        T::select(s.valid & !(d.eq(0.0) | g.eq(0.0)), v, zero)
+        T::select(valid, v, zero)
     }
 
     /// The probability of sampling reflection for `wo`.
@@ -222,11 +226,15 @@ impl<T: Real> WalterDielectric<T> {
             return zero;
         }
         let pm = self.ndf.pdf_of(upper(wo), s.m);
+        let valid = s.valid & !pm.eq(0.0);
+        if !valid.any() {
+            return zero;
+        }
         let pr = self.reflect_probability(wo);
         let reflected = pr * pm / (wo.dot(s.m).abs() * 4.0);
         let refracted = (T::from(1.0) - pr) * pm * s.eta_io * s.eta_io * wi.dot(s.m).abs() / s.h2;
         let p = T::select(s.reflect, reflected, refracted);
-        let ok = s.valid & !pm.eq(0.0) & p.is_finite() & p.gt(0.0);
+        let ok = valid & p.is_finite() & p.gt(0.0);
         T::select(ok, saturate(p), zero)
     }
 }

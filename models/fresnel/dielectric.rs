@@ -43,6 +43,7 @@ impl<T: Real> Dielectric<T> {
     /// [`Refraction`] for the signed cosine `cos_i` between the incident direction and n.
     /// The special cases (no interface at η' = 1, total internal reflection) are selects,
     /// so that one code serves values and derivatives.
+    #[inline]
     pub fn refraction(&self, cos_i: T) -> Refraction<T> {
         let (zero, one) = (T::from(0.0), T::from(1.0));
         let outside = cos_i.ge(0.0);
