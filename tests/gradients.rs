@@ -75,6 +75,15 @@ impl Probe<'_> {
         (0..n).map(along).collect()
     }
 
+    /// The one-sided difference along input `j`, from the right (`side` 1) or the left (−1).
+    fn one_sided(&self, j: usize, side: f64) -> [f64; 4] {
+        let f = |h| {
+            let (b, wi, wo) = self.at(j, h);
+            values(b.as_ref(), wi, wo)
+        };
+        one_sided(f, self.input(j), side)
+    }
+
     fn input(&self, j: usize) -> f64 {
         let p = self.space.free.len();
         if j < p {
@@ -107,10 +116,34 @@ fn richardson(f: impl Fn(f64) -> [f64; 4], x: f64) -> [f64; 4] {
     [0, 1, 2, 3].map(|k| (4.0 * c2[k] - c1[k]) / 3.0)
 }
 
+/// One-sided differences from `side` (±1), Richardson-extrapolated twice: error O(h³), with a
+/// step ten times smaller than the central one's, so that one side of a kink near x (a table
+/// node, a clamp) is clear of it.
+fn one_sided(f: impl Fn(f64) -> [f64; 4], x: f64, side: f64) -> [f64; 4] {
+    let h = side * 1e-4 * x.abs().max(0.05);
+    let f0 = f(0.0);
+    let d = |h: f64| {
+        let a = f(h);
+        [0, 1, 2, 3].map(|k| (a[k] - f0[k]) / h)
+    };
+    let (d1, d2, d4) = (d(h), d(h / 2.0), d(h / 4.0));
+    let (e1, e2) = (
+        [0, 1, 2, 3].map(|k| 2.0 * d2[k] - d1[k]),
+        [0, 1, 2, 3].map(|k| 2.0 * d4[k] - d2[k]),
+    );
+    [0, 1, 2, 3].map(|k| (4.0 * e2[k] - e1[k]) / 3.0)
+}
+
 /// eval's three channels and the pdf.
 fn values(b: &dyn Bsdf, wi: DVec3, wo: DVec3) -> [f64; 4] {
     let f = b.eval(wi, wo, Component::ALL, RADIANCE);
     [f[0], f[1], f[2], b.pdf(wi, wo, Component::ALL, RADIANCE)]
+}
+
+/// Whether an exact derivative agrees with a numeric one (1e-6 relative, or 1e-10 of the
+/// value's scale).
+fn agrees(e: f64, n: f64, value: f64) -> bool {
+    (e - n).abs() <= 1e-6 * n.abs() + 1e-10 * value.abs().max(1e-3)
 }
 
 /// The first disagreement between exact and numeric derivatives, if any.
@@ -122,9 +155,7 @@ fn disagreement(
 ) -> Option<String> {
     for (j, (e, n)) in exact.iter().zip(numeric).enumerate() {
         for k in 0..4 {
-            let tol = 1e-6 * n[k].abs() + 1e-10 * value[k].abs().max(1e-3);
-            let agrees = (e[k] - n[k]).abs() <= tol;
-            if !agrees {
+            if !agrees(e[k], n[k], value[k]) {
                 let what = ["eval[r]", "eval[g]", "eval[b]", "pdf"][k];
                 return Some(format!(
                     "d {what} / d {}: exact {} vs numeric {}",
@@ -198,6 +229,10 @@ fn derivatives_agree_with_differences_for_every_differentiable_model() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Kinks are rare at random points: a handful (Bagher's tabulated Smith masking), not a
+    // way around the comparison.
+    let kinks = KINKS.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(kinks <= 12, "{kinks} derivatives accepted one-sided at kinks");
 }
 
 /// The direction pairs tested for a model: (wi, wo) above the horizon and, for a model that
@@ -221,9 +256,36 @@ fn check_pair(d: &Differentiable, probe: &Probe, b: &dyn Bsdf) -> Option<String>
         plain.map(f64::to_bits),
         "{b}: values"
     );
-    let numeric = probe.numeric(d.inputs().len());
-    disagreement(&rows, &numeric, value, d.inputs())
+    compare(&rows, probe, value, d.inputs())
 }
+
+/// The first disagreement of exact derivatives `rows` with the probe's differences, where a
+/// disagreement at a kink is resolved by one-sided differences (see below).
+fn compare(rows: &[[f64; 4]], probe: &Probe, value: [f64; 4], names: &[String]) -> Option<String> {
+    let mut numeric = probe.numeric(names.len());
+    disagreement(rows, &numeric, value, names)?;
+    // Where the central difference disagrees, a kink within its step (an interpolated
+    // table's node, a clamp) shows as differences from the left and the right that disagree
+    // with each other; the exact derivative must then be one of them (the side the value
+    // takes). A wrong derivative matches neither side.
+    for (j, row) in rows.iter().enumerate() {
+        for k in 0..4 {
+            if agrees(row[k], numeric[j][k], value[k]) {
+                continue;
+            }
+            let (l, r) = (probe.one_sided(j, -1.0)[k], probe.one_sided(j, 1.0)[k]);
+            let kink = !agrees(l, r, value[k]);
+            if kink && (agrees(row[k], l, value[k]) || agrees(row[k], r, value[k])) {
+                KINKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                numeric[j][k] = row[k];
+            }
+        }
+    }
+    disagreement(rows, &numeric, value, names)
+}
+
+/// How many derivatives were accepted as one-sided at a kink (bounded by the test).
+static KINKS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 #[test]
 fn a_planted_wrong_derivative_is_caught() {
@@ -239,15 +301,15 @@ fn a_planted_wrong_derivative_is_caught() {
         wi,
         wo,
     };
-    let numeric = probe.numeric(d.inputs().len());
-    assert_eq!(disagreement(&rows, &numeric, value, d.inputs()), None);
+    assert_eq!(compare(&rows, &probe, value, d.inputs()), None);
     let roughness = d
         .inputs()
         .iter()
         .position(|n| n == "GGX.roughness")
         .unwrap();
     rows[roughness][0] *= 1.0 + 1e-5;
-    let caught = disagreement(&rows, &numeric, value, d.inputs()).expect("caught");
+    // Caught by the comparison, kink handling included (the lobe is smooth there).
+    let caught = compare(&rows, &probe, value, d.inputs()).expect("caught");
     assert!(caught.contains("GGX.roughness"), "{caught}");
 }
 
@@ -266,15 +328,17 @@ fn inputs_are_the_numbers_bbm_fit_moves_then_the_directions() {
 
 #[test]
 fn models_without_derivatives_and_bad_shapes_are_errors() {
-    let registry = Registry::global().unwrap();
-    let plain = registry
-        .models()
-        .iter()
-        .find(|r| r.differentiable.is_none() && r.params.iter().all(|p| p.default.is_some()))
-        .expect("a model without derivatives");
-    let b = bbm::importer::build_example(plain).unwrap();
-    let e = Differentiable::new(b.as_ref()).err().expect("an error");
-    assert!(e.to_string().contains("has no derivatives"), "{e}");
+    // Measured data has no parameters to differentiate: a MERL table, alone and in an
+    // Aggregate with a model that has derivatives.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flat.binary");
+    let flat = bbm::parse_bsdf("Lambertian(albedo = 0.5)").unwrap();
+    bbm::models::merl::write(&path, flat.as_ref()).unwrap();
+    for s in ["Merl(\"{}\")", "Aggregate(GGX(), Merl(\"{}\"))"] {
+        let b = bbm::parse_bsdf(&s.replace("{}", &path.display().to_string())).unwrap();
+        let e = Differentiable::new(b.as_ref()).err().expect("an error");
+        assert!(e.to_string().contains("`Merl` has no derivatives"), "{e}");
+    }
     let b = bbm::parse_bsdf("GGX()").unwrap();
     let d = Differentiable::new(b.as_ref()).unwrap();
     let mut f = [Spectrum::ZERO; 2];
@@ -290,4 +354,20 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
         )
         .expect_err("a shape error");
     assert!(e.to_string().contains("derivatives"), "{e}");
+}
+
+/// Registered models without derivatives, and why: everything else must have them.
+const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[("Merl", "measured data: no parameters")];
+
+#[test]
+fn every_analytic_model_has_derivatives() {
+    let missing: Vec<&str> = Registry::global()
+        .unwrap()
+        .models()
+        .iter()
+        .filter(|r| r.differentiable.is_none())
+        .map(|r| r.name)
+        .filter(|n| !WITHOUT_DERIVATIVES.iter().any(|(m, _)| m == n))
+        .collect();
+    assert!(missing.is_empty(), "models without derivatives: {missing:?}");
 }
