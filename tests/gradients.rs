@@ -357,7 +357,14 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
 }
 
 /// Registered models without derivatives, and why: everything else must have them.
-const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[("Merl", "measured data: no parameters")];
+const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[
+    ("Merl", "measured data: no parameters"),
+    (
+        "EnergyCompensated",
+        "open: its tables are differentiable (albedotable.rs), but BsdfOf has no way to reach \
+         the inner lobe's roughness and white lobe over dual numbers yet",
+    ),
+];
 
 #[test]
 fn every_analytic_model_has_derivatives() {
