@@ -9,9 +9,15 @@
 //! Fresnel term. Sampling draws h from D cosθ (eqs. 49–50); pdf = D h.z/(4 |o·h|).
 //! reflectance ≈ F_complex(o.z).
 //!
+//! Exact derivatives (written over bbm's number type): G1 is differentiated as the bilinear
+//! interpolation of its table, so its derivative is constant inside a cell and jumps at the
+//! table's nodes (in β tanθ and in 5/p); ln Γ(1/p) of the normalisation through ψ.
+//!
 //! Parameters: `beta` β (roughness, 0.003, [0, 0.5]), `p` (kurtosis, 0.2, [0, 5]), `eta`
 //! (complex index of refraction (n, k), (1.3, 0), [(0.1, 0), (5, 10)]).
 
+use crate::generic::ParamsOf;
+use crate::math::special::SpecialOf;
 use crate::models::fresnel::complex::Complex;
 use crate::models::masking::vanginneken::VanGinneken;
 use crate::models::microfacet::{Microfacet, WALTER};
@@ -38,17 +44,18 @@ const PARAMS: &[ParamSpec] = &[
     .describe("complex index of refraction (n, k)"),
 ];
 
-fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-    let [n, k] = p.vec2("eta");
-    Ok(Box::new(Microfacet {
+/// The model over the number type `T`.
+fn epd<T: SpecialOf>(p: &dyn ParamsOf<T>) -> Microfacet<Epd<T>, VanGinneken, Complex<T>, T> {
+    let [n, k] = p.vec2_of("eta");
+    Microfacet {
         name: "EPD",
-        values: p.values().to_vec(),
-        albedo: Spectrum::ONE.into(),
-        ndf: Epd::new(p.scalar("beta"), p.scalar("p")),
+        values: p.params().values().to_vec(),
+        albedo: Rgb::splat(T::from(1.0)),
+        ndf: Epd::new(p.scalar_of("beta"), p.scalar_of("p")),
         masking: VanGinneken,
         fresnel: Complex::scalar(n, k),
         normalization: WALTER,
-    }))
+    }
 }
 
 inventory::submit! {
@@ -57,7 +64,8 @@ inventory::submit! {
         description: "exponential power distribution microfacet reflection (Holzschuch-Pacanowski)",
         citation: "Holzschuch, Pacanowski 2017, A Two-Scale Microfacet Reflectance Model Combining Reflection and Diffraction, ACM TOG 36(4)",
         params: PARAMS,
-        build,
+        build: |p, _| Ok(Box::new(epd(p))),
+        differentiable: Some(|p, _| Ok(Box::new(epd(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -35,6 +35,11 @@
 //!   (BBM keeps one per (component, unit) pair, with identical contents).
 //! * bbm's models are immutable, so a table is built once per model instance, on first use,
 //!   thread-safely (OnceLock), never per sample.
+//!
+//! The table and the density are written over bbm's number type: a model over dual numbers
+//! builds its table from its values with derivatives (the same nodes and order, so the f64
+//! table is bit for bit the sampler's), and the pdf carries the derivatives of the
+//! normalised masses and of the interpolation weight; sampling stays on f64.
 
 // NaN-safe tests (`!(x > 0.0)` is true for NaN) are deliberate here.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -56,70 +61,175 @@ fn theta_of_u(u: f64) -> f64 {
     s * s * HALF_PI
 }
 
+/// θ of a direction as [`spherical::theta`] computes it, over any number type (the sign of
+/// the −0 case aside, which gives the same |v − ẑ|).
+#[inline(always)]
+fn theta_of<T: Real>(v: V3<T>) -> T {
+    let s = T::select(v.z.lt(0.0), T::from(-1.0), T::from(1.0));
+    let d = V3::new(v.x, v.y, v.z - s);
+    let t = (d.length() * 0.5).min(T::from(1.0)).asin() * 2.0;
+    T::select(v.z.ge(0.0), t, T::from(PI) - t)
+}
+
 /// The warped coordinate of θ: 90·√(θ/(π/2)).
-#[inline]
-fn u_of_theta(theta: f64) -> f64 {
-    BINS as f64 * safe_sqrt(theta / HALF_PI)
+#[inline(always)]
+fn u_of_theta<T: Real>(theta: T) -> T {
+    (theta / HALF_PI).safe_sqrt() * BINS as f64
 }
 
 /// dθ/du = π u / 8100.
-#[inline]
-fn dtheta_du(u: f64) -> f64 {
-    PI * u / (BINS * BINS) as f64
+#[inline(always)]
+fn dtheta_du<T: Real>(u: T) -> T {
+    u * PI / (BINS * BINS) as f64
 }
 
-/// One normalised table of the backscatter pseudo-NDF.
+/// One normalised table of the backscatter pseudo-NDF, over the number type `T` (f64 for
+/// sampling and values; over dual numbers the masses carry the derivatives of the model's
+/// values they are built from, for the pdf's derivative).
 #[derive(Debug, Clone, PartialEq)]
-pub struct TabulatedNdf {
+pub struct TabulatedNdf<T = f64> {
     /// Bin masses m_i, Σ = 1.
-    mass: [f64; BINS],
+    mass: [T; BINS],
     /// Cumulative masses; cdf[89] = 1.
-    cdf: [f64; BINS],
+    cdf: [T; BINS],
 }
 
 impl TabulatedNdf {
     /// Tabulate `d` (the backscatter pseudo-NDF, evaluated at unit half vectors with φ = 0).
     /// Non-finite or negative values count as 0. `None` when the table has no energy.
     pub fn build(d: impl Fn(DVec3) -> f64) -> Option<Self> {
-        let mut mass = [0.0; BINS];
+        Self::build_of(|h: V3<f64>| d(h.into()))
+    }
+}
+
+impl<T: Real> TabulatedNdf<T> {
+    /// [`TabulatedNdf::build`] over `T`: the same nodes, operations and order, so the f64
+    /// table is the same bit for bit. Whether the table has energy, and which bins are
+    /// negligible, is decided on the values.
+    pub fn build_of(d: impl Fn(V3<T>) -> T) -> Option<Self> {
+        let zero = T::from(0.0);
+        let mut mass = [zero; BINS];
         for (i, m) in mass.iter_mut().enumerate() {
-            let v = d(spherical::from_angles(0.0, theta_of_u(i as f64)));
+            let h = spherical::from_angles(0.0, theta_of_u(i as f64));
+            let v = d(V3::new(T::from(h.x), T::from(h.y), T::from(h.z)));
             let end = theta_of_u((i + 1) as f64);
-            let v = if v.is_finite() && v > 0.0 { v } else { 0.0 };
+            let v = T::select(v.is_finite() & v.gt(0.0), v, zero);
             *m = v * end.sin() * end.sqrt();
         }
-        let total: f64 = mass.iter().sum();
-        if !(total.is_finite() && total > 0.0) {
+        let total = mass.iter().fold(zero, |a, &b| a + b);
+        if !(total.value().is_finite() && total.value() > 0.0) {
             return None;
         }
         // A bin of negligible mass (below NEGLIGIBLE_MASS of the total) is empty: no u drawn
         // at random lands there, and sampling it at ξ0 = 0 would give a direction whose
         // density vanishes.
         for m in &mut mass {
-            if *m < NEGLIGIBLE_MASS * total {
-                *m = 0.0;
-            }
+            *m = T::select(m.lt(total * NEGLIGIBLE_MASS), zero, *m);
         }
-        let total: f64 = mass.iter().sum();
+        let total = mass.iter().fold(zero, |a, &b| a + b);
         // The running sums divided by the total (not sums of divided masses): the CDF reaches
         // exactly 1 where the remaining bins hold less than an ulp, so ξ0 near 1 never lands
         // in a far bin of negligible mass that rounding left a gap for.
-        let mut cdf = [0.0; BINS];
-        let mut acc = 0.0;
+        let mut cdf = [zero; BINS];
+        let mut acc = zero;
         for i in 0..BINS {
             acc += mass[i];
             cdf[i] = acc / total;
             mass[i] /= total;
         }
-        cdf[BINS - 1] = 1.0;
+        cdf[BINS - 1] = T::from(1.0);
         Some(TabulatedNdf { mass, cdf })
     }
 
     /// The bin masses (Σ = 1).
-    pub fn masses(&self) -> &[f64; BINS] {
+    pub fn masses(&self) -> &[T; BINS] {
         &self.mass
     }
 
+    /// Density of the warped coordinate u ∈ [0, 90.5] (after folding negative u): the
+    /// masses interpolated linearly between bin centres (the bin is picked by the value, a
+    /// table lookup; the weight carries u's derivative).
+    #[inline(always)]
+    fn density_u(&self, u: T) -> T {
+        let cap = u.lt(0.5);
+        let zero = T::from(0.0);
+        // Cap: 32·m_0·u³ carries the mass m_0/2 of |u| < ½.
+        let in_cap = if cap.any() {
+            self.mass[0] * 32.0 * u * u * u
+        } else {
+            zero
+        };
+        if cap.all() {
+            return in_cap;
+        }
+        let t = u - 0.5;
+        let k = t.value().floor();
+        let w = t - k;
+        let k = k as usize;
+        let linear = if k >= BINS {
+            zero
+        } else {
+            let hi = if k + 1 < BINS { self.mass[k + 1] } else { zero };
+            self.mass[k] * (T::from(1.0) - w) + hi * w
+        };
+        T::select(cap, in_cap, linear)
+    }
+
+    /// Solid-angle density of the half vector `h` (h.z ≥ 0 expected; 0 below the horizon).
+    pub fn pdf_half_of(&self, h: V3<T>) -> T {
+        let above = h.z.ge(0.0);
+        if !above.any() {
+            return T::from(0.0);
+        }
+        let theta = theta_of(h).min(T::from(HALF_PI));
+        let u = u_of_theta(theta).min(T::from(BINS as f64));
+        // Density in θ from the direct preimage u and the folded one u₂ (θ > π/2 mirrored).
+        // In the cap u < ½: 32 m_0 u³ / (π u/8100) / (2π sin θ), written without the 0/0 at
+        // θ = 0: u² = 8100·2θ/π, so p_ω = 32·8100²·m_0/π³ · θ/sin θ.
+        let cap = u.lt(0.5);
+        let in_cap = if cap.any() {
+            let near_pole = theta.lt(1e-4);
+            let ratio = T::select(near_pole, theta * theta / 6.0 + 1.0, theta / theta.sin());
+            self.mass[0] * (32.0 * 8100.0 * 8100.0) / (PI * PI * PI) * ratio
+        } else {
+            T::from(0.0)
+        };
+        if cap.all() {
+            return T::select(above, in_cap, T::from(0.0));
+        }
+        let direct = self.density_u(u) / dtheta_du(u);
+        let u2 = u_of_theta(T::from(PI) - theta);
+        let near = u2.le(BINS as f64 + 0.5);
+        let folded = if near.any() {
+            T::select(near, self.density_u(u2) / dtheta_du(u2), T::from(0.0))
+        } else {
+            T::from(0.0)
+        };
+        let p = (direct + folded) / (theta.sin() * (2.0 * PI));
+        T::select(above, T::select(cap, in_cap, p), T::from(0.0))
+    }
+
+    /// Solid-angle density of [`TabulatedNdf::sample`]: p_ω(h)/(4 wo·h), 0 unless wi and wo
+    /// are strictly above the horizon.
+    pub fn pdf_of(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let zero = T::from(0.0);
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !above.any() {
+            return zero;
+        }
+        let h = wi.halfway(wo);
+        let c = wo.dot(h).abs();
+        let valid = above & c.gt(0.0);
+        if !valid.any() {
+            return zero;
+        }
+        let p = saturate(self.pdf_half_of(h) / (c * 4.0));
+        // p.eq(p): not NaN.
+        T::select(valid & p.eq(p), p, zero)
+    }
+}
+
+impl TabulatedNdf {
     /// Draw the warped coordinate u ∈ [0, 90.5] (after the fold of negative u and the
     /// cap remap) from ξ0.
     fn sample_u(&self, xi: f64) -> f64 {
@@ -145,50 +255,9 @@ impl TabulatedNdf {
         }
     }
 
-    /// Density of the warped coordinate u ∈ [0, 90.5] (after folding negative u).
-    fn density_u(&self, u: f64) -> f64 {
-        if u < 0.5 {
-            // Cap: 32·m_0·u³ carries the mass m_0/2 of |u| < ½.
-            return 32.0 * self.mass[0] * u * u * u;
-        }
-        let t = u - 0.5;
-        let k = t.floor();
-        let w = t - k;
-        let k = k as usize;
-        if k >= BINS {
-            return 0.0;
-        }
-        let hi = if k + 1 < BINS { self.mass[k + 1] } else { 0.0 };
-        self.mass[k] * (1.0 - w) + hi * w
-    }
-
     /// Solid-angle density of the half vector `h` (h.z ≥ 0 expected; 0 below the horizon).
     pub fn pdf_half(&self, h: DVec3) -> f64 {
-        if !(h.z >= 0.0) {
-            return 0.0;
-        }
-        let theta = spherical::theta(h).min(HALF_PI);
-        let u = u_of_theta(theta).min(BINS as f64);
-        // Density in θ from the direct preimage u and the folded one u₂ (θ > π/2 mirrored).
-        let direct = if u < 0.5 {
-            // 32 m_0 u³ / (π u/8100) / (2π sin θ), written without the 0/0 at θ = 0:
-            // u² = 8100·2θ/π, so p_ω = 32·8100²·m_0/π³ · θ/sin θ.
-            let ratio = if theta < 1e-4 {
-                1.0 + theta * theta / 6.0
-            } else {
-                theta / theta.sin()
-            };
-            return 32.0 * 8100.0 * 8100.0 * self.mass[0] / (PI * PI * PI) * ratio;
-        } else {
-            self.density_u(u) / dtheta_du(u)
-        };
-        let u2 = u_of_theta(PI - theta);
-        let folded = if u2 <= BINS as f64 + 0.5 {
-            self.density_u(u2) / dtheta_du(u2)
-        } else {
-            0.0
-        };
-        (direct + folded) / (2.0 * PI * theta.sin())
+        self.pdf_half_of(h.into())
     }
 
     /// Draw a half vector from (ξ0, ξ1).
@@ -218,30 +287,27 @@ impl TabulatedNdf {
     /// Solid-angle density of [`TabulatedNdf::sample`]: p_ω(h)/(4 wo·h), 0 unless wi and wo
     /// are strictly above the horizon.
     pub fn pdf(&self, wi: DVec3, wo: DVec3) -> f64 {
-        if !(wi.z > 0.0 && wo.z > 0.0) {
-            return 0.0;
-        }
-        let h = halfway(wi, wo);
-        let c = wo.dot(h).abs();
-        if !(c > 0.0) {
-            return 0.0;
-        }
-        let p = saturate(self.pdf_half(h) / (4.0 * c));
-        if p.is_nan() {
-            0.0
-        } else {
-            p
+        self.pdf_of(wi.into(), wo.into())
+    }
+}
+
+/// The tables of one model instance, one per component, each built on first use, over the
+/// number type `T` (a model over dual numbers builds its own, from its values with
+/// derivatives).
+#[derive(Debug)]
+pub struct TabulatedSampler<T = f64> {
+    tables: [OnceLock<Option<TabulatedNdf<T>>>; 4],
+}
+
+impl<T: Real> Default for TabulatedSampler<T> {
+    fn default() -> Self {
+        TabulatedSampler {
+            tables: std::array::from_fn(|_| OnceLock::new()),
         }
     }
 }
 
-/// The tables of one model instance, one per component, each built on first use.
-#[derive(Debug, Default)]
-pub struct TabulatedSampler {
-    tables: [OnceLock<Option<TabulatedNdf>>; 4],
-}
-
-impl Clone for TabulatedSampler {
+impl<T: Clone> Clone for TabulatedSampler<T> {
     fn clone(&self) -> Self {
         TabulatedSampler {
             tables: std::array::from_fn(|k| {
@@ -255,11 +321,41 @@ impl Clone for TabulatedSampler {
     }
 }
 
-impl TabulatedSampler {
+impl<T: Real> TabulatedSampler<T> {
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// The table of `component`, built from `backscatter` (Σ_rgb f(h, h) for that component)
+    /// the first time it is needed. `None` when the component has no energy.
+    pub fn table_of(
+        &self,
+        component: Component,
+        backscatter: impl Fn(V3<T>) -> T,
+    ) -> Option<&TabulatedNdf<T>> {
+        self.tables[component.bits() as usize & 3]
+            .get_or_init(|| TabulatedNdf::build_of(backscatter))
+            .as_ref()
+    }
+
+    /// [`TabulatedNdf::pdf_of`] with the component's table (0 without energy).
+    pub fn pdf_of(
+        &self,
+        wi: V3<T>,
+        wo: V3<T>,
+        component: Component,
+        backscatter: impl Fn(V3<T>) -> T,
+    ) -> T {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !above.any() {
+            return T::from(0.0);
+        }
+        self.table_of(component, backscatter)
+            .map_or(T::from(0.0), |t| t.pdf_of(wi, wo))
+    }
+}
+
+impl TabulatedSampler {
     /// The table of `component`, built from `backscatter` (Σ_rgb f(h, h) for that component)
     /// the first time it is needed. `None` when the component has no energy.
     pub fn table(
@@ -267,9 +363,7 @@ impl TabulatedSampler {
         component: Component,
         backscatter: impl Fn(DVec3) -> f64,
     ) -> Option<&TabulatedNdf> {
-        self.tables[component.bits() as usize & 3]
-            .get_or_init(|| TabulatedNdf::build(backscatter))
-            .as_ref()
+        self.table_of(component, |h: V3<f64>| backscatter(h.into()))
     }
 
     /// [`TabulatedNdf::sample`] with the component's table (`None` without energy).
@@ -294,11 +388,9 @@ impl TabulatedSampler {
         component: Component,
         backscatter: impl Fn(DVec3) -> f64,
     ) -> f64 {
-        if !(wi.z > 0.0 && wo.z > 0.0) {
-            return 0.0;
-        }
-        self.table(component, backscatter)
-            .map_or(0.0, |t| t.pdf(wi, wo))
+        self.pdf_of(wi.into(), wo.into(), component, |h: V3<f64>| {
+            backscatter(h.into())
+        })
     }
 }
 

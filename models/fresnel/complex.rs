@@ -6,59 +6,79 @@
 //! F = ½(Rs + Rp).
 
 use super::FresnelOf;
+use crate::math::dual::Dual;
 use crate::math::rgb::Rgb;
-use crate::math::safe_sqrt;
+use crate::math::Real;
 use crate::spectrum::Spectrum;
 
+/// The complex index per channel, over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Complex {
+pub struct Complex<T = f64> {
     /// Real part n per channel.
-    pub n: Spectrum,
+    pub n: Rgb<T>,
     /// Imaginary part k per channel.
-    pub k: Spectrum,
+    pub k: Rgb<T>,
 }
 
-impl Complex {
+impl<T: Real> Complex<T> {
     /// The same index in every channel.
-    pub fn scalar(n: f64, k: f64) -> Self {
+    pub fn scalar(n: T, k: T) -> Self {
         Complex {
-            n: Spectrum::splat(n),
-            k: Spectrum::splat(k),
+            n: Rgb::splat(n),
+            k: Rgb::splat(k),
         }
     }
 
     /// Reflectance of one channel.
-    pub fn channel(n: f64, k: f64, c: f64) -> f64 {
-        let c2 = c * c;
-        let s2 = 1.0 - c2;
-        let t = n * n - k * k - s2;
-        let a2b2 = safe_sqrt(t * t + 4.0 * n * n * k * k);
-        let a = safe_sqrt(0.5 * (a2b2 + t));
-        let rs = (a2b2 - 2.0 * a * c + c2) / (a2b2 + 2.0 * a * c + c2);
-        let rp = rs * (c2 * a2b2 - (2.0 * a * c - s2) * s2) / (c2 * a2b2 + (2.0 * a * c + s2) * s2);
-        0.5 * (rs + rp)
-    }
-}
-
-impl FresnelOf<f64> for Complex {
-    fn fresnel(&self, c: f64) -> Rgb<f64> {
-        Rgb::from(self.eval_f64(c))
-    }
-}
-
-impl Complex {
     #[inline(always)]
-    fn eval_f64(&self, c: f64) -> Spectrum {
+    pub fn channel(n: T, k: T, c: T) -> T {
+        let c2 = c * c;
+        let s2 = T::from(1.0) - c2;
+        let t = n * n - k * k - s2;
+        let a2b2 = (t * t + n * 4.0 * n * k * k).safe_sqrt();
+        let a = ((a2b2 + t) * 0.5).safe_sqrt();
+        let rs = (a2b2 - a * 2.0 * c + c2) / (a2b2 + a * 2.0 * c + c2);
+        let rp = rs * (c2 * a2b2 - (a * 2.0 * c - s2) * s2) / (c2 * a2b2 + (a * 2.0 * c + s2) * s2);
+        (rs + rp) * 0.5
+    }
+
+    /// Every channel's reflectance.
+    #[inline(always)]
+    fn channels(&self, c: T) -> Rgb<T> {
+        Rgb(std::array::from_fn(|i| {
+            Self::channel(self.n.0[i], self.k.0[i], c)
+        }))
+    }
+}
+
+impl FresnelOf<f64> for Complex<f64> {
+    #[inline(always)]
+    fn fresnel(&self, c: f64) -> Rgb<f64> {
         // One index for every channel (the He models' default): one channel's work, the
         // same bits.
-        if self.n.0.iter().all(|&n| n == self.n[0]) && self.k.0.iter().all(|&k| k == self.k[0]) {
-            return Spectrum::splat(Self::channel(self.n[0], self.k[0], c));
+        let [n, k] = [self.n.0, self.k.0];
+        if n.iter().all(|&x| x == n[0]) && k.iter().all(|&x| x == k[0]) {
+            return Rgb::splat(Self::channel(n[0], k[0], c));
         }
-        Spectrum::new(
-            Self::channel(self.n[0], self.k[0], c),
-            Self::channel(self.n[1], self.k[1], c),
-            Self::channel(self.n[2], self.k[2], c),
-        )
+        self.channels(c)
+    }
+}
+
+/// Over dual numbers every channel is computed: channels of equal value may carry different
+/// derivatives (each number of an RGB index is an input of its own).
+impl<const N: usize> FresnelOf<Dual<N>> for Complex<Dual<N>> {
+    #[inline(always)]
+    fn fresnel(&self, c: Dual<N>) -> Rgb<Dual<N>> {
+        self.channels(c)
+    }
+}
+
+impl From<(Spectrum, Spectrum)> for Complex<f64> {
+    fn from((n, k): (Spectrum, Spectrum)) -> Self {
+        Complex {
+            n: n.into(),
+            k: k.into(),
+        }
     }
 }
 

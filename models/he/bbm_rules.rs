@@ -81,6 +81,12 @@ fn bbm_series<F: Fresnel>(m: &HeBase<F>, r: BbmRules, i: DVec3, o: DVec3) -> ([f
     (t, t.map(|x| x / (vz * vz)))
 }
 
+/// The BRDF with BBM's D series in place of bbm's.
+fn with_bbm_series<F: Fresnel>(m: &HeBase<F>, r: BbmRules, i: DVec3, o: DVec3) -> Spectrum {
+    let series = |i: V3<f64>, o: V3<f64>, _, _| bbm_series(m, r, i.into(), o.into());
+    m.brdf_from(i.into(), o.into(), false, series).into()
+}
+
 fn numbers(s: &str) -> Vec<f64> {
     s.split_whitespace().map(|x| x.parse().unwrap()).collect()
 }
@@ -130,10 +136,7 @@ fn bbms_eq78_reproduces_every_he_family_row_of_eval_tsv() {
                 HE_WESTIN,
             );
             let a = Spectrum(num(0).try_into().unwrap());
-            (
-                m.brdf(wi, wo) * a,
-                m.brdf_from(wi, wo, false, |i, o, _, _| bbm_series(&m, r, i, o)) * a,
-            )
+            (m.brdf(wi, wo) * a, with_bbm_series(&m, r, wi, wo) * a)
         } else {
             let eta = num(2);
             let variant = match model {
@@ -142,14 +145,11 @@ fn bbms_eq78_reproduces_every_he_family_row_of_eval_tsv() {
                 _ => HE_HOLZSCHUCH,
             };
             let fresnel = Complex {
-                n: Spectrum::new(eta[0], eta[1], eta[2]),
-                k: Spectrum::new(eta[3], eta[4], eta[5]),
+                n: Spectrum::new(eta[0], eta[1], eta[2]).into(),
+                k: Spectrum::new(eta[3], eta[4], eta[5]).into(),
             };
             let m = HeBase::new("He", vec![], num(0)[0], num(1)[0], fresnel, variant);
-            (
-                m.brdf(wi, wo),
-                m.brdf_from(wi, wo, false, |i, o, _, _| bbm_series(&m, r, i, o)),
-            )
+            (m.brdf(wi, wo), with_bbm_series(&m, r, wi, wo))
         };
         for ch in 0..3 {
             assert!(
@@ -173,10 +173,7 @@ fn bbms_regular_exponent_breaks_the_energy_bound_that_the_papers_keeps() {
     // incident energy with v_xy²τ²/4, and 0.05 with the paper's exponent.
     let m = HeBase::new("He", vec![], 0.18, 3.0, Complex::scalar(1.3, 0.0), HE);
     let o = spherical::from_angles(0.0, 67.5f64.to_radians());
-    let bbm = crate::testing::max_albedo(
-        |i, o| m.brdf_from(i, o, false, |i, o, _, _| bbm_series(&m, rules("He"), i, o)),
-        o,
-    );
+    let bbm = crate::testing::max_albedo(|i, o| with_bbm_series(&m, rules("He"), i, o), o);
     let ours = crate::testing::max_albedo(|i, o| m.brdf(i, o), o);
     assert!(bbm.0 > 4.0, "{bbm:?}");
     assert!(ours.0 < 0.1, "{ours:?}");

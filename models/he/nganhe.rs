@@ -13,26 +13,60 @@
 //! τ (µm, 3), `eta` (real index of refraction, 1.3, [1, 5]).
 
 use super::{HeBase, HE_WESTIN, NGAN_PARAMS};
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::fresnel::cook::Cook;
+use crate::models::he::series::SeriesReal;
 use crate::models::scaled::Scaled;
 use crate::prelude::*;
+
+/// The unscaled He lobe of NganHe over the number type `T`.
+fn lobe<T: Real>(p: &dyn ParamsOf<T>) -> HeBase<Cook<T>, T> {
+    HeBase::new(
+        "NganHe",
+        p.params().values()[1..].to_vec(),
+        p.scalar_of("roughness"),
+        p.scalar_of("autocorrelation"),
+        Cook {
+            eta: p.scalar_of("eta"),
+        },
+        HE_WESTIN,
+    )
+}
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
     Ok(Box::new(Scaled {
         name: "NganHe",
         values: p.values().to_vec(),
         albedo: p.rgb("albedo"),
-        inner: HeBase::new(
-            "NganHe",
-            p.values()[1..].to_vec(),
-            p.scalar("roughness"),
-            p.scalar("autocorrelation"),
-            Cook {
-                eta: p.scalar("eta"),
-            },
-            HE_WESTIN,
-        ),
+        inner: lobe(p),
     }))
+}
+
+/// NganHe over the number type `T`: [`Scaled`]'s products (eval and reflectance times the
+/// albedo, the lobe's pdf) over the lobe written once.
+struct NganHeOf<T> {
+    albedo: Rgb<T>,
+    lobe: HeBase<Cook<T>, T>,
+}
+
+impl<T: SeriesReal> BsdfOf<T> for NganHeOf<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        self.lobe.eval_of(wi, wo, c, mode) * self.albedo
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T {
+        self.lobe.pdf_of(wi, wo, c, mode)
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        self.lobe.reflectance_of(wo, c, mode) * self.albedo
+    }
+}
+
+/// The model over dual numbers (for its derivatives).
+fn differentiable<T: SeriesReal>(p: &dyn ParamsOf<T>) -> NganHeOf<T> {
+    NganHeOf {
+        albedo: p.rgb_of("albedo"),
+        lobe: lobe(p),
+    }
 }
 
 inventory::submit! {
@@ -42,6 +76,7 @@ inventory::submit! {
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR; He, Torrance, Sillion, Greenberg 1991, SIGGRAPH",
         params: NGAN_PARAMS,
         build,
+        differentiable: Some(|p, _| Ok(Box::new(differentiable(p)))),
         ..ModelRegistration::DEFAULT
     }
 }

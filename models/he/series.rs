@@ -28,9 +28,10 @@
 //! The result is returned as (ln t_{m0}, T/t_{m0}) and as T·e^{−ln_scale}, so that callers
 //! can divide by v_z² (g ∝ v_z²) in log space near grazing angles where g underflows.
 
+use crate::math::dual::Dual;
 use crate::math::exp4;
 use crate::math::special::ln_gamma;
-use crate::math::EPS;
+use crate::math::{Real, EPS};
 
 /// Relative accuracy of every channel's sum: BBM's eps, as a relative bound.
 pub const TOLERANCE: f64 = EPS;
@@ -42,36 +43,44 @@ pub const MAX_TERMS: usize = 8192;
 /// Largest start index (far beyond any g the He models sum the series for).
 const PEAK_LIMIT: f64 = 1e15;
 
-/// A summed series: T = e^{ln_start} · relative.
+/// A summed series over the number type `T`: T = e^{ln_start} · relative.
+///
+/// Over dual numbers each term carries its derivative (t_m' = t_m·(ln t_m)', through the
+/// exponential's rule); which terms are summed (the start, the stopping rule) is a choice
+/// made on the values, so the derivative is that of the sum of the terms taken: within the
+/// series' tolerance of the full series' derivative, and exact for the function bbm
+/// evaluates wherever a small change of the inputs takes the same terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sum {
+pub struct Sum<T = f64> {
     /// ln t_{m0}, the logarithm of the term the walk started at, near the largest (−∞ when
     /// the sum is 0).
-    pub ln_start: f64,
+    pub ln_start: T,
     /// T/t_{m0}.
-    pub relative: f64,
+    pub relative: T,
     /// T·e^{−ln_scale} for the `ln_scale` the sum was asked for (what the He models need).
-    pub q: f64,
+    pub q: T,
     /// Terms summed.
     pub terms: usize,
 }
 
-impl Sum {
-    const ZERO: Sum = Sum {
-        ln_start: f64::NEG_INFINITY,
-        relative: 0.0,
-        q: 0.0,
-        terms: 0,
-    };
+impl<T: Real> Sum<T> {
+    fn zero() -> Self {
+        Sum {
+            ln_start: T::from(f64::NEG_INFINITY),
+            relative: T::from(0.0),
+            q: T::from(0.0),
+            terms: 0,
+        }
+    }
 
     /// T.
-    pub fn value(&self) -> f64 {
+    pub fn value(&self) -> T {
         self.ln_start.exp() * self.relative
     }
 
     /// T·e^{−ln_scale} (e.g. T/v_z² with ln_scale = ln v_z²), without overflow or underflow of
     /// T itself.
-    pub fn scaled(&self, ln_scale: f64) -> f64 {
+    pub fn scaled(&self, ln_scale: T) -> T {
         (self.ln_start - ln_scale).exp() * self.relative
     }
 }
@@ -120,10 +129,10 @@ fn ln_fact_m(m: f64) -> f64 {
 /// (m − m0) ln g − (ln(m!·m) − ln(m0!·m0)) − E (1/m − 1/m0), differences that stay exact
 /// where the terms themselves would overflow.
 #[derive(Clone, Copy)]
-struct Relative {
+struct Relative<T> {
     m0: usize,
-    ln_g: f64,
-    e: f64,
+    ln_g: T,
+    e: T,
     ln_fact_m0: f64,
     inv_m0: f64,
 }
@@ -140,15 +149,15 @@ impl Tables {
 
     /// ln t_m.
     #[inline]
-    fn ln_term(&self, m: usize, ln_g: f64, g: f64, e: f64) -> f64 {
+    fn ln_term<T: Real>(&self, m: usize, ln_g: T, g: T, e: T) -> T {
         let (lf, inv) = self.at(m);
-        m as f64 * ln_g - g - lf - e * inv
+        ln_g * m as f64 - g - lf - e * inv
     }
 
     /// ln t_m − ln t_{m0} for m = lo, lo + 1, …, lo + B − 1 (lo ≥ 1 − PAD; lanes below 1
     /// are garbage, for the caller to mask).
     #[inline(always)]
-    fn block<const B: usize>(&self, s: &Relative, lo: isize) -> [f64; B] {
+    fn block<T: Real, const B: usize>(&self, s: &Relative<T>, lo: isize) -> [T; B] {
         let d0 = (lo - s.m0 as isize) as f64;
         let i = PAD as isize + lo; // ≥ 1: lo ≥ 1 − PAD
         let (lf, inv): ([f64; B], [f64; B]) = match (
@@ -162,7 +171,7 @@ impl Tables {
             _ => Self::computed(lo),
         };
         std::array::from_fn(|l| {
-            (d0 + l as f64) * s.ln_g - (lf[l] - s.ln_fact_m0) - s.e * (inv[l] - s.inv_m0)
+            s.ln_g * (d0 + l as f64) - (lf[l] - s.ln_fact_m0) - s.e * (inv[l] - s.inv_m0)
         })
     }
 
@@ -267,23 +276,24 @@ fn ln_approx(x: f64) -> f64 {
 /// most half of [`TOLERANCE`], less the terms' own error, of the partial sum, or half the
 /// absolute tolerance. So the terms
 /// taken include those of a walk from the exact peak, without searching for it.
-pub fn sum(ln_g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
+pub fn sum<T: SeriesReal>(ln_g: T, e: T, ln_scale: T, abs: f64) -> Sum<T> {
     sum_with_g(ln_g, ln_g.exp(), e, ln_scale, abs)
 }
 
 /// [`sum`] for a caller that has g = e^{ln g} at hand (g may underflow to 0 where ln g is
 /// finite: the sum is then 0 or, scaled, carried by ln g).
-pub fn sum_with_g(ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
+pub fn sum_with_g<T: SeriesReal>(ln_g: T, g: T, e: T, ln_scale: T, abs: f64) -> Sum<T> {
     sum_many([Terms { ln_g, g, e, abs }], ln_scale)[0]
 }
 
 /// The arguments of one series of [`sum_many`]: g = e^{ln_g} (g may underflow to 0 where
-/// ln g is finite), E, and the absolute tolerance of the scaled sum T·e^{−ln_scale}.
+/// ln g is finite), E, and the absolute tolerance of the scaled sum T·e^{−ln_scale} (a
+/// stopping rule's, no number to differentiate).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Terms {
-    pub ln_g: f64,
-    pub g: f64,
-    pub e: f64,
+pub struct Terms<T = f64> {
+    pub ln_g: T,
+    pub g: T,
+    pub e: T,
     pub abs: f64,
 }
 
@@ -291,16 +301,20 @@ pub struct Terms {
 /// e^{−ln_scale}, each as it would be alone. Every start is found before any walk: the
 /// starts are chains of dependent operations (logarithms, divisions, the Newton step), which
 /// the processor overlaps when they are side by side but not across a walk.
-pub fn sum_many<const N: usize>(series: [Terms; N], ln_scale: f64) -> [Sum; N] {
-    let valid = series
-        .map(|s| s.ln_g > f64::NEG_INFINITY && s.ln_g.is_finite() && s.e >= 0.0 && s.e.is_finite());
+pub fn sum_many<T: SeriesReal, const N: usize>(series: [Terms<T>; N], ln_scale: T) -> [Sum<T>; N] {
+    // Which series are summed and where their walks start are choices made on the values
+    // (an index per series).
+    let v = series.map(|s| (s.ln_g.value(), s.g.value(), s.e.value()));
+    let valid = v.map(|(ln_g, _, e)| {
+        ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()
+    });
     // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
     // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
     // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
     let m0: [usize; N] = std::array::from_fn(|c| {
-        let s = &series[c];
-        if valid[c] && s.g > 1e-300 {
-            start_index(s.ln_g, s.g, s.e)
+        let (ln_g, g, e) = v[c];
+        if valid[c] && g > 1e-300 {
+            start_index(ln_g, g, e)
         } else {
             1
         }
@@ -310,25 +324,25 @@ pub fn sum_many<const N: usize>(series: [Terms; N], ln_scale: f64) -> [Sum; N] {
         if valid[c] {
             sum_from(m0[c], s.ln_g, s.g, s.e, ln_scale, s.abs)
         } else {
-            Sum::ZERO
+            Sum::zero()
         }
     })
 }
 
 /// [`sum`] walking from the term m0 (any index not far from the peak: the terms between it
 /// and the peak are taken, relative to t_{m0}).
-fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Sum {
+fn sum_from<T: SeriesReal>(m0: usize, ln_g: T, g: T, e: T, ln_scale: T, abs: f64) -> Sum<T> {
     let tables = &*TABLES;
     let ln_t0 = tables.ln_term(m0, ln_g, g, e);
-    if !(ln_t0 - ln_scale > -1000.0) {
-        return Sum::ZERO; // the peak is within a few terms of m0: far below −800 too
+    if !((ln_t0 - ln_scale).value() > -1000.0) {
+        return Sum::zero(); // the peak is within a few terms of m0: far below −800 too
     }
     // t_{m0}·e^{−ln_scale}, and the absolute tolerance in units of the start term, halved
     // per side. Where it underflows (Q below ~1e-323 even at the peak, a few terms away)
     // the result is 0.
     let scale = (ln_t0 - ln_scale).exp();
-    if scale == 0.0 {
-        return Sum::ZERO;
+    if scale.value() == 0.0 {
+        return Sum::zero();
     }
     let (ln_fact_m0, inv_m0) = tables.at(m0);
     let rel = Relative {
@@ -338,7 +352,11 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
         ln_fact_m0,
         inv_m0,
     };
-    let (total, terms) = walk(tables, &rel, 0.5 * abs / scale);
+    let (total, terms) = T::walk(Walk {
+        tables,
+        s: &rel,
+        half_abs: 0.5 * abs / scale.value(),
+    });
     Sum {
         ln_start: ln_t0,
         relative: total,
@@ -347,22 +365,45 @@ fn sum_from(m0: usize, ln_g: f64, g: f64, e: f64, ln_scale: f64, abs: f64) -> Su
     }
 }
 
-/// Both sides of the walk, with AVX2's exponential where the processor has it (the same
-/// bits): (Σ t_m/t_{m0}, terms taken).
-fn walk(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
-    #[cfg(target_arch = "x86_64")]
-    if exp4::has_avx2() {
-        // SAFETY: the processor has AVX2.
-        return unsafe { walk_avx2(tables, s, half_abs) };
+/// One walk's inputs: the tables, the series relative to its start term and half the
+/// absolute tolerance in units of the start term.
+pub struct Walk<'a, T> {
+    tables: &'a Tables,
+    s: &'a Relative<T>,
+    half_abs: f64,
+}
+
+/// The number types the series is summed over: f64 (with AVX2's exponential where the
+/// processor has it, the same bits) and dual numbers (each term's exponential with its
+/// derivative, [`exp4::exp4_deg9_dual`]).
+pub trait SeriesReal: Real {
+    /// Both sides of the walk: (Σ t_m/t_{m0}, terms taken).
+    fn walk(w: Walk<'_, Self>) -> (Self, usize);
+}
+
+impl SeriesReal for f64 {
+    #[inline]
+    fn walk(w: Walk<'_, f64>) -> (f64, usize) {
+        #[cfg(target_arch = "x86_64")]
+        if exp4::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { walk_avx2(&w) };
+        }
+        walk_with(&w, exp4::exp4_deg9)
     }
-    walk_with(tables, s, half_abs, exp4::exp4_deg9)
+}
+
+impl<const N: usize> SeriesReal for Dual<N> {
+    fn walk(w: Walk<'_, Self>) -> (Self, usize) {
+        walk_with(&w, exp4::exp4_deg9_dual)
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn walk_avx2(tables: &Tables, s: &Relative, half_abs: f64) -> (f64, usize) {
+unsafe fn walk_avx2(w: &Walk<'_, f64>) -> (f64, usize) {
     // SAFETY: this function runs only where the processor has AVX2.
-    walk_with(tables, s, half_abs, |x| unsafe { exp4::avx2::exp4_deg9(x) })
+    walk_with(w, |x| unsafe { exp4::avx2::exp4_deg9(x) })
 }
 
 /// Relative error of each term, so at most that of the sum of the terms, set aside from
@@ -392,25 +433,31 @@ fn ratio(u_a: f64, u_b: f64, t_a: f64, t_b: f64) -> f64 {
 
 /// The sum of a block's terms, pairwise in fours.
 #[inline(always)]
-fn block_sum<const B: usize>(t: &[f64; B]) -> f64 {
+fn block_sum<T: Real, const B: usize>(t: &[T; B]) -> T {
     t.chunks_exact(4)
         .map(|t| (t[0] + t[1]) + (t[2] + t[3]))
-        .fold(0.0, |a, b| a + b)
+        .fold(T::from(0.0), |a, b| a + b)
 }
 
 /// What the blocks of a walk read: the tables, the series and the vector exponential.
-struct Blocks<'a, E> {
+struct Blocks<'a, T, E> {
     tables: &'a Tables,
-    s: &'a Relative,
+    s: &'a Relative<T>,
     exp4: E,
 }
 
-impl<E: Fn([f64; 4]) -> [f64; 4]> Blocks<'_, E> {
+/// The value (for the stopping rules: which terms are taken is no number to differentiate).
+#[inline(always)]
+fn v<T: Real>(x: T) -> f64 {
+    x.value()
+}
+
+impl<T: Real, E: Fn([T; 4]) -> [T; 4]> Blocks<'_, T, E> {
     /// The terms t_m/t_{m0} for m = lo, …, lo + B − 1 and their logarithms.
     #[inline(always)]
-    fn terms<const B: usize>(&self, lo: isize) -> ([f64; B], [f64; B]) {
-        let u = self.tables.block::<B>(self.s, lo);
-        let mut t = [0.0; B];
+    fn terms<const B: usize>(&self, lo: isize) -> ([T; B], [T; B]) {
+        let u = self.tables.block::<T, B>(self.s, lo);
+        let mut t = [T::from(0.0); B];
         for (t, u) in t.chunks_exact_mut(4).zip(u.chunks_exact(4)) {
             t.copy_from_slice(&(self.exp4)([u[0], u[1], u[2], u[3]]));
         }
@@ -420,25 +467,32 @@ impl<E: Fn([f64; 4]) -> [f64; 4]> Blocks<'_, E> {
     /// The block of B after the term m, added to the sum: its last term and the ratio of its
     /// last two.
     #[inline(always)]
-    fn up<const B: usize>(&self, m: &mut usize, total: &mut f64) -> (f64, f64) {
+    fn up<const B: usize>(&self, m: &mut usize, total: &mut T) -> (f64, f64) {
         let (t, u) = self.terms::<B>(*m as isize + 1);
         *total += block_sum(&t);
         *m += B;
-        (t[B - 1], ratio(u[B - 2], u[B - 1], t[B - 2], t[B - 1]))
+        let (ua, ub, ta, tb) = (v(u[B - 2]), v(u[B - 1]), v(t[B - 2]), v(t[B - 1]));
+        (tb, ratio(ua, ub, ta, tb))
     }
 
     /// The block of B below the term m, or down to m = 1 (lanes below 1 are not terms),
     /// added to the sum: its last term and q = its ratio to the one above.
     #[inline(always)]
-    fn down<const B: usize>(&self, m: &mut usize, total: &mut f64) -> (f64, f64) {
+    fn down<const B: usize>(&self, m: &mut usize, total: &mut T) -> (f64, f64) {
         let lo = *m as isize - B as isize;
         let (mut t, u) = self.terms::<B>(lo);
         if lo < 1 {
-            t = std::array::from_fn(|l| if lo + l as isize >= 1 { t[l] } else { 0.0 });
+            t = std::array::from_fn(|l| {
+                if lo + l as isize >= 1 {
+                    t[l]
+                } else {
+                    T::from(0.0)
+                }
+            });
         }
         *total += block_sum(&t);
         *m = lo.max(1) as usize;
-        (t[0], ratio(u[1], u[0], t[1], t[0]))
+        (v(t[0]), ratio(v(u[1]), v(u[0]), v(t[1]), v(t[0])))
     }
 }
 
@@ -447,14 +501,14 @@ impl<E: Fn([f64; 4]) -> [f64; 4]> Blocks<'_, E> {
 /// left is at most t·r⁵/(1 − r)), and first where the start term itself is below the absolute
 /// tolerance (the value is negligible: most of an eval plot away from the lobe).
 #[inline(always)]
-fn walk_with(
-    tables: &Tables,
-    s: &Relative,
-    half_abs: f64,
-    exp4: impl Fn([f64; 4]) -> [f64; 4],
-) -> (f64, usize) {
-    let blocks = Blocks { tables, s, exp4 };
-    let mut total = 1.0;
+fn walk_with<T: Real>(w: &Walk<'_, T>, exp4: impl Fn([T; 4]) -> [T; 4]) -> (T, usize) {
+    let (s, half_abs) = (w.s, w.half_abs);
+    let blocks = Blocks {
+        tables: w.tables,
+        s,
+        exp4,
+    };
+    let mut total = T::from(1.0);
     // Up: blocks m + 1, m + 2, … after the last term m taken.
     let negligible = half_abs >= 1.0;
     let (mut m, mut short) = (s.m0, negligible);
@@ -464,7 +518,7 @@ fn walk_with(
         } else {
             blocks.up::<BLOCK>(&mut m, &mut total)
         };
-        let x = allowed(total, half_abs);
+        let x = allowed(v(total), half_abs);
         if r < 1.0 && t * r <= x * (1.0 - r) {
             break;
         }
@@ -485,7 +539,7 @@ fn walk_with(
         if m <= 1 {
             break;
         }
-        let x = allowed(total, half_abs);
+        let x = allowed(v(total), half_abs);
         let next = t * q;
         if q < 1.0 && ((m - 1) as f64 * next <= x || next <= x * (1.0 - q)) {
             break;

@@ -1,5 +1,8 @@
 //! Tests of the He family (shared physics in `super`).
 use super::*;
+use crate::generic::BsdfOf;
+use crate::math::dual::Grad;
+use crate::math::special;
 use crate::models::fresnel::complex::Complex;
 use crate::testing::{assert_sample_matches_pdf, integrate, max_albedo};
 use rand::{Rng, SeedableRng};
@@ -455,4 +458,167 @@ fn directional_albedo_is_at_most_one_at_every_angle() {
             }
         }
     }
+}
+
+/// Central differences with one Richardson step along input `j` of `x0` (the step h of the
+/// registry's gradient test), and its gap to the same extrapolation from h/2.
+fn richardson_along(f: &impl Fn(Inputs) -> [f64; 4], x0: Inputs, j: usize) -> [[f64; 4]; 2] {
+    let h = 1e-3 * x0[j].abs().max(0.05);
+    let c = |h: f64| {
+        let (mut a, mut b) = (x0, x0);
+        a[j] += h;
+        b[j] -= h;
+        let (fa, fb) = (f(a), f(b));
+        [0, 1, 2, 3].map(|k| (fa[k] - fb[k]) / (2.0 * h))
+    };
+    let (c1, c2, c4) = (c(h), c(h / 2.0), c(h / 4.0));
+    let r1 = [0, 1, 2, 3].map(|k| (4.0 * c2[k] - c1[k]) / 3.0);
+    let r2 = [0, 1, 2, 3].map(|k| (4.0 * c4[k] - c2[k]) / 3.0);
+    [r1, [0, 1, 2, 3].map(|k| r1[k] - r2[k])]
+}
+
+/// The inputs of the dual-number check: σ0, τ, the green n, the blue k, wi.x and wo.z.
+type Inputs = [f64; 6];
+
+/// A He model and direction pair whose inputs are varied.
+#[derive(Clone, Copy)]
+struct Case {
+    variant: Variant,
+    n: [f64; 3],
+    k: [f64; 3],
+    wi: DVec3,
+    wo: DVec3,
+}
+
+impl Case {
+    fn inputs(&self, s0: f64, tau: f64) -> Inputs {
+        [s0, tau, self.n[1], self.k[2], self.wi.x, self.wo.z]
+    }
+
+    /// eval (r, g, b) and pdf of the f64 model at the inputs `x`.
+    fn values(&self, x: Inputs) -> [f64; 4] {
+        let (mut n, mut k, mut wi, mut wo) = (self.n, self.k, self.wi, self.wo);
+        (n[1], k[2], wi.x, wo.z) = (x[2], x[3], x[4], x[5]);
+        let fresnel = Complex {
+            n: Rgb(n),
+            k: Rgb(k),
+        };
+        let m = HeBase::new("He", vec![], x[0], x[1], fresnel, self.variant);
+        let f = m.eval(wi, wo, Component::ALL, TransportMode::Radiance);
+        [
+            f[0],
+            f[1],
+            f[2],
+            m.pdf(wi, wo, Component::ALL, TransportMode::Radiance),
+        ]
+    }
+
+    /// The same over dual numbers, input j in slot j.
+    fn duals(&self, x: Inputs) -> [Grad; 4] {
+        let (v, c) = (Grad::variable, Grad::constant);
+        let (n, k) = (self.n, self.k);
+        let fresnel = Complex {
+            n: Rgb([c(n[0]), v(x[2], 2), c(n[2])]),
+            k: Rgb([c(k[0]), c(k[1]), v(x[3], 3)]),
+        };
+        let m = HeBase::new("He", vec![], v(x[0], 0), v(x[1], 1), fresnel, self.variant);
+        let (wi, wo) = (self.wi, self.wo);
+        let wi = V3::new(v(x[4], 4), c(wi.y), c(wi.z));
+        let wo = V3::new(c(wo.x), c(wo.y), v(x[5], 5));
+        let f = m.eval_of(wi, wo, Component::ALL, TransportMode::Radiance);
+        let p = m.pdf_of(wi, wo, Component::ALL, TransportMode::Radiance);
+        [f.0[0], f.0[1], f.0[2], p]
+    }
+}
+
+#[test]
+fn dual_derivatives_of_every_variant_agree_with_differences() {
+    // The series (g below 18, and HeHolzschuch's far above it), the rough approximation and
+    // the blend between them, a complex index differing per channel; eval and pdf (whose
+    // table is built over dual numbers).
+    //
+    // The f64 value has steps: the series' terms are chosen on the values (where the walk
+    // starts and stops), so where a small change of an input changes that choice the value
+    // moves by up to the series' tolerance (1.2e-7 relative), as often as every 1e-3
+    // relative change of σ0 at g ~ 500. The derivative is that of the smooth piece; a
+    // difference whose stencil straddles a step measures the step instead. Such a stencil
+    // shows as a gap between the extrapolations from h and from h/2 (wherever a step lies
+    // in the stencil, the error it puts into the first is at most the gap; for a smooth
+    // function the gap is O(h⁴)), and is not compared: a gap below 5e-7 of the difference
+    // keeps the comparison valid at 1e-6.
+    let dir = spherical::from_angles;
+    let (n, k) = ([1.3, 1.5, 1.7], [0.0, 0.5, 1.0]);
+    let metal = ([0.2, 0.25, 0.3], [3.0, 2.5, 2.0]);
+    let (mut failures, mut compared, mut stepped) = (vec![], 0, 0);
+    for (variant, s0, tau, (n, k)) in [
+        (HE, 0.18, 3.0, (n, k)),
+        (HE_WESTIN, 0.3, 4.0, metal),
+        (HE_WESTIN, 0.36, 4.0, metal),
+        (HE_HOLZSCHUCH, 0.5, 5.0, (n, k)),
+        (HE, 2.0, 20.0, metal),
+    ] {
+        for (wi, wo) in [
+            (dir(0.3, 0.4), dir(3.3, 0.5)),
+            (dir(1.0, 0.9), dir(5.0, 0.2)),
+            (dir(2.0, 1.1), dir(2.2, 0.3)),
+        ] {
+            let case = Case {
+                variant,
+                n,
+                k,
+                wi,
+                wo,
+            };
+            let x0 = case.inputs(s0, tau);
+            let value = case.values(x0);
+            let exact = case.duals(x0);
+            assert_eq!(exact.map(|d| d.v.to_bits()), value.map(f64::to_bits));
+            for j in 0..6 {
+                let [numeric, gap] = richardson_along(&|x| case.values(x), x0, j);
+                for c in 0..4 {
+                    let (e, d) = (exact[c].d[j], numeric[c]);
+                    let floor = 1e-10 * value[c].abs().max(1e-3);
+                    if gap[c].abs() > 5e-7 * d.abs() + floor / 2.0 {
+                        stepped += 1;
+                        continue;
+                    }
+                    compared += 1;
+                    if (e - d).abs() > 1e-6 * d.abs() + floor {
+                        failures.push(format!(
+                            "{variant:?} σ0 {s0} τ {tau} {wi} {wo}: d[{c}]/d x{j} {e} vs {d}"
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Most stencils are smooth: the check is not emptied by the steps.
+    assert!(
+        compared >= 4 * stepped,
+        "{compared} compared, {stepped} across a step"
+    );
+}
+
+#[test]
+fn a_wrong_dual_derivative_is_caught() {
+    // The comparison above on a planted defect: σ0's derivative off by 1e-5 relative.
+    let case = Case {
+        variant: HE,
+        n: [1.3; 3],
+        k: [0.0; 3],
+        wi: spherical::from_angles(0.3, 0.4),
+        wo: spherical::from_angles(3.3, 0.5),
+    };
+    let x0 = case.inputs(0.18, 3.0);
+    let exact = case.duals(x0)[0].d[0];
+    let [numeric, gap] = richardson_along(&|x| case.values(x), x0, 0);
+    let (numeric, gap) = (numeric[0], gap[0]);
+    assert!(gap.abs() <= 5e-7 * numeric.abs(), "a smooth stencil: {gap}");
+    assert!((exact - numeric).abs() <= 1e-6 * numeric.abs());
+    let wrong = exact * (1.0 + 1e-5);
+    assert!(
+        (wrong - numeric).abs() > 1e-6 * numeric.abs(),
+        "{wrong} {numeric}"
+    );
 }

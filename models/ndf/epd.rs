@@ -12,46 +12,39 @@
 
 pub mod g1table;
 
-use super::{finite_or_zero, projected_normal_pdf, Distribution, Ndf};
-use crate::math::special::{gamma_q_inv, ln_gamma};
-use crate::math::V3;
-use crate::math::{DVec3, EPS};
+use super::{density_or_zero, Distribution, Ndf};
+use crate::math::real::Mask;
+use crate::math::special::{gamma_q_inv, SpecialOf};
+use crate::math::{DVec3, Real, EPS, V3};
 use std::f64::consts::PI;
 
+/// The distribution over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy)]
-pub struct Epd {
-    pub beta: f64,
-    pub p: f64,
+pub struct Epd<T = f64> {
+    pub beta: T,
+    pub p: T,
     /// ln N_β (−∞ when D ≡ 0).
-    ln_norm: f64,
+    ln_norm: T,
     /// The two table rows around p and the interpolation weight between them.
     rows: (&'static g1table::Row, &'static g1table::Row),
-    wp: f64,
+    wp: T,
 }
 
-impl Epd {
+impl<T: SpecialOf> Epd<T> {
     /// Build the distribution; computes (once per process) the G1 table rows it needs.
-    pub fn new(beta: f64, p: f64) -> Self {
-        let ln_norm = if p > EPS && beta > 0.0 && beta.is_finite() && p.is_finite() {
-            p.ln() - PI.ln() - ln_gamma(1.0 / p) - 2.0 * beta.ln()
-        } else {
-            f64::NEG_INFINITY
-        };
-        // Row index 5/p − 1: floor/ceil clamped to the table, weight the fractional part.
-        let ip = if p > 0.0 {
-            5.0 / p - 1.0
-        } else {
-            f64::INFINITY
-        };
-        let ip = if ip.is_finite() {
-            ip
-        } else {
-            (g1table::ROWS - 1) as f64
-        };
-        let f = ip.floor();
+    pub fn new(beta: T, p: T) -> Self {
+        let valid = p.gt(EPS) & beta.gt(0.0) & beta.is_finite() & p.is_finite();
+        let ln_norm = p.ln() - PI.ln() - (T::from(1.0) / p).ln_gamma_of() - beta.ln() * 2.0;
+        let ln_norm = T::select(valid, ln_norm, T::from(f64::NEG_INFINITY));
+        // Row index 5/p − 1: floor/ceil clamped to the table, weight the fractional part
+        // (the rows are picked by the value: a table lookup; the weight carries p's
+        // derivative, so G1 is differentiated as the bilinear interpolation it is).
+        let ip = T::select(p.gt(0.0), T::from(5.0) / p - 1.0, T::from(f64::INFINITY));
+        let ip = T::select(ip.is_finite(), ip, T::from((g1table::ROWS - 1) as f64));
+        let f = ip.value().floor();
         let wp = ip - f;
         let i0 = (f.max(0.0) as usize).min(g1table::ROWS - 1);
-        let i1 = (ip.ceil().max(0.0) as usize).min(g1table::ROWS - 1);
+        let i1 = (ip.value().ceil().max(0.0) as usize).min(g1table::ROWS - 1);
         Epd {
             beta,
             p,
@@ -62,36 +55,52 @@ impl Epd {
     }
 }
 
-impl Distribution<f64> for Epd {
-    fn d_of(&self, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        if m.z <= 0.0 || self.ln_norm == f64::NEG_INFINITY {
-            return 0.0;
+/// tan θ of a direction: √max(1 − z², 0)/z (as [`crate::math::spherical::tan_theta`]).
+#[inline(always)]
+fn tan_theta<T: Real>(v: V3<T>) -> T {
+    (T::from(1.0) - v.z * v.z).max(T::from(0.0)).sqrt() / v.z
+}
+
+impl<T: SpecialOf> Distribution<T> for Epd<T> {
+    fn d_of(&self, m: V3<T>) -> T {
+        let zero = m.z.le(0.0) | self.ln_norm.eq(f64::NEG_INFINITY);
+        if zero.all() {
+            return T::from(0.0);
         }
         let c2 = m.z * m.z;
-        let t2 = (1.0 - c2).max(0.0) / c2;
-        let e = (t2 / (self.beta * self.beta)).powf(self.p);
-        let d = (self.ln_norm - e - 2.0 * c2.ln()).exp();
-        finite_or_zero(d)
+        let t2 = (T::from(1.0) - c2).max(T::from(0.0)) / c2;
+        // At the normal (t2 = 0) the power is 0 for every p > 0; written as such, its
+        // derivative is 0 rather than the 0·ln 0 of the general power rule.
+        let power = (t2 / (self.beta * self.beta)).powf(self.p);
+        let e = T::select(t2.gt(0.0), power, T::from(0.0));
+        let d = (self.ln_norm - e - c2.ln() * 2.0).exp();
+        T::select(zero | !d.is_finite(), T::from(0.0), d)
     }
 
-    fn g1_of(&self, v: V3<f64>, m: V3<f64>) -> f64 {
-        let v = DVec3::from(v);
-        let m = DVec3::from(m);
-        if v.z <= 0.0 || v.dot(m) <= 0.0 {
-            return 0.0;
+    fn g1_of(&self, v: V3<T>, m: V3<T>) -> T {
+        let zero = v.z.le(0.0) | v.dot(m).le(0.0);
+        if zero.all() {
+            return T::from(0.0);
         }
-        let t = crate::math::spherical::tan_theta(v) * self.beta;
-        g1table::interpolate(self.rows, self.wp, t).clamp(0.0, 1.0)
+        let t = tan_theta(v) * self.beta;
+        let g = g1table::interpolate(self.rows, self.wp, t);
+        // f64::clamp(g, 0, 1), as selects.
+        let g = T::select(
+            g.lt(0.0),
+            T::from(0.0),
+            T::select(g.gt(1.0), T::from(1.0), g),
+        );
+        T::select(zero, T::from(0.0), g)
     }
 
-    fn pdf_of(&self, _wo: V3<f64>, m: V3<f64>) -> f64 {
-        let m = DVec3::from(m);
-        projected_normal_pdf(self, m)
+    fn pdf_of(&self, _wo: V3<T>, m: V3<T>) -> T {
+        // D(m) m.z: the normal is drawn from D itself, not from the visible normals.
+        let p = density_or_zero(self.d_of(m) * m.z);
+        T::select(m.z.le(0.0), T::from(0.0), p)
     }
 }
 
-impl Ndf for Epd {
+impl Ndf for Epd<f64> {
     fn sample(&self, _wo: DVec3, u: [f64; 2]) -> DVec3 {
         // No sample when D ≡ 0 (p ≤ eps, β = 0): every pdf is 0 there.
         if !(0.0..=1.0).contains(&u[0])

@@ -18,6 +18,8 @@
 //! by the caller's AVX2 path ([`avx2::exp4`]), elsewhere one lane at a time
 //! ([`exp_scalar`]); all three perform the same IEEE operations and give the same bits.
 
+use crate::math::dual::Dual;
+
 /// Largest x with a finite e^x.
 pub const MAX: f64 = 709.782_712_893_384;
 /// Smallest argument computed as such (e^x normal, with a margin for the scaling).
@@ -122,6 +124,24 @@ fn exp_scalar_d<const D: usize>(x: f64) -> f64 {
     // exponent beyond 1023.
     let bits = k.to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(1022);
     p * f64::from_bits(bits << 52) * 2.0
+}
+
+/// [`exp4_deg9`] over dual numbers: each value is [`exp_scalar_deg9`]'s (the bits of every
+/// vector path), each derivative e(x)·x' with e(x) that value, inside the clamp [MIN, MAX],
+/// and 0 outside it (where the function saturates). e(x)·x' is the exact derivative of e^x
+/// evaluated within exp4_deg9's proven relative error of e^x (1e-11), far inside the 1e-6 at
+/// which derivatives are checked; the polynomial's own derivative differs from it by as
+/// little.
+#[inline(always)]
+pub fn exp4_deg9_dual<const N: usize>(x: [Dual<N>; 4]) -> [Dual<N>; 4] {
+    x.map(|x| {
+        let v = exp_scalar_deg9(x.v);
+        let dv = if (MIN..=MAX).contains(&x.v) { v } else { 0.0 };
+        Dual {
+            v,
+            d: x.d.map(|p| p * dv),
+        }
+    })
 }
 
 /// Whether [`avx2::exp4`] may be called (the answer is cached by std).
@@ -338,5 +358,18 @@ mod tests {
                 assert!(ulps(got, x.exp()) <= 2, "x {x}");
             }
         }
+    }
+
+    #[test]
+    fn the_dual_exponential_has_the_values_bits_and_the_exponentials_derivative() {
+        for x in [-706.0, -30.0, -1.3, 0.0, 0.4, 5.0, 700.0] {
+            let [y, ..] = exp4_deg9_dual([Dual::<2>::variable(x, 1); 4]);
+            assert_eq!(y.v.to_bits(), exp_scalar_deg9(x).to_bits());
+            assert!((y.d[1] / x.exp() - 1.0).abs() < 1e-10, "{x}: {}", y.d[1]);
+            assert_eq!(y.d[0], 0.0);
+        }
+        // Saturated: a constant.
+        let [y, ..] = exp4_deg9_dual([Dual::<1>::variable(-800.0, 0); 4]);
+        assert_eq!(y.d[0], 0.0);
     }
 }

@@ -46,6 +46,51 @@ pub fn gamma(x: f64) -> f64 {
     ln_gamma(x).exp()
 }
 
+/// ψ(x) = d ln Γ(x)/dx for x > 0 (and its reflection below ½): shifted to x ≥ 10 by
+/// ψ(x) = ψ(x + 1) − 1/x, then the asymptotic series to x⁻¹⁰ (its truncation is below 1e-14
+/// there; with the rounding of the shift, ψ is within 1e-13).
+/// The derivative that [`SpecialOf::ln_gamma_of`] carries.
+pub fn digamma(x: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    if x < 0.5 {
+        return digamma(1.0 - x) - pi / (pi * x).tan();
+    }
+    let (mut x, mut shift) = (x, 0.0);
+    while x < 10.0 {
+        shift += 1.0 / x;
+        x += 1.0;
+    }
+    let r = 1.0 / (x * x);
+    let tail =
+        r * (1.0 / 12.0 - r * (1.0 / 120.0 - r * (1.0 / 252.0 - r * (1.0 / 240.0 - r / 132.0))));
+    x.ln() - 0.5 / x - tail - shift
+}
+
+/// The special functions that models evaluate over bbm's number type: the f64 function
+/// itself, and over dual numbers its value with the derivative of the function.
+pub trait SpecialOf: crate::math::Real {
+    /// [`ln_gamma`] (derivative ψ, [`digamma`]: the Lanczos form's own derivative agrees with
+    /// it to its ~1e-15 relative accuracy).
+    fn ln_gamma_of(self) -> Self;
+}
+
+impl SpecialOf for f64 {
+    #[inline(always)]
+    fn ln_gamma_of(self) -> Self {
+        ln_gamma(self)
+    }
+}
+
+impl<const N: usize> SpecialOf for crate::math::dual::Dual<N> {
+    fn ln_gamma_of(self) -> Self {
+        let dv = digamma(self.v);
+        crate::math::dual::Dual {
+            v: ln_gamma(self.v),
+            d: self.d.map(|p| p * dv),
+        }
+    }
+}
+
 // The regularised incomplete gamma functions P(a, x) = γ(a, x) / Γ(a), Q(a, x) = 1 − P(a, x)
 // and the inverse x = Q⁻¹(a, q), used by the EPD sampler (Holzschuch & Pacanowski 2017,
 // eqs. 49–50) and by the chi-square survival function of the checks.
@@ -330,5 +375,24 @@ mod tests {
         }
         assert_eq!(gamma_q_inv(2.0, 1.0), 0.0);
         assert!(gamma_q_inv(2.0, 0.0).is_infinite());
+    }
+
+    #[test]
+    fn digamma_is_the_derivative_of_ln_gamma() {
+        use crate::math::dual::Dual;
+        for x in [0.2, 0.5, 0.9, 1.0, 2.5, 7.3, 12.0, 40.0] {
+            let h = 1e-3 * x;
+            let c = |h: f64| (ln_gamma(x + h) - ln_gamma(x - h)) / (2.0 * h);
+            let want = (4.0 * c(h / 2.0) - c(h)) / 3.0;
+            let got = Dual::<1>::variable(x, 0).ln_gamma_of();
+            assert_eq!(got.v.to_bits(), ln_gamma(x).to_bits());
+            assert!(
+                (got.d[0] - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "ψ({x}) = {} vs {want}",
+                got.d[0]
+            );
+        }
+        // ψ(1) = −γ.
+        assert!((digamma(1.0) + 0.577_215_664_901_532_9).abs() < 1e-13);
     }
 }

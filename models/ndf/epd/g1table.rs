@@ -11,6 +11,7 @@
 //! column 999 (s = ∞) is G1 = 0.
 
 use crate::math::special::ln_gamma;
+use crate::math::Real;
 use crate::models::ndf::smith;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -76,23 +77,18 @@ pub fn lambda(p: f64, s: f64) -> f64 {
 /// clamping of Holzschuch & Pacanowski's (and BBM's) table: i = 5/p − 1,
 /// j = 1000 e^(−s^(−1/20)) − 1; floor and ceil per axis, each clamped to the table, the
 /// weight the fractional part of the unclamped index.
-pub fn interpolate(rows: (&Row, &Row), wp: f64, s: f64) -> f64 {
-    let jt = if s > 0.0 {
-        (-(s.ln() * -0.05).exp()).exp() * COLS as f64 - 1.0
-    } else {
-        -1.0
-    };
-    let jt = if jt.is_finite() {
-        jt
-    } else {
-        COLS as f64 - 1.0
-    };
-    let f = jt.floor();
+pub fn interpolate<T: Real>(rows: (&Row, &Row), wp: T, s: T) -> T {
+    let jt = (-((s.ln() * -0.05).exp())).exp() * COLS as f64 - 1.0;
+    let jt = T::select(s.gt(0.0), jt, T::from(-1.0));
+    let jt = T::select(jt.is_finite(), jt, T::from(COLS as f64 - 1.0));
+    // The columns are picked by the value (a table lookup); the weight carries s's
+    // derivative: the derivative of the bilinear interpolation, constant inside a cell.
+    let f = jt.value().floor();
     let w = jt - f;
     let j0 = (f.max(0.0) as usize).min(COLS - 1);
-    let j1 = (jt.ceil().max(0.0) as usize).min(COLS - 1);
-    let a = rows.0[j0] + w * (rows.0[j1] - rows.0[j0]);
-    let b = rows.1[j0] + w * (rows.1[j1] - rows.1[j0]);
+    let j1 = (jt.value().ceil().max(0.0) as usize).min(COLS - 1);
+    let a = w * (rows.0[j1] - rows.0[j0]) + rows.0[j0];
+    let b = w * (rows.1[j1] - rows.1[j0]) + rows.1[j0];
     a + wp * (b - a)
 }
 
