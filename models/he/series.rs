@@ -304,15 +304,15 @@ pub struct Terms<T = f64> {
 pub fn sum_many<T: SeriesReal, const N: usize>(series: [Terms<T>; N], ln_scale: T) -> [Sum<T>; N] {
     // Which series are summed and where their walks start are choices made on the values
     // (an index per series).
-    let v = series.map(|s| (s.ln_g.value(), s.g.value(), s.e.value()));
-    let valid = v.map(|(ln_g, _, e)| {
+    let values = series.map(|s| (s.ln_g.value(), s.g.value(), s.e.value()));
+    let valid = values.map(|(ln_g, _, e)| {
         ln_g > f64::NEG_INFINITY && ln_g.is_finite() && e >= 0.0 && e.is_finite()
     });
     // Below the peak the walk multiplies by 1/g: where that overflows (grazing angles, g
     // underflowing) start at m = 1 and walk up only. A peak above 1 there means E > 2·(−ln g)
     // and every term is below e^{−E/m}·g ≈ e^{−1380}: the result is 0 either way.
     let m0: [usize; N] = std::array::from_fn(|c| {
-        let (ln_g, g, e) = v[c];
+        let (ln_g, g, e) = values[c];
         if valid[c] && g > 1e-300 {
             start_index(ln_g, g, e)
         } else {
