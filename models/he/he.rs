@@ -9,7 +9,7 @@
 //! Parameters: `roughness` σ0 (µm, 0.18, [0, FLT_MAX]), `autocorrelation` τ (µm, 3,
 //! [0, FLT_MAX]), `eta` complex index per channel (n = 1.3, k = 0; [(0.1, 0), (5, 10)]).
 
-use super::{build_complex, COMPLEX_PARAMS, HE};
+use super::{build_complex, complex_of, COMPLEX_PARAMS, HE};
 use crate::prelude::*;
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
@@ -23,6 +23,7 @@ inventory::submit! {
         citation: "He, Torrance, Sillion, Greenberg 1991, A Comprehensive Physical Model for Light Reflection, SIGGRAPH",
         params: COMPLEX_PARAMS,
         build,
+        differentiable: Some(|p, _| Ok(Box::new(complex_of("He", HE, p)))),
         ..ModelRegistration::DEFAULT
     }
 }

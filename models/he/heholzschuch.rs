@@ -14,7 +14,7 @@
 //! Parameters: `roughness` σ0 (µm, 0.18), `autocorrelation` τ (µm, 3), `eta` complex index
 //! per channel (n = 1.3, k = 0).
 
-use super::{build_complex, COMPLEX_PARAMS, HE_HOLZSCHUCH};
+use super::{build_complex, complex_of, COMPLEX_PARAMS, HE_HOLZSCHUCH};
 use crate::prelude::*;
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
@@ -28,6 +28,7 @@ inventory::submit! {
         citation: "He, Torrance, Sillion, Greenberg 1991, A Comprehensive Physical Model for Light Reflection, SIGGRAPH (Holzschuch and Pacanowski's implementation)",
         params: COMPLEX_PARAMS,
         build,
+        differentiable: Some(|p, _| Ok(Box::new(complex_of("HeHolzschuch", HE_HOLZSCHUCH, p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -10,7 +10,7 @@
 //! Parameters: `roughness` σ0 (µm, 0.18), `autocorrelation` τ (µm, 3), `eta` complex index
 //! per channel (n = 1.3, k = 0).
 
-use super::{build_complex, COMPLEX_PARAMS, HE_WESTIN};
+use super::{build_complex, complex_of, COMPLEX_PARAMS, HE_WESTIN};
 use crate::prelude::*;
 
 fn build(p: &Params, _: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
@@ -24,6 +24,7 @@ inventory::submit! {
         citation: "He, Torrance, Sillion, Greenberg 1991, A Comprehensive Physical Model for Light Reflection, SIGGRAPH (Westin et al.'s implementation)",
         params: COMPLEX_PARAMS,
         build,
+        differentiable: Some(|p, _| Ok(Box::new(complex_of("HeWestin", HE_WESTIN, p)))),
         ..ModelRegistration::DEFAULT
     }
 }

@@ -59,7 +59,7 @@ pub mod hewestin;
 pub mod nganhe;
 pub mod series;
 
-use crate::generic::BsdfOf;
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::{ETA, SPECULAR_ALBEDO};
 use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::tabulated::TabulatedSampler;
@@ -565,6 +565,23 @@ pub fn build_complex(
         crate::models::fresnel::complex::Complex::from((n, k)),
         variant,
     )))
+}
+
+/// [`build_complex`] over the number type `T` (the index `eta`, n then k, read as a pair).
+pub fn complex_of<T: SeriesReal>(
+    name: &'static str,
+    variant: Variant,
+    p: &dyn ParamsOf<T>,
+) -> HeBase<crate::models::fresnel::complex::Complex<T>, T> {
+    let (n, k) = p.rgb_pair_of("eta");
+    HeBase::new(
+        name,
+        p.params().values().to_vec(),
+        p.scalar_of("roughness"),
+        p.scalar_of("autocorrelation"),
+        crate::models::fresnel::complex::Complex { n, k },
+        variant,
+    )
 }
 
 #[cfg(test)]

@@ -88,14 +88,8 @@ pub(crate) fn powf_safe_of<T: Real>(x: T, n: T) -> T {
     T::select(x.le(0.0), at_zero, x.powf(n))
 }
 
-/// The density D(m) m.z of sampling the normal m from D itself (not visible normals); 0 for
-/// m.z ≤ 0 or where it is not a positive finite number.
-#[inline]
-pub(crate) fn projected_normal_pdf<D: Ndf>(ndf: &D, m: DVec3) -> f64 {
-    projected_normal_pdf_of(ndf, m.into())
-}
-
-/// [`projected_normal_pdf`] over any number type.
+/// The density D(m) m.z of sampling the normal m from D itself (not visible normals), over
+/// any number type; 0 for m.z ≤ 0 or where it is not a positive finite number.
 #[inline(always)]
 pub(crate) fn projected_normal_pdf_of<T: Real, D: Distribution<T>>(ndf: &D, m: V3<T>) -> T {
     let p = density_or_zero(ndf.d_of(m) * m.z);
