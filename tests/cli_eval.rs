@@ -176,8 +176,12 @@ fn grad_prints_the_derivative_columns_named_in_a_header() {
         input,
     ))));
     assert_eq!(rows[0][..7], plain[0][..]);
-    // A model without derivatives is an input error before any output.
-    let out = eval("Phong()", &["--grad"], input);
+    // A model without derivatives (measured data) is an input error before any output.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flat.binary");
+    let flat = bbm::parse_bsdf("Lambertian(albedo = 0.5)").unwrap();
+    bbm::models::merl::write(&path, flat.as_ref()).unwrap();
+    let out = eval(&format!("Merl(\"{}\")", path.display()), &["--grad"], input);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no derivatives"));
     assert!(out.stdout.is_empty());

@@ -545,7 +545,5 @@ mod tests {
             .position(|h| *h == "d(pdf)/d(GGX.roughness)")
             .unwrap();
         assert!(row[k].parse::<f64>().unwrap() != 0.0);
-        let lambert = crate::parse_bsdf("Phong()").unwrap();
-        assert!(Differentiable::new(lambert.as_ref()).is_err());
     }
 }
