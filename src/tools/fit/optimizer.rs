@@ -236,39 +236,14 @@ pub fn minimize_unbounded(
         // Tolerances are relative to the starting loss: a fit that drives the loss to (near)
         // zero stops once it is negligible against where it began.
         let scale = initial.abs().max(1e-300);
-        match kind {
-            OptimizerKind::NelderMead => {
-                let step = opts.step / (1 << round.min(3)) as f64;
-                let mut simplex = vec![start.clone()];
-                for i in 0..start.len() {
-                    let mut p = start.clone();
-                    p[i] += step;
-                    simplex.push(p);
-                }
-                let solver = NelderMead::new(simplex)
-                    .with_sd_tolerance(tol * scale)
-                    .expect("a non-negative tolerance");
-                let _ = Executor::new(&tracked, solver)
-                    .configure(|s| s.max_iters(budget))
-                    .add_observer(recorder, ObserverMode::Always)
-                    .timer(false)
-                    .run();
-            }
-            OptimizerKind::Lbfgs => {
-                let solver = LBFGS::new(MoreThuenteLineSearch::new(), 7)
-                    .with_tolerance_cost(tol * scale)
-                    .and_then(|s| s.with_tolerance_grad(1e-14 * scale))
-                    .expect("valid tolerances");
-                let _ = Executor::new(&tracked, solver)
-                    .configure(|s| s.param(start.clone()).max_iters(budget))
-                    .add_observer(recorder, ObserverMode::Always)
-                    .timer(false)
-                    .run();
-            }
-            OptimizerKind::Compass | OptimizerKind::Auto => {
-                unreachable!("compass works in bounded numbers; auto is resolved above")
-            }
-        }
+        let round = Round {
+            start: &start,
+            budget,
+            tolerance: tol * scale,
+            scale,
+            step: opts.step / (1 << round.min(3)) as f64,
+        };
+        run_round(kind, &tracked, round, recorder);
         iterations += (history.lock().map(|h| h.len()).unwrap_or(before) - before) as u64;
         let (best, point, _) = tracked.best();
         let improved = last - best > tol.max(1e-15) * scale && best > tol * tol * scale;
@@ -286,6 +261,53 @@ pub fn minimize_unbounded(
         iterations,
         evaluations,
         history: monotone(history, initial),
+    }
+}
+
+/// One run of an argmin solver: where it starts, its iteration budget, its absolute
+/// tolerance, the loss scale the tolerances are relative to, and (Nelder-Mead) its simplex
+/// edge.
+struct Round<'a> {
+    start: &'a [f64],
+    budget: u64,
+    tolerance: f64,
+    scale: f64,
+    step: f64,
+}
+
+/// Run Nelder-Mead or L-BFGS for one round; the tracker keeps the best point.
+fn run_round(kind: OptimizerKind, tracked: &Tracked<'_>, r: Round<'_>, recorder: Recorder) {
+    match kind {
+        OptimizerKind::NelderMead => {
+            let mut simplex = vec![r.start.to_vec()];
+            for i in 0..r.start.len() {
+                let mut p = r.start.to_vec();
+                p[i] += r.step;
+                simplex.push(p);
+            }
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(r.tolerance)
+                .expect("a non-negative tolerance");
+            let _ = Executor::new(tracked, solver)
+                .configure(|s| s.max_iters(r.budget))
+                .add_observer(recorder, ObserverMode::Always)
+                .timer(false)
+                .run();
+        }
+        OptimizerKind::Lbfgs => {
+            let solver = LBFGS::new(MoreThuenteLineSearch::new(), 7)
+                .with_tolerance_cost(r.tolerance)
+                .and_then(|s| s.with_tolerance_grad(1e-14 * r.scale))
+                .expect("valid tolerances");
+            let _ = Executor::new(tracked, solver)
+                .configure(|s| s.param(r.start.to_vec()).max_iters(r.budget))
+                .add_observer(recorder, ObserverMode::Always)
+                .timer(false)
+                .run();
+        }
+        OptimizerKind::Compass | OptimizerKind::Auto => {
+            unreachable!("compass works in bounded numbers; auto is resolved before")
+        }
     }
 }
 
