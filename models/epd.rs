@@ -17,7 +17,7 @@
 //! (complex index of refraction (n, k), (1.3, 0), [(0.1, 0), (5, 10)]).
 
 use crate::generic::ParamsOf;
-use crate::math::special::SpecialOf;
+use crate::math::special_of::SpecialOf;
 use crate::models::fresnel::complex::Complex;
 use crate::models::masking::vanginneken::VanGinneken;
 use crate::models::microfacet::{Microfacet, WALTER};

@@ -14,7 +14,8 @@ pub mod g1table;
 
 use super::{density_or_zero, Distribution, Ndf};
 use crate::math::real::Mask;
-use crate::math::special::{gamma_q_inv, SpecialOf};
+use crate::math::special::gamma_q_inv;
+use crate::math::special_of::SpecialOf;
 use crate::math::{DVec3, Real, EPS, V3};
 use std::f64::consts::PI;
 

@@ -10,6 +10,7 @@ pub mod real;
 pub mod rgb;
 pub mod small_angle;
 pub mod special;
+pub mod special_of;
 pub mod spherical;
 pub mod stats;
 pub mod vec3;

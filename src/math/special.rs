@@ -49,7 +49,7 @@ pub fn gamma(x: f64) -> f64 {
 /// ψ(x) = d ln Γ(x)/dx for x > 0 (and its reflection below ½): shifted to x ≥ 10 by
 /// ψ(x) = ψ(x + 1) − 1/x, then the asymptotic series to x⁻¹⁰ (its truncation is below 1e-14
 /// there; with the rounding of the shift, ψ is within 1e-13).
-/// The derivative that [`SpecialOf::ln_gamma_of`] carries.
+/// ψ(x) = d ln Γ(x)/dx: the derivative that `special_of::SpecialOf::ln_gamma_of` carries.
 pub fn digamma(x: f64) -> f64 {
     let pi = std::f64::consts::PI;
     if x < 0.5 {
@@ -64,31 +64,6 @@ pub fn digamma(x: f64) -> f64 {
     let tail =
         r * (1.0 / 12.0 - r * (1.0 / 120.0 - r * (1.0 / 252.0 - r * (1.0 / 240.0 - r / 132.0))));
     x.ln() - 0.5 / x - tail - shift
-}
-
-/// The special functions that models evaluate over bbm's number type: the f64 function
-/// itself, and over dual numbers its value with the derivative of the function.
-pub trait SpecialOf: crate::math::Real {
-    /// [`ln_gamma`] (derivative ψ, [`digamma`]: the Lanczos form's own derivative agrees with
-    /// it to its ~1e-15 relative accuracy).
-    fn ln_gamma_of(self) -> Self;
-}
-
-impl SpecialOf for f64 {
-    #[inline(always)]
-    fn ln_gamma_of(self) -> Self {
-        ln_gamma(self)
-    }
-}
-
-impl<const N: usize> SpecialOf for crate::math::dual::Dual<N> {
-    fn ln_gamma_of(self) -> Self {
-        let dv = digamma(self.v);
-        crate::math::dual::Dual {
-            v: ln_gamma(self.v),
-            d: self.d.map(|p| p * dv),
-        }
-    }
 }
 
 // The regularised incomplete gamma functions P(a, x) = γ(a, x) / Γ(a), Q(a, x) = 1 − P(a, x)
@@ -380,6 +355,7 @@ mod tests {
     #[test]
     fn digamma_is_the_derivative_of_ln_gamma() {
         use crate::math::dual::Dual;
+        use crate::math::special_of::SpecialOf;
         for x in [0.2, 0.5, 0.9, 1.0, 2.5, 7.3, 12.0, 40.0] {
             let h = 1e-3 * x;
             let c = |h: f64| (ln_gamma(x + h) - ln_gamma(x - h)) / (2.0 * h);
