@@ -11,6 +11,7 @@
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::generic::ParamsOf;
+use crate::math::special_of::SpecialOf;
 use crate::models::common_params::{ETA, ROUGHNESS, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
@@ -26,7 +27,7 @@ pub(crate) const GAMMA: ParamSpec =
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("STD α"), GAMMA, ETA];
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
+fn model<T: SpecialOf>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
     let ndf = StudentT::isotropic(p.scalar_of("roughness"), p.scalar_of("gamma"));
     Microfacet::walter_cook("Ribardiere", p, ndf, Uncorrelated)
 }

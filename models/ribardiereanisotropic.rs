@@ -12,6 +12,7 @@
 //! `gamma` γ (2, [1.5 + eps, 40]), `eta` (index of refraction, 1.3, [1, 5]).
 
 use crate::generic::ParamsOf;
+use crate::math::special_of::SpecialOf;
 use crate::models::common_params::{ETA, ROUGHNESS_XY, SPECULAR_ALBEDO};
 use crate::models::fresnel::cook::Cook;
 use crate::models::masking::uncorrelated::Uncorrelated;
@@ -28,7 +29,7 @@ const PARAMS: &[ParamSpec] = &[
 ];
 
 /// The model over the number type `T`.
-fn model<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
+fn model<T: SpecialOf>(p: &dyn ParamsOf<T>) -> Microfacet<StudentT<T>, Uncorrelated, Cook<T>, T> {
     let [ax, ay] = p.vec2_of("roughness");
     let ndf = StudentT::anisotropic(ax, ay, p.scalar_of("gamma"));
     Microfacet::walter_cook("RibardiereAnisotropic", p, ndf, Uncorrelated)

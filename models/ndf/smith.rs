@@ -13,6 +13,7 @@
 //! numbers, and the derivative of a tabulated Λ is that of the value computed. Decisions
 //! (refining a panel, the integration bounds' search) are taken on the values.
 
+use crate::math::quadrature::{GL8_W, GL8_X};
 use crate::math::{Mask, Real};
 
 /// s − atan(s), accurate for small s (its series below 0.05).
@@ -85,21 +86,6 @@ pub fn u_max_of<T: Real>(ln_rho_max: T, ln_mu: T) -> (T::Mask, T) {
     };
     (!ln_rho_max.le(ln_mu), u)
 }
-
-/// 8-point Gauss–Legendre nodes and weights on [−1, 1] (positive half): those of
-/// [`crate::math::quadrature`], whose rules [`integrate_of`] repeats over `T`.
-const GL8_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-const GL8_W: [f64; 4] = [
-    0.362_683_783_378_362,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
 
 /// [`crate::math::quadrature::gl8`] over `T`.
 fn gl8_of<T: Real>(f: &impl Fn(T) -> T, a: T, b: T) -> T {

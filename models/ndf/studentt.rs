@@ -18,7 +18,8 @@
 //! Parameters: roughness (αx, αy) and the shape γ > 1.5 (γ → ∞ tends to Beckmann, γ = 2 is GGX).
 
 use super::{finite_or_zero, projected_normal_pdf_of, Distribution, Ndf};
-use crate::math::{safe_sqrt, DVec3, Mask, Real, EPS, V3};
+use crate::math::special_of::SpecialOf;
+use crate::math::{safe_sqrt, DVec3, Real, EPS, V3};
 use std::f64::consts::PI;
 
 /// The STD over the number type `T` (f64 by default).
@@ -37,7 +38,7 @@ pub struct StudentT<T = f64> {
     f23: T,
 }
 
-impl<T: Real> StudentT<T> {
+impl<T: SpecialOf> StudentT<T> {
     pub fn isotropic(alpha: T, gamma: T) -> Self {
         Self::anisotropic(alpha, alpha, gamma)
     }
@@ -51,7 +52,7 @@ impl<T: Real> StudentT<T> {
             alpha_y,
             gamma,
             ln_norm: -(alpha_x * PI * alpha_y).ln(),
-            lambda_scale: (ln_gamma_of(g - 0.5) - ln_gamma_of(g)).exp() / PI.sqrt(),
+            lambda_scale: ((g - 0.5).ln_gamma_of() - g.ln_gamma_of()).exp() / PI.sqrt(),
             s1_scale: (g - 1.0).powf(g) / (g * 2.0 - 3.0),
             f22: (T::from(14.402) - g * 27.145 + g2 * 20.574 - g3 * 2.745)
                 / (T::from(-30.612) + g * 86.567 - g2 * 84.341 + g3 * 29.938),
@@ -59,7 +60,9 @@ impl<T: Real> StudentT<T> {
                 / (T::from(-92.609) + g * 256.006 - g2 * 245.663 + g3 * 86.064),
         }
     }
+}
 
+impl<T: Real> StudentT<T> {
     /// Smith's Λ(v) (0 at the normal).
     #[inline(always)]
     pub fn lambda_of(&self, v: V3<T>) -> T {
@@ -104,43 +107,6 @@ impl StudentT {
         };
         DVec3::new(dir.x * sin_t, dir.y * sin_t, cos_t)
     }
-}
-
-/// ln Γ(x) over `T`: [`crate::math::special::ln_gamma`]'s Lanczos sum (g = 7, n = 9) with the
-/// same operations, so that the f64 instance has its bits and the derivative is that of the
-/// value computed (the Lanczos sum's own, within its 1e-15 of the digamma function).
-fn ln_gamma_of<T: Real>(x: T) -> T {
-    let reflected = x.lt(0.5);
-    if !reflected.any() {
-        return lanczos_ln_gamma(x);
-    }
-    // Γ(x) Γ(1 − x) = π / sin(πx).
-    let r = (T::from(PI) / (x * PI).sin()).ln() - lanczos_ln_gamma(T::from(1.0) - x);
-    T::select(reflected, r, lanczos_ln_gamma(x))
-}
-
-/// The Lanczos sum of [`ln_gamma_of`] for x ≥ ½.
-#[inline(always)]
-fn lanczos_ln_gamma<T: Real>(x: T) -> T {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    let x = x - 1.0;
-    let mut a = T::from(C[0]);
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += T::from(*c) / (x + i as f64);
-    }
-    T::from(0.5 * (2.0 * PI).ln()) + (x + 0.5) * t.ln() - t + a.ln()
 }
 
 #[inline(always)]
@@ -190,7 +156,6 @@ impl Ndf for StudentT {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::special::ln_gamma;
     use crate::testing as checks;
 
     #[test]
@@ -203,13 +168,6 @@ mod tests {
         ] {
             let s = checks::projected_area(&t);
             assert!((s - 1.0).abs() < 2e-3, "{t:?}: {s}");
-        }
-    }
-
-    #[test]
-    fn ln_gamma_over_t_is_the_f64_one() {
-        for x in [0.2, 0.5, 1.0 + EPS, 1.5, 2.0, 7.3, 39.5] {
-            assert_eq!(ln_gamma_of(x).to_bits(), ln_gamma(x).to_bits(), "{x}");
         }
     }
 

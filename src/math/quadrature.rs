@@ -3,14 +3,15 @@
 //! panels gives the scale of the result, then each panel is halved until the two halves agree
 //! with it within its share of the tolerance.
 
-/// 8-point Gauss–Legendre nodes and weights on [−1, 1] (positive half).
-const GL8_X: [f64; 4] = [
+/// 8-point Gauss–Legendre nodes and weights on [−1, 1] (positive half); the generic rules of
+/// models/ndf/smith.rs use them too.
+pub const GL8_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
-const GL8_W: [f64; 4] = [
+pub const GL8_W: [f64; 4] = [
     0.362_683_783_378_362,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
