@@ -153,15 +153,7 @@ impl<'a> Differentiable<'a> {
         value: &mut [Spectrum],
         d: &mut [[f64; 3]],
     ) -> Result<(), GradError> {
-        self.check_shapes(wi, wo, value.len(), d.len())?;
-        self.passes(wi, wo, |model, k, wi, wo, window| {
-            let f = model.eval_of(wi, wo, c, mode);
-            value[k] = f.value();
-            let n = self.names.len();
-            for slot in 0..WIDTH.min(n - window) {
-                d[k * n + window + slot] = f.0.map(|ch| ch.d[slot]);
-            }
-        })
+        self.eval_first(self.names.len(), (wi, wo), c, mode, value, d)
     }
 
     /// Eval and its derivatives with respect to the parameter inputs only (what a fit
@@ -175,7 +167,19 @@ impl<'a> Differentiable<'a> {
         value: &mut [Spectrum],
         d: &mut [[f64; 3]],
     ) -> Result<(), GradError> {
-        let n = self.params;
+        self.eval_first(self.params, (wi, wo), c, mode, value, d)
+    }
+
+    /// Eval and its derivatives with respect to the first `n` inputs: `d[k * n + j]`.
+    fn eval_first(
+        &self,
+        n: usize,
+        (wi, wo): (&[DVec3], &[DVec3]),
+        c: Component,
+        mode: TransportMode,
+        value: &mut [Spectrum],
+        d: &mut [[f64; 3]],
+    ) -> Result<(), GradError> {
         self.check_shapes_for(wi, wo, value.len(), d.len(), n)?;
         if n == 0 {
             for (k, (&i, &o)) in wi.iter().zip(wo).enumerate() {
