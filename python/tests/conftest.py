@@ -14,6 +14,19 @@ def random_directions(n, rng, upper=True):
     return v
 
 
+class ConstantBsdf:
+    """A Python-defined BSDF (0.1 everywhere): it has no derivatives."""
+
+    def eval(self, wi, wo, component="all", unit="radiance"):
+        return np.full((len(wi), 3), 0.1)
+
+    def pdf(self, wi, wo, component="all", unit="radiance"):
+        return np.full(len(wi), 0.1)
+
+    def sample(self, wo, u, component="all", unit="radiance"):
+        return wo, np.full(len(wo), 0.1)
+
+
 def mitsuba_llvm_or_skip():
     """Set Mitsuba's llvm_ad_rgb variant, or skip the test (libLLVM missing or too old)."""
     import mitsuba as mi

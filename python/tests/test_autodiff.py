@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import bbm
+from conftest import ConstantBsdf
 
 MODEL = "Aggregate(Lambertian(albedo = [0.2, 0.3, 0.4]), GGX(roughness = 0.3, eta = 1.5))"
 
@@ -80,18 +81,8 @@ def test_jax_adam_recovers_a_roughness(jax):
 def test_jax_errors_are_clear(jax):
     import bbm.jax as bj
 
-    class Mine:
-        def eval(self, wi, wo, component="all", unit="radiance"):
-            return np.full((len(wi), 3), 0.1)
-
-        def pdf(self, wi, wo, component="all", unit="radiance"):
-            return np.full(len(wi), 0.1)
-
-        def sample(self, wo, u, component="all", unit="radiance"):
-            return wo, np.ones(len(wo)), np.ones(len(wo), dtype=np.int64)
-
     with pytest.raises((TypeError, ValueError)):
-        bj.Model(Mine())
+        bj.Model(ConstantBsdf())
     m = bj.Model("GGX()")
     with pytest.raises(Exception, match="outside its bounds"):
         m.eval(m.params.at[0].set(-1.0), directions(2, 1), directions(2, 2)).block_until_ready()

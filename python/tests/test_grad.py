@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import bbm
+from conftest import ConstantBsdf
 
 
 def directions(n, seed):
@@ -57,17 +58,7 @@ def test_models_without_derivatives_and_bad_shapes_raise_value_errors(tmp_path):
     with pytest.raises(ValueError, match="has no derivatives"):
         bbm.parse(f'Merl("{merl}")').eval_grad([0, 0, 1], [0, 0, 1])
 
-    class Mine:
-        def eval(self, wi, wo, component="all", unit="radiance"):
-            return np.full((len(wi), 3), 0.1)
-
-        def pdf(self, wi, wo, component="all", unit="radiance"):
-            return np.full(len(wi), 0.1)
-
-        def sample(self, wo, u, component="all", unit="radiance"):
-            return wo, np.full(len(wo), 0.1)
-
     with pytest.raises(ValueError, match="no derivatives"):
-        bbm.Aggregate(Mine(), bbm.parse("GGX()")).pdf_grad([0, 0, 1], [0, 0, 1])
+        bbm.Aggregate(ConstantBsdf(), bbm.parse("GGX()")).pdf_grad([0, 0, 1], [0, 0, 1])
     with pytest.raises(ValueError):
         bbm.parse("GGX()").eval_grad(np.zeros((2, 3)), np.zeros((3, 3)))
