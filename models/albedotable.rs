@@ -34,7 +34,6 @@
 //! line of `cargo bench --bench albedo_table`:
 //! 0.043 s on 2 threads, 1.6 times a 1024 x 1024 CookTorrance render measured beside it).
 
-use crate::models::fresnel::dielectric::clamp_of;
 use crate::models::masking::MaskingShadowing;
 use crate::models::ndf::Ndf;
 use crate::prelude::*;

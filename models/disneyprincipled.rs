@@ -34,10 +34,10 @@
 //! python/tests/test_mitsuba_principled.py).
 
 use crate::generic::{BsdfOf, ParamsOf};
-use crate::models::fresnel::dielectric::clamp_of;
 use crate::models::fresnel::schlick::Schlick;
 use crate::models::fresnel::FresnelOf;
 use crate::models::lambertian::{pdf_cosine_of, sample_cosine};
+use crate::models::microfacet::reflected_pdf_of;
 use crate::models::microfacet::sample_reflected;
 use crate::models::ndf::ggx::Ggx;
 use crate::models::ndf::{Distribution, Ndf};
@@ -139,20 +139,6 @@ pub struct DisneyPrincipled<T = f64> {
     weights: [T; 3],
 }
 
-/// The density of reflecting wo about a normal of density `normal_pdf` at the half vector
-/// ([`crate::models::microfacet::reflected_pdf`] over `T`).
-#[inline]
-fn reflected_pdf_of<T: Real>(wi: V3<T>, wo: V3<T>, normal_pdf: impl FnOnce(V3<T>) -> T) -> T {
-    let above = !(wi.z.le(0.0) | wo.z.le(0.0));
-    if !above.any() {
-        return T::from(0.0);
-    }
-    let h = wi.halfway(wo);
-    let c = wo.dot(h).abs();
-    let p = saturate(normal_pdf(h) / (c * 4.0));
-    T::select(above & !c.eq(0.0), p, T::from(0.0))
-}
-
 impl<T: Real> DisneyPrincipled<T> {
     pub fn new(p: &dyn ParamsOf<T>) -> Self {
         let s = |n: &str| clamp_of(p.scalar_of(n), 0.0, 1.0);
@@ -237,8 +223,8 @@ impl<T: Real> DisneyPrincipled<T> {
     fn lobe_pdf(&self, lobe: usize, wi: V3<T>, wo: V3<T>) -> T {
         match lobe {
             DIFFUSE => pdf_cosine_of(wi, wo),
-            SPEC => reflected_pdf_of(wi, wo, |h| self.ggx.pdf_of(wo, h)),
-            _ => reflected_pdf_of(wi, wo, |h| self.coat.d(h) * h.z),
+            SPEC => reflected_pdf_of(wi, wo, |wo, h| self.ggx.pdf_of(wo, h)),
+            _ => reflected_pdf_of(wi, wo, |_, h| self.coat.d(h) * h.z),
         }
     }
 }

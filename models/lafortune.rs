@@ -21,7 +21,7 @@ use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::{SHARPNESS, SPECULAR_ALBEDO};
 use crate::models::directsample::{below_horizon, sample_specular};
 use crate::models::phong::PhongLobe;
-use crate::models::ward::MAX_LN;
+use crate::models::ward::exp_capped;
 use crate::prelude::*;
 
 /// Smallest positive normal single-precision float (BBM's `numeric_limits<float>::min()`).
@@ -51,7 +51,7 @@ pub const PARAMS: &[ParamSpec] = &[
     SHARPNESS.describe("lobe exponent n"),
 ];
 
-/// x^n for x ≥ 0 in log space, capped: exp(min(n ln x, [`MAX_LN`])) where x > 0 (0⁰ = 1),
+/// x^n for x ≥ 0 in log space, capped: exp(min(n ln x, 700)) ([`exp_capped`]) where x > 0 (0⁰ = 1),
 /// over the number type (the derivative is 0 where the cap holds).
 #[inline(always)]
 pub fn pow_capped<T: Real>(x: T, n: T) -> T {
@@ -61,7 +61,7 @@ pub fn pow_capped<T: Real>(x: T, n: T) -> T {
     if !positive.any() {
         return zero_base;
     }
-    let p = (n * x.ln()).min(T::from(MAX_LN)).exp();
+    let p = exp_capped(n * x.ln());
     T::select(positive, p, zero_base)
 }
 

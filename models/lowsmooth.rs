@@ -22,6 +22,7 @@ use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::common_params::ETA;
 use crate::models::directsample::{below_horizon, sample_specular};
 use crate::models::fresnel::cook::Cook;
+use crate::models::fresnel::ior_to_r0;
 use crate::prelude::*;
 
 const PARAMS: &[ParamSpec] = &[
@@ -161,9 +162,7 @@ impl<T: Real> BsdfOf<T> for LowSmooth<T> {
         if !c.has_specular() || !above.any() {
             return Rgb::zero();
         }
-        // R0 = ((η − 1)/(η + 1))² (models/fresnel's `ior_to_r0`).
-        let eta = self.fresnel.eta;
-        let r0 = ((eta - 1.0) / (eta + 1.0)).powi(2);
+        let r0 = ior_to_r0(self.fresnel.eta);
         let r = self.a * (self.lobe_integral_of() * (2.0 * PI) * r0);
         Rgb::select(above, r, Rgb::zero())
     }
@@ -216,7 +215,6 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::fresnel::ior_to_r0;
     use crate::testing::*;
 
     fn low(b: f64, c: f64, eta: f64) -> LowSmooth {

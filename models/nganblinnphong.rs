@@ -17,9 +17,9 @@ inventory::submit! {
         description: "Ngan et al.'s Phong fit model (the mirror-vector modified Phong lobe)",
         citation: "Ngan, Durand, Matusik 2005, Experimental Analysis of BRDF Models, EGSR",
         params: PARAMS,
-        build: |p, _| Ok(Box::new(Phong::<Spectrum>::from_params("NganBlinnPhong", p))),
+        build: |p, _| Ok(Box::new(Phong::from_params("NganBlinnPhong", p))),
         differentiable: Some(|p, _| {
-            Ok(Box::new(Phong::<Rgb<_>, _>::from_params("NganBlinnPhong", p)))
+            Ok(Box::new(Phong::from_params("NganBlinnPhong", p)))
         }),
         ..ModelRegistration::DEFAULT
     }

@@ -57,29 +57,20 @@ impl PhongLobe {
     }
 }
 
-/// f64::clamp(x, 0, 1) as selects (NaN stays NaN).
-#[inline(always)]
-fn clamp01<T: Real>(x: T) -> T {
-    let x = T::select(x.lt(0.0), T::from(0.0), x);
-    T::select(x.gt(1.0), T::from(1.0), x)
-}
-
-/// The modified Phong model (also registered as NganBlinnPhong), over the number type `T`
-/// with its albedo of type `S`: `Spectrum` for f64 (what `bbm::testing` builds), `Rgb<T>`
-/// otherwise.
+/// The modified Phong model (also registered as NganBlinnPhong), over the number type `T`.
 #[derive(Debug, Clone)]
-pub struct Phong<S = Spectrum, T = f64> {
+pub struct Phong<T = f64> {
     pub name: &'static str,
-    pub albedo: S,
+    pub albedo: Rgb<T>,
     pub lobe: PhongLobe<T>,
 }
 
-impl<T: Real, S: From<Rgb<T>>> Phong<S, T> {
+impl<T: Real> Phong<T> {
     /// Build from the [`PARAMS`] table under the registered `name`.
     pub fn from_params(name: &'static str, p: &dyn ParamsOf<T>) -> Self {
         Phong {
             name,
-            albedo: p.rgb_of("albedo").into(),
+            albedo: p.rgb_of("albedo"),
             lobe: PhongLobe {
                 n: p.scalar_of("sharpness"),
             },
@@ -93,19 +84,15 @@ fn cos_alpha<T: Real>(wi: V3<T>, wo: V3<T>) -> T {
     V3::new(-wi.x, -wi.y, wi.z).dot(wo)
 }
 
-impl<T, S> BsdfOf<T> for Phong<S, T>
-where
-    T: Real,
-    S: Copy + Into<Rgb<T>> + Send + Sync,
-{
+impl<T: Real> BsdfOf<T> for Phong<T> {
     fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
         let below = below_horizon(wi, wo);
         if !c.has_specular() || below.all() {
             return Rgb::zero();
         }
-        let ca = clamp01(cos_alpha(wi, wo));
+        let ca = clamp_of(cos_alpha(wi, wo), 0.0, 1.0);
         let n = self.lobe.n;
-        let f = self.albedo.into() * ((n + 2.0) / (2.0 * PI) * ca.powf_nonneg(n));
+        let f = self.albedo * ((n + 2.0) / (2.0 * PI) * ca.powf_nonneg(n));
         Rgb::select(below, Rgb::zero(), f)
     }
     fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, _: TransportMode) -> T {
@@ -118,7 +105,7 @@ where
     }
     fn reflectance_of(&self, _: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
         if c.has_specular() {
-            self.albedo.into()
+            self.albedo
         } else {
             Rgb::zero()
         }
@@ -157,7 +144,7 @@ impl Bsdf for Phong {
     }
     fn reflectance(&self, _: DVec3, c: Component, _: TransportMode) -> Spectrum {
         if c.has_specular() {
-            self.albedo
+            self.albedo.into()
         } else {
             Spectrum::ZERO
         }
@@ -170,8 +157,8 @@ inventory::submit! {
         description: "energy-normalised modified Phong lobe about the mirror direction",
         citation: "Lafortune, Willems 1994, Using the Modified Phong Reflectance Model for Physically Based Rendering, Report CW 197, KU Leuven",
         params: PARAMS,
-        build: |p, _| Ok(Box::new(Phong::<Spectrum>::from_params("Phong", p))),
-        differentiable: Some(|p, _| Ok(Box::new(Phong::<Rgb<_>, _>::from_params("Phong", p)))),
+        build: |p, _| Ok(Box::new(Phong::from_params("Phong", p))),
+        differentiable: Some(|p, _| Ok(Box::new(Phong::from_params("Phong", p)))),
         ..ModelRegistration::DEFAULT
     }
 }
@@ -184,7 +171,7 @@ mod tests {
     fn phong(n: f64) -> Phong {
         Phong {
             name: "Phong",
-            albedo: Spectrum::splat(0.5),
+            albedo: Spectrum::splat(0.5).into(),
             lobe: PhongLobe { n },
         }
     }

@@ -38,7 +38,7 @@
 use crate::generic::{BsdfOf, ParamsOf};
 use crate::math::normalize_safely;
 use crate::models::common_params::ROUGHNESS_XY;
-use crate::models::fresnel::dielectric::{clamp_of, Dielectric};
+use crate::models::fresnel::dielectric::Dielectric;
 use crate::models::ndf::ggx::Ggx;
 use crate::models::ndf::{Distribution, Ndf};
 use crate::prelude::*;

@@ -7,10 +7,10 @@ pub use crate::bsdf::{
 pub use crate::math::frame::Frame;
 pub use crate::math::rgb::Rgb;
 pub use crate::math::spherical;
+pub use crate::math::{clamp_of, Mask, Real, V3};
 pub use crate::math::{
     div_by_product, halfway, reflect, reflect_z, safe_sqrt, saturate, sign, DVec2, DVec3, EPS,
 };
-pub use crate::math::{Mask, Real, V3};
 pub use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params, FLT_MAX};
 pub use crate::spectrum::Spectrum;
 pub use std::f64::consts::PI;

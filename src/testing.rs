@@ -1015,7 +1015,7 @@ mod tests {
     fn phong(n: f64) -> Phong {
         Phong {
             name: "Phong",
-            albedo: Spectrum::splat(0.5),
+            albedo: Spectrum::splat(0.5).into(),
             lobe: PhongLobe { n },
         }
     }

@@ -11,7 +11,7 @@
 
 use super::FresnelOf;
 use crate::math::rgb::Rgb;
-use crate::math::Real;
+use crate::math::{clamp_of, Real};
 
 /// A dielectric interface, over the number type `T` (f64 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,13 +30,6 @@ pub struct Refraction<T = f64> {
     pub cos_t: T,
     /// Index of the far side over the incident side (η' above).
     pub eta_t: T,
-}
-
-/// f64::clamp's rule as selects (NaN stays NaN), for the generic model code.
-#[inline(always)]
-pub(crate) fn clamp_of<T: Real>(x: T, lo: f64, hi: f64) -> T {
-    let x = T::select(x.lt(lo), T::from(lo), x);
-    T::select(x.gt(hi), T::from(hi), x)
 }
 
 impl<T: Real> Dielectric<T> {

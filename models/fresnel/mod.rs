@@ -28,7 +28,7 @@ pub trait Fresnel: FresnelOf<f64> + Send + Sync + std::fmt::Debug + Clone {
 impl<F: FresnelOf<f64> + Send + Sync + std::fmt::Debug + Clone> Fresnel for F {}
 
 /// Normal-incidence reflectance of a dielectric: ((η − 1)/(η + 1))².
-pub fn ior_to_r0(eta: f64) -> f64 {
+pub fn ior_to_r0<T: crate::math::Real>(eta: T) -> T {
     ((eta - 1.0) / (eta + 1.0)).powi(2)
 }
 

@@ -17,7 +17,7 @@ pub mod vec3;
 pub mod warp;
 
 pub use glam::{DVec2, DVec3};
-pub use real::{Mask, Real};
+pub use real::{clamp_of, Mask, Real};
 pub use vec3::V3;
 
 /// BBM's epsilon: the single-precision machine epsilon. BBM's models use it as the

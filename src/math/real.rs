@@ -256,3 +256,11 @@ impl Real for f64 {
         f64::powf(self, e)
     }
 }
+
+/// x clamped to [lo, hi] by f64::clamp's rule (NaN stays NaN), as selects: the clamp of model
+/// code written over any number type.
+#[inline(always)]
+pub fn clamp_of<T: Real>(x: T, lo: f64, hi: f64) -> T {
+    let x = T::select(x.lt(lo), T::from(lo), x);
+    T::select(x.gt(hi), T::from(hi), x)
+}
