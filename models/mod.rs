@@ -39,6 +39,7 @@ pub mod nganwardduer;
 pub mod orennayar;
 pub mod phong;
 pub mod phongwalter;
+pub mod rgl;
 pub mod ribardiere;
 pub mod ribardiereanisotropic;
 pub mod scaled;

@@ -18,6 +18,7 @@ pub mod prelude;
 pub mod registry;
 pub mod spectrum;
 pub mod stream;
+pub mod tensor_file;
 
 #[path = "../models/mod.rs"]
 pub mod models;

@@ -391,6 +391,7 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
 /// Registered models without derivatives, and why: everything else must have them.
 const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[
     ("Merl", "measured data: no parameters"),
+    ("Rgl", "tabulated data: no parameters"),
     (
         "EnergyCompensated",
         "open: its tables are differentiable (albedotable.rs), but BsdfOf has no way to reach \

@@ -44,7 +44,12 @@ const EXPECTED: [&str; 36] = [
 ];
 
 /// Models bbm adds beyond BBM's catalogue (issue 12: BBM's roadmap).
-const ADDED: [&str; 3] = ["DisneyPrincipled", "EnergyCompensated", "WalterDielectric"];
+const ADDED: [&str; 4] = [
+    "DisneyPrincipled",
+    "EnergyCompensated",
+    "Rgl",
+    "WalterDielectric",
+];
 
 #[test]
 fn registry_holds_exactly_the_bbm_catalogue_and_the_added_models() {
