@@ -8,6 +8,7 @@
 //! [`exit_code`].
 
 pub mod check;
+pub mod export;
 pub mod fit;
 pub mod legacy;
 pub mod list;
@@ -95,6 +96,8 @@ pub enum Commands {
     Eval(EvalArgs),
     /// Fit a model's parameters to a measurement, a fitted material or another model
     Fit(fit::FitArgs),
+    /// Write a BSDF for renderers: RGL .bsdf, MERL .binary, Mitsuba or pbrt materials
+    Export(export::ExportArgs),
     /// List the models and their parameters
     List(ListArgs),
     /// Create renderSphere, plotBsdf and checkBsdf links to this binary in DIR
@@ -354,6 +357,7 @@ pub enum Job {
     Report(crate::tools::report::ReportConfig),
     Eval(EvalConfig),
     Fit(crate::tools::fit::FitConfig),
+    Export(crate::tools::export::ExportConfig),
     List(crate::tools::list::ListOptions),
     InstallLinks { dir: PathBuf, force: bool },
 }
@@ -468,6 +472,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
         Commands::Report(a) => Job::Report(a.config()?),
         Commands::Eval(a) => Job::Eval(a.config()),
         Commands::Fit(a) => Job::Fit(fit::validate(a, importer, cli.global.seed)?),
+        Commands::Export(a) => Job::Export(a.config()?),
         Commands::List(a) => Job::List(a.options()),
         Commands::InstallLinks(a) => Job::InstallLinks {
             dir: a.dir,
@@ -529,6 +534,10 @@ pub fn preflight(inv: &Invocation) -> Result<()> {
             )
         }
         Job::Fit(c) => crate::tools::fit::batch::preflight(c, threads as usize),
+        Job::Export(c) => {
+            check_output(&c.output)?;
+            check_output(&c.table_path())
+        }
         Job::Eval(_) | Job::List(_) | Job::InstallLinks { .. } => Ok(()),
     }
 }
@@ -558,6 +567,7 @@ pub fn run(inv: &Invocation) -> Result<i32> {
         Job::Report(c) => crate::tools::report::run(c, &ctx).map(|_| 0),
         Job::Eval(c) => crate::tools::eval::run(c, &ctx).map(|_| 0),
         Job::Fit(c) => crate::tools::fit::run(c, &ctx),
+        Job::Export(c) => crate::tools::export::run(c, &ctx).map(|_| 0),
         Job::List(a) => {
             let mut out = crate::console::Stdout::new();
             match crate::tools::list::run(a, &mut out) {

@@ -165,11 +165,18 @@ pub fn configs(
     let mut skipped = vec![];
     for &reg in registry.models() {
         let needs_file = reg.params.iter().any(|s| s.default.is_none());
-        if needs_file && data_file.is_none() {
+        // `--merl` is Merl's file; another model reading data (Rgl) needs its own format.
+        let takes_merl = reg.name == "Merl";
+        if needs_file && (data_file.is_none() || !takes_merl) {
+            let reason = if takes_merl {
+                "needs a data file (give --merl FILE)"
+            } else {
+                "needs a data file of its own format (--merl gives Merl's)"
+            };
             skipped.push(Skipped {
                 model: reg.name.into(),
                 label: "default".into(),
-                reason: "needs a data file (give --merl FILE)".into(),
+                reason: reason.into(),
             });
             continue;
         }
