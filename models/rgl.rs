@@ -219,15 +219,15 @@ impl RglTables {
                 continue;
             };
             let o = reflect(i, m);
-            if o.z <= 0.0 || !(pdf_u > 0.0) {
+            if o.z <= 0.0 || pdf_u.is_nan() || pdf_u <= 0.0 {
                 continue;
             }
             let v = self.value_at(s, u_m, &q);
             let p = pdf_u / jacobian(u_m[0], m, i);
-            for c in 0..3 {
-                let x = v[c] / p;
+            for (acc, x) in sum.iter_mut().zip(v) {
+                let x = x / p;
                 if x.is_finite() {
-                    sum[c] += x / (n * n) as f64;
+                    *acc += x / (n * n) as f64;
                 }
             }
         }
@@ -432,8 +432,8 @@ impl Rgl {
         for (p, wp) in weights(&t.phi_i, phi) {
             for (q, wq) in weights(&t.theta_i, theta) {
                 let a = self.albedo[p * t.theta_i.len() + q];
-                for c in 0..3 {
-                    out[c] += wp * wq * a[c];
+                for (o, a) in out.iter_mut().zip(a) {
+                    *o += wp * wq * a;
                 }
             }
         }
