@@ -202,12 +202,12 @@ impl AlbedoTable {
     }
 }
 
-impl DirectionalAlbedo for AlbedoTable {
-    fn e(&self, alpha: f64, mu: f64) -> f64 {
-        AlbedoTable::e(self, alpha, mu)
+impl<T: Real> DirectionalAlbedoOf<T> for AlbedoTable {
+    fn e_of(&self, alpha: T, mu: T) -> T {
+        AlbedoTable::e_of(self, alpha, mu)
     }
-    fn e_avg(&self, alpha: f64) -> f64 {
-        AlbedoTable::e_avg(self, alpha)
+    fn e_avg_of(&self, alpha: T) -> T {
+        AlbedoTable::e_avg_of(self, alpha)
     }
 }
 
@@ -319,13 +319,13 @@ pub fn directional_albedo<D: Ndf, G: MaskingShadowing>(
     total
 }
 
-/// The table of the family of `ndf` (see [`Ndf::roughness`]) with `masking`, built on first
+/// The table of the family of `ndf` (see [`Distribution::roughness_of`]) with `masking`, built on first
 /// use; `None` when the NDF is not of a one-parameter family.
 pub fn table<D: Ndf + 'static, G: MaskingShadowing + 'static>(
     ndf: &D,
     masking: &G,
 ) -> Option<&'static AlbedoTable> {
-    ndf.roughness()?;
+    ndf.roughness_of()?;
     let family = ndf.clone();
     let masking = masking.clone();
     Some(cached(TypeId::of::<(D, G)>(), move || {

@@ -153,6 +153,9 @@ impl<T: Real> BsdfOf<T> for CookTorrance<T> {
     fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
         self.base.reflectance_of(wo, c, mode)
     }
+    fn microfacet_lobe_of(&self) -> Option<&dyn MicrofacetLobeOf<T>> {
+        self.base.microfacet_lobe_of()
+    }
 }
 
 impl Bsdf for CookTorrance {
@@ -213,7 +216,7 @@ impl Bsdf for CookTorrance {
     fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> Spectrum {
         self.base.reflectance(wo, c, u)
     }
-    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobeOf<f64>> {
         self.base.microfacet_lobe()
     }
 }

@@ -15,10 +15,11 @@
 //! to the tables' accuracy (models/albedotable.rs); with Fresnel it is E_F(μo) + F_ms (1 −
 //! E(μo)), E_F the inner model's own albedo (the series of bounces with average Fresnel F_avg).
 //!
-//! How the wrapper finds its inner model's lobe: through the trait method
-//! [`Bsdf::microfacet_lobe`], which the generic microfacet base (models/microfacet.rs) gives
-//! when its normalisation is Walter's and its NDF is of a one-parameter family
-//! ([`crate::models::ndf::Ndf::roughness`]: GGX, normalised Beckmann): GGX, GGXHeitz,
+//! How the wrapper finds its inner model's lobe: through the trait methods
+//! [`Bsdf::microfacet_lobe`] (f64) and [`BsdfOf::microfacet_lobe_of`] (any number type), which
+//! the generic microfacet base (models/microfacet.rs) gives when its normalisation is Walter's
+//! and its NDF is of a one-parameter family
+//! ([`crate::models::ndf::Distribution::roughness_of`]: GGX, normalised Beckmann): GGX, GGXHeitz,
 //! CookTorranceWalter, CookTorranceHeitz. The E table is the family's (one per NDF and
 //! masking type). An anisotropic inner model (αx ≠ αy) is looked up at α = √(αx αy), an
 //! approximation (Kulla & Conty's tables are isotropic), as is any α > 1 (the last row).
@@ -27,8 +28,13 @@
 //! ((1 − E(μo)) F̄_ms + E(μo) F̄(μo)) (bars: channel means), else the inner model's sampler;
 //! pdf is the mixture. `reflectance(wo)` = E(μo) F(μo) + (1 − E(μo)) F_ms.
 //!
+//! Derivatives: the added lobe is written once over the number type ([`Compensation`]), so the
+//! inner model's parameters reach it through α (the tables' interpolant is bilinear in (√α, v),
+//! piecewise smooth: its derivative jumps on the grid lines), F_avg and the inner lobe.
+//!
 //! Arguments: one microfacet model, then `furnace` (false).
 
+use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::albedotable::gauss_legendre;
 use crate::prelude::*;
 use std::fmt;
@@ -36,130 +42,198 @@ use std::fmt;
 const PARAMS: &[ParamSpec] = &[ParamSpec::boolean("furnace", false, ParamFlags::NONE)
     .describe("white furnace: Fresnel 1 and albedo 1 in both lobes")];
 
+/// The added lobe over the number type `T`, with its constants computed once from the inner
+/// lobe; the f64 model and its dual-number twin share it.
+#[derive(Debug)]
+struct Compensation<T: Real> {
+    furnace: bool,
+    table: &'static dyn DirectionalAlbedoOf<T>,
+    /// The roughness the table is read at.
+    alpha: T,
+    /// 1 − E_avg: the average energy the inner lobe loses.
+    loss_avg: T,
+    /// F_ms, the colour of the added lobe (1 in the furnace).
+    tint: Rgb<T>,
+}
+
+impl<T: Real> Compensation<T> {
+    /// The constants of the lobe `lobe` of the model `inner` (its name, for the error).
+    fn new(
+        lobe: Option<&dyn MicrofacetLobeOf<T>>,
+        furnace: bool,
+        inner: &str,
+    ) -> Result<Self, ModelError> {
+        let refuse = || {
+            ModelError(format!(
+                "EnergyCompensated needs a single-scattering microfacet model with a GGX or \
+                 Beckmann distribution and Walter's normalisation (GGX, GGXHeitz, \
+                 CookTorranceWalter, CookTorranceHeitz), not {inner}"
+            ))
+        };
+        let lobe = lobe.ok_or_else(refuse)?;
+        let (table, [ax, ay]) = lobe.albedo_table_of().ok_or_else(refuse)?;
+        let (x, y) = (ax.value(), ay.value());
+        if !(x.is_finite() && y.is_finite() && x >= 0.0 && y >= 0.0) {
+            return Err(ModelError(format!(
+                "roughness [{x}, {y}] is not a roughness"
+            )));
+        }
+        let alpha = (ax * ay).sqrt();
+        let e_avg = table.e_avg_of(alpha);
+        let tint = if furnace {
+            Rgb::splat(T::from(1.0))
+        } else {
+            let f_avg = cosine_average(|mu| lobe.facet_reflectance_of(mu));
+            f_avg.map(|f| f * f * e_avg / (T::from(1.0) - f * (T::from(1.0) - e_avg)))
+        };
+        Ok(Compensation {
+            furnace,
+            table,
+            alpha,
+            loss_avg: T::from(1.0) - e_avg,
+            tint: tint.map(|t| T::select(t.is_finite(), t, T::from(0.0))),
+        })
+    }
+
+    /// E(μ) of the inner lobe.
+    #[inline]
+    fn e(&self, mu: T) -> T {
+        self.table.e_of(self.alpha, mu)
+    }
+
+    /// The added lobe (without its tint): (1 − E(μi))(1 − E(μo))/(π(1 − E_avg)).
+    fn multiple(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let on = wi.z.gt(0.0) & wo.z.gt(0.0) & self.loss_avg.gt(1e-12);
+        if !on.any() {
+            return T::from(0.0);
+        }
+        let one = T::from(1.0);
+        let m = (one - self.e(wi.z)) * (one - self.e(wo.z)) / (self.loss_avg * PI);
+        T::select(on, m, T::from(0.0))
+    }
+
+    /// The microfacet reflectance at the cosine μ (1 in the furnace).
+    fn facet(&self, lobe: Option<&dyn MicrofacetLobeOf<T>>, mu: T) -> Rgb<T> {
+        match lobe {
+            Some(l) if !self.furnace => l.facet_reflectance_of(mu),
+            _ => Rgb::splat(T::from(1.0)),
+        }
+    }
+
+    /// eval, given the inner model's value (used unless in the furnace).
+    fn eval(
+        &self,
+        lobe: Option<&dyn MicrofacetLobeOf<T>>,
+        inner: impl FnOnce() -> Rgb<T>,
+        (wi, wo): (V3<T>, V3<T>),
+        c: Component,
+    ) -> Rgb<T> {
+        let single = match lobe {
+            _ if !self.furnace => inner(),
+            Some(l) if c.has_specular() => Rgb::splat(l.white_of(wi, wo)),
+            _ => Rgb::zero(),
+        };
+        if !c.has_specular() {
+            return single;
+        }
+        (single + self.tint * self.multiple(wi, wo)).map(saturate)
+    }
+
+    /// The probability of sampling the added lobe for `wo`.
+    fn multiple_probability(&self, lobe: Option<&dyn MicrofacetLobeOf<T>>, wo: V3<T>) -> T {
+        let zero = T::from(0.0);
+        let e = self.e(wo.z);
+        let m = (T::from(1.0) - e) * self.tint.mean().max(zero);
+        let s = e * self.facet(lobe, wo.z).mean().max(zero);
+        let total = m + s;
+        let ok = total.gt(0.0) & m.is_finite() & s.is_finite();
+        T::select(ok, m / T::select(ok, total, T::from(1.0)), zero)
+    }
+
+    /// The mixture of the inner sampler (density `inner`) and the cosine lobe, the latter
+    /// with probability `p`.
+    fn mixture_pdf(&self, inner: impl FnOnce() -> T, wi: V3<T>, p: T) -> T {
+        let both = p.lt(1.0);
+        let inner = if both.any() { inner() } else { T::from(0.0) };
+        let inner = T::select(both, inner, T::from(0.0));
+        let cosine = T::select(wi.z.ge(0.0), wi.z / PI, T::from(0.0));
+        saturate((T::from(1.0) - p) * inner + p * cosine)
+    }
+
+    /// pdf, given the inner model's density.
+    fn pdf(
+        &self,
+        lobe: Option<&dyn MicrofacetLobeOf<T>>,
+        inner: impl FnOnce() -> T,
+        (wi, wo): (V3<T>, V3<T>),
+        c: Component,
+    ) -> T {
+        let up = wo.z.gt(0.0);
+        if !c.has_specular() || !up.any() {
+            return T::from(0.0);
+        }
+        let p = self.multiple_probability(lobe, wo);
+        T::select(up, self.mixture_pdf(inner, wi, p), T::from(0.0))
+    }
+
+    /// E(μo) F(μo) + (1 − E(μo)) F_ms.
+    fn reflectance(
+        &self,
+        lobe: Option<&dyn MicrofacetLobeOf<T>>,
+        wo: V3<T>,
+        c: Component,
+    ) -> Rgb<T> {
+        let up = wo.z.gt(0.0);
+        if !c.has_specular() || !up.any() {
+            return Rgb::zero();
+        }
+        let e = self.e(wo.z);
+        let r = self.facet(lobe, wo.z) * e + self.tint * (T::from(1.0) - e);
+        Rgb::select(up, r, Rgb::zero())
+    }
+}
+
+/// 2 ∫₀¹ f(μ) μ dμ by 64-point Gauss-Legendre.
+fn cosine_average<T: Real>(f: impl Fn(T) -> Rgb<T>) -> Rgb<T> {
+    gauss_legendre(64)
+        .into_iter()
+        .fold(Rgb::zero(), |s, (mu, w)| {
+            s + f(T::from(mu)) * T::from(2.0 * w * mu)
+        })
+}
+
 #[derive(Debug)]
 pub struct EnergyCompensated {
     inner: Box<dyn Bsdf>,
-    furnace: bool,
-    table: &'static dyn DirectionalAlbedo,
-    /// The roughness the table is read at.
-    alpha: f64,
-    /// 1 − E_avg: the average energy the inner lobe loses.
-    loss_avg: f64,
-    /// F_ms, the colour of the added lobe (1 in the furnace).
-    tint: Spectrum,
+    lobe: Compensation<f64>,
 }
 
 impl EnergyCompensated {
     /// Wrap `inner`, a single-scattering microfacet model (see the module documentation).
     pub fn new(inner: Box<dyn Bsdf>, furnace: bool) -> Result<Self, ModelError> {
-        let refuse = || {
-            ModelError(format!(
-                "EnergyCompensated needs a single-scattering microfacet model with a GGX or \
-                 Beckmann distribution and Walter's normalisation (GGX, GGXHeitz, \
-                 CookTorranceWalter, CookTorranceHeitz), not {}",
-                inner.name()
-            ))
-        };
-        let lobe = inner.microfacet_lobe().ok_or_else(refuse)?;
-        let (table, [ax, ay]) = lobe.albedo_table().ok_or_else(refuse)?;
-        if !(ax.is_finite() && ay.is_finite() && ax >= 0.0 && ay >= 0.0) {
-            return Err(ModelError(format!(
-                "roughness [{ax}, {ay}] is not a roughness"
-            )));
-        }
-        let alpha = (ax * ay).sqrt();
-        let e_avg = table.e_avg(alpha);
-        let tint = if furnace {
-            Spectrum::ONE
-        } else {
-            let f_avg = cosine_average(|mu| lobe.facet_reflectance(mu));
-            f_avg.map(|f| f * f * e_avg / (1.0 - f * (1.0 - e_avg)))
-        };
-        Ok(EnergyCompensated {
-            furnace,
-            table,
-            alpha,
-            loss_avg: 1.0 - e_avg,
-            tint: tint.map(|t| if t.is_finite() { t } else { 0.0 }),
-            inner,
-        })
+        let lobe = Compensation::new(inner.microfacet_lobe(), furnace, inner.name())?;
+        Ok(EnergyCompensated { inner, lobe })
     }
 
     fn build(p: &Params, children: Vec<Box<dyn Bsdf>>) -> Result<Box<dyn Bsdf>, ModelError> {
-        let mut children = children.into_iter();
-        let (Some(inner), None) = (children.next(), children.next()) else {
-            return Err(ModelError(
-                "EnergyCompensated takes exactly one model, e.g. EnergyCompensated(GGX())".into(),
-            ));
-        };
+        let inner = only_child(children)?;
         Ok(Box::new(Self::new(inner, p.boolean("furnace"))?))
     }
 
-    fn lobe(&self) -> Option<&dyn MicrofacetLobe> {
+    fn inner_lobe(&self) -> Option<&dyn MicrofacetLobeOf<f64>> {
         self.inner.microfacet_lobe()
-    }
-
-    /// E(μ) of the inner lobe.
-    #[inline]
-    fn e(&self, mu: f64) -> f64 {
-        self.table.e(self.alpha, mu)
-    }
-
-    /// The added lobe (without its tint): (1 − E(μi))(1 − E(μo))/(π(1 − E_avg)).
-    fn multiple(&self, wi: DVec3, wo: DVec3) -> f64 {
-        if wi.z <= 0.0 || wo.z <= 0.0 || self.loss_avg <= 1e-12 {
-            return 0.0;
-        }
-        (1.0 - self.e(wi.z)) * (1.0 - self.e(wo.z)) / (PI * self.loss_avg)
-    }
-
-    /// The inner lobe's value (white in the furnace).
-    fn single(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
-        if !self.furnace {
-            return self.inner.eval(wi, wo, c, unit);
-        }
-        match self.lobe() {
-            Some(l) if c.has_specular() => Spectrum::splat(l.white(wi, wo)),
-            _ => Spectrum::ZERO,
-        }
-    }
-
-    /// The microfacet reflectance at the cosine μ (1 in the furnace).
-    fn facet(&self, mu: f64) -> Spectrum {
-        match self.lobe() {
-            Some(l) if !self.furnace => l.facet_reflectance(mu),
-            _ => Spectrum::ONE,
-        }
-    }
-
-    /// The probability of sampling the added lobe for `wo`.
-    fn multiple_probability(&self, wo: DVec3) -> f64 {
-        let e = self.e(wo.z);
-        let m = (1.0 - e) * self.tint.mean().max(0.0);
-        let s = e * self.facet(wo.z).mean().max(0.0);
-        if m + s > 0.0 && m.is_finite() && s.is_finite() {
-            m / (m + s)
-        } else {
-            0.0
-        }
-    }
-
-    fn mixture_pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode, p: f64) -> f64 {
-        let inner = if p < 1.0 {
-            self.inner.pdf(wi, wo, c, unit)
-        } else {
-            0.0
-        };
-        saturate((1.0 - p) * inner + p * crate::math::warp::cosine_hemisphere_pdf(wi))
     }
 }
 
-/// 2 ∫₀¹ f(μ) μ dμ by 64-point Gauss-Legendre.
-fn cosine_average(f: impl Fn(f64) -> Spectrum) -> Spectrum {
-    gauss_legendre(64)
-        .into_iter()
-        .map(|(mu, w)| f(mu) * (2.0 * w * mu))
-        .sum()
+/// The one model of `children`.
+fn only_child<B>(children: Vec<B>) -> Result<B, ModelError> {
+    let mut children = children.into_iter();
+    match (children.next(), children.next()) {
+        (Some(inner), None) => Ok(inner),
+        _ => Err(ModelError(
+            "EnergyCompensated takes exactly one model, e.g. EnergyCompensated(GGX())".into(),
+        )),
+    }
 }
 
 impl Bsdf for EnergyCompensated {
@@ -167,17 +241,17 @@ impl Bsdf for EnergyCompensated {
         "EnergyCompensated"
     }
     fn param_values(&self) -> Vec<ParamValue> {
-        vec![ParamValue::Bool(self.furnace)]
+        vec![ParamValue::Bool(self.lobe.furnace)]
     }
     fn children(&self) -> &[Box<dyn Bsdf>] {
         std::slice::from_ref(&self.inner)
     }
     fn eval(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> Spectrum {
-        let single = self.single(wi, wo, c, unit);
-        if !c.has_specular() {
-            return single;
-        }
-        (single + self.tint * self.multiple(wi, wo)).map(saturate)
+        let inner = || self.inner.eval(wi, wo, c, unit).into();
+        let v = self
+            .lobe
+            .eval(self.inner_lobe(), inner, (wi.into(), wo.into()), c);
+        v.into()
     }
     fn sample(
         &self,
@@ -189,7 +263,7 @@ impl Bsdf for EnergyCompensated {
         if !c.has_specular() || !valid_u(u) || wo.z <= 0.0 {
             return None;
         }
-        let p = self.multiple_probability(wo);
+        let p = self.lobe.multiple_probability(self.inner_lobe(), wo.into());
         let s = if u[0] < p {
             BsdfSample {
                 direction: crate::math::warp::cosine_hemisphere([u[0] / p, u[1]]),
@@ -200,28 +274,61 @@ impl Bsdf for EnergyCompensated {
             let u0 = ((u[0] - p) / (1.0 - p)).min(1.0);
             self.inner.sample(wo, [u0, u[1]], c, unit)?
         };
+        let inner = || self.inner.pdf(s.direction, wo, c, unit);
         Some(BsdfSample {
-            pdf: self.mixture_pdf(s.direction, wo, c, unit, p),
+            pdf: self.lobe.mixture_pdf(inner, s.direction.into(), p),
             ..s
         })
     }
     fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, unit: TransportMode) -> f64 {
-        if !c.has_specular() || wo.z <= 0.0 {
-            return 0.0;
-        }
-        self.mixture_pdf(wi, wo, c, unit, self.multiple_probability(wo))
+        let inner = || self.inner.pdf(wi, wo, c, unit);
+        self.lobe
+            .pdf(self.inner_lobe(), inner, (wi.into(), wo.into()), c)
     }
     fn reflectance(&self, wo: DVec3, c: Component, _: TransportMode) -> Spectrum {
-        if !c.has_specular() || wo.z <= 0.0 {
-            return Spectrum::ZERO;
-        }
-        let e = self.e(wo.z);
-        self.facet(wo.z) * e + self.tint * (1.0 - e)
+        self.lobe
+            .reflectance(self.inner_lobe(), wo.into(), c)
+            .into()
     }
     fn write_string(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str("EnergyCompensated(")?;
         self.inner.write_string(f)?;
-        write!(f, ", furnace = {})", self.furnace)
+        write!(f, ", furnace = {})", self.lobe.furnace)
+    }
+}
+
+/// [`EnergyCompensated`] over the number type `T` (the dual-number twin for derivatives).
+struct EnergyCompensatedOf<T: Real> {
+    inner: Box<dyn BsdfOf<T>>,
+    lobe: Compensation<T>,
+}
+
+impl<T: Real> EnergyCompensatedOf<T> {
+    fn build(
+        p: &dyn ParamsOf<T>,
+        children: Vec<Box<dyn BsdfOf<T>>>,
+    ) -> Result<Box<dyn BsdfOf<T>>, ModelError> {
+        let inner = only_child(children)?;
+        let furnace = p.params().boolean("furnace");
+        let lobe = Compensation::new(inner.microfacet_lobe_of(), furnace, "its model")?;
+        Ok(Box::new(EnergyCompensatedOf { inner, lobe }))
+    }
+}
+
+impl<T: Real> BsdfOf<T> for EnergyCompensatedOf<T> {
+    fn eval_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T> {
+        let inner = || self.inner.eval_of(wi, wo, c, mode);
+        self.lobe
+            .eval(self.inner.microfacet_lobe_of(), inner, (wi, wo), c)
+    }
+    fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T {
+        let inner = || self.inner.pdf_of(wi, wo, c, mode);
+        self.lobe
+            .pdf(self.inner.microfacet_lobe_of(), inner, (wi, wo), c)
+    }
+    fn reflectance_of(&self, wo: V3<T>, c: Component, _: TransportMode) -> Rgb<T> {
+        self.lobe
+            .reflectance(self.inner.microfacet_lobe_of(), wo, c)
     }
 }
 
@@ -232,6 +339,7 @@ inventory::submit! {
         citation: "Kulla, Conty 2017, Revisiting Physically Based Shading at Imageworks, SIGGRAPH course notes",
         params: PARAMS,
         build: EnergyCompensated::build,
+        differentiable: Some(EnergyCompensatedOf::build),
         takes_children: true,
         example: "EnergyCompensated(GGX(roughness = 0.8))",
         ..ModelRegistration::DEFAULT
@@ -299,10 +407,15 @@ mod tests {
             let ec = b.as_ref() as *const dyn Bsdf as *const EnergyCompensated;
             // SAFETY: the model string above builds an EnergyCompensated.
             let ec = unsafe { &*ec };
-            let lobe = ec.lobe().unwrap();
+            let lobe = ec.inner_lobe().unwrap();
             for mu in [1.0, 0.5, 0.1] {
                 let wo = view(mu);
-                let single = checks::integrate(|wi| lobe.white(wi, wo) * wi.z, PI / 2.0, 1200, 600);
+                let single = checks::integrate(
+                    |wi| lobe.white_of(wi.into(), wo.into()) * wi.z,
+                    PI / 2.0,
+                    1200,
+                    600,
+                );
                 let e =
                     directional_albedo(&Ggx::isotropic(alpha), &Uncorrelated, alpha, mu, &nodes);
                 assert!(

@@ -15,7 +15,7 @@ use crate::models::albedotable;
 use crate::models::fresnel::cook::Cook;
 use crate::models::fresnel::{Fresnel, FresnelOf};
 use crate::models::masking::MaskingShadowing;
-use crate::models::ndf::{Distribution, Ndf};
+use crate::models::ndf::{Distribution, FamilyVisitor, Ndf};
 use crate::prelude::*;
 
 /// Walter et al.'s normalisation constant (the 4 of 4 i.z o.z).
@@ -68,13 +68,21 @@ impl<T: Real, D: Distribution<T>, G: MaskingShadowing, F: FresnelOf<T>> Microfac
             return Rgb::zero();
         }
         let h = wi.halfway(wo);
+        let (shape, lit) = self.shape_of(wi, wo, h);
+        let f = self.fresnel.fresnel((wi.dot(h) + wo.dot(h)) * 0.5);
+        Rgb::select(above & lit, f * shape, Rgb::zero())
+    }
+
+    /// D G / (N i.z o.z) at the half vector h, and where D G is not 0 (for i and o above the
+    /// horizon).
+    #[inline(always)]
+    fn shape_of(&self, wi: V3<T>, wo: V3<T>, h: V3<T>) -> (T, T::Mask) {
         let d = self.ndf.d_of(h);
         let g = self.masking.g_of(&self.ndf, wi, wo, h);
-        let f = self.fresnel.fresnel((wi.dot(h) + wo.dot(h)) * 0.5);
         // i.z·o.z may underflow near the horizon, where the exact value can also exceed the
         // f64 range and saturates.
-        let v = f * saturate(div_by_product(d * g / self.normalization, wi.z, wo.z));
-        Rgb::select(above & !d.eq(0.0) & !g.eq(0.0), v, Rgb::zero())
+        let shape = saturate(div_by_product(d * g / self.normalization, wi.z, wo.z));
+        (shape, !d.eq(0.0) & !g.eq(0.0))
     }
 
     /// Density of [`Microfacet::sample_direction`].
@@ -264,27 +272,39 @@ fn reflected_density<T: Real>(wi: V3<T>, wo: V3<T>, h: V3<T>, p: T) -> T {
     T::select(zero, T::from(0.0), saturate(p / (c * 4.0)))
 }
 
-impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel> MicrofacetLobe
-    for Microfacet<D, G, F>
+/// Hands the family's f64 member to the table of its NDF and `G` (models/albedotable.rs).
+struct FamilyTable<'a, G>(&'a G);
+
+impl<G: MaskingShadowing + 'static> FamilyVisitor for FamilyTable<'_, G> {
+    type Output = Option<&'static albedotable::AlbedoTable>;
+    fn visit<N: Ndf + 'static>(self, member: &N) -> Self::Output {
+        albedotable::table(member, self.0)
+    }
+}
+
+impl<T, D, G, F> MicrofacetLobeOf<T> for Microfacet<D, G, F, T>
+where
+    T: Real,
+    D: Distribution<T> + Send + Sync,
+    G: MaskingShadowing + 'static,
+    F: FresnelOf<T> + Send + Sync,
 {
-    fn white(&self, wi: DVec3, wo: DVec3) -> f64 {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
-            return 0.0;
+    fn white_of(&self, wi: V3<T>, wo: V3<T>) -> T {
+        let above = wi.z.gt(0.0) & wo.z.gt(0.0);
+        if !above.any() {
+            return T::from(0.0);
         }
-        let h = halfway(wi, wo);
-        let d = self.ndf.d(h);
-        if d == 0.0 {
-            return 0.0;
-        }
-        let g = self.masking.g(&self.ndf, wi, wo, h);
-        saturate(div_by_product(d * g / WALTER, wi.z, wo.z))
+        // The normalisation is Walter's wherever the lobe is exposed (microfacet_lobe_of).
+        let (shape, lit) = self.shape_of(wi, wo, wi.halfway(wo));
+        T::select(above & lit, shape, T::from(0.0))
     }
-    fn facet_reflectance(&self, cos: f64) -> Spectrum {
-        Spectrum::from(self.albedo) * self.fresnel.eval(cos)
+    fn facet_reflectance_of(&self, cos: T) -> Rgb<T> {
+        self.albedo * self.fresnel.fresnel(cos)
     }
-    fn albedo_table(&self) -> Option<(&'static dyn DirectionalAlbedo, [f64; 2])> {
-        let roughness = self.ndf.roughness()?;
-        Some((albedotable::table(&self.ndf, &self.masking)?, roughness))
+    fn albedo_table_of(&self) -> Option<(&'static dyn DirectionalAlbedoOf<T>, [T; 2])> {
+        let roughness = self.ndf.roughness_of()?;
+        let table = self.ndf.visit_family(FamilyTable(&self.masking))??;
+        Some((table, roughness))
     }
 }
 
@@ -294,10 +314,8 @@ impl<D: Ndf + 'static, G: MaskingShadowing + 'static, F: Fresnel + 'static> Bsdf
     fn name(&self) -> &'static str {
         self.name
     }
-    /// The lobe, where Walter's normalisation makes it a microfacet distribution and its NDF
-    /// is of a one-parameter family ([`Ndf::roughness`]).
-    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
-        (self.normalization == WALTER && self.ndf.roughness().is_some()).then_some(self)
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobeOf<f64>> {
+        self.microfacet_lobe_of()
     }
     fn param_values(&self) -> Vec<ParamValue> {
         self.values.clone()
@@ -365,7 +383,7 @@ impl<T, D, G, F> BsdfOf<T> for Microfacet<D, G, F, T>
 where
     T: Real,
     D: Distribution<T> + Send + Sync,
-    G: MaskingShadowing,
+    G: MaskingShadowing + 'static,
     F: FresnelOf<T> + Send + Sync,
 {
     #[inline(always)]
@@ -390,5 +408,11 @@ where
         }
         let r = self.albedo * self.fresnel.fresnel(wo.z) * T::from(4.0 / self.normalization);
         Rgb::select(above, r, Rgb::zero())
+    }
+    /// The lobe, where Walter's normalisation makes it a microfacet distribution and its NDF
+    /// is of a one-parameter family ([`Distribution::roughness_of`]).
+    fn microfacet_lobe_of(&self) -> Option<&dyn MicrofacetLobeOf<T>> {
+        let tabulated = self.normalization == WALTER && self.ndf.roughness_of().is_some();
+        tabulated.then_some(self)
     }
 }

@@ -5,7 +5,7 @@
 //! to the light and `wo` to the viewer. `eval` excludes the cosine foreshortening; `sample(wo, u)`
 //! draws `wi`; `pdf(wi, wo)` is a solid-angle density over `wi`.
 //!
-//! Beside the trait: the microfacet lobe a model may expose ([`MicrofacetLobe`]), and the
+//! Beside the trait: the microfacet lobe a model may expose ([`MicrofacetLobeOf`]), and the
 //! record with which a model registers ([`ModelRegistration`]), whose parameter names print
 //! a model.
 
@@ -226,7 +226,7 @@ pub trait Bsdf: Send + Sync + fmt::Debug {
 
     /// The single-scattering microfacet reflection lobe this model is, for a wrapper that
     /// restores the energy such a lobe loses (`EnergyCompensated`); `None` for any other model.
-    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobeOf<f64>> {
         None
     }
 
@@ -261,6 +261,10 @@ pub trait BsdfOf<T: Real>: Send + Sync {
     fn pdf_of(&self, wi: V3<T>, wo: V3<T>, c: Component, mode: TransportMode) -> T;
     /// [`Bsdf::reflectance`] over `T` (a mixture's weights, hence its pdf, depend on it).
     fn reflectance_of(&self, wo: V3<T>, c: Component, mode: TransportMode) -> Rgb<T>;
+    /// [`Bsdf::microfacet_lobe`] over `T`.
+    fn microfacet_lobe_of(&self) -> Option<&dyn MicrofacetLobeOf<T>> {
+        None
+    }
 }
 
 /// A model's parameters read as numbers of type `T`: the plain values ([`Params`], for f64)
@@ -286,27 +290,27 @@ pub type GradBuildFn = fn(
 ) -> Result<Box<dyn BsdfOf<Grad>>, ModelError>;
 
 /// What a wrapper that restores the energy a single-scattering microfacet lobe loses
-/// (models/energycompensated.rs) needs from it; models give it through
-/// [`Bsdf::microfacet_lobe`].
-pub trait MicrofacetLobe: Send + Sync + fmt::Debug {
+/// (models/energycompensated.rs) needs from it, over the number type `T`; models give it
+/// through [`Bsdf::microfacet_lobe`] (f64) and [`BsdfOf::microfacet_lobe_of`] (any `T`).
+pub trait MicrofacetLobeOf<T: Real>: Send + Sync {
     /// D G / (4 i.z o.z): the lobe with Fresnel 1 and albedo 1 (0 unless both directions
     /// are above the horizon).
-    fn white(&self, wi: DVec3, wo: DVec3) -> f64;
+    fn white_of(&self, wi: V3<T>, wo: V3<T>) -> T;
     /// The reflectance of one microfacet at the cosine `cos`: albedo times Fresnel.
-    fn facet_reflectance(&self, cos: f64) -> Spectrum;
+    fn facet_reflectance_of(&self, cos: T) -> Rgb<T>;
     /// The roughness (αx, αy) and the directional albedo of the lobe's NDF and masking
     /// family (a table built on first use); `None` where the family has none.
-    fn albedo_table(&self) -> Option<(&'static dyn DirectionalAlbedo, [f64; 2])>;
+    fn albedo_table_of(&self) -> Option<(&'static dyn DirectionalAlbedoOf<T>, [T; 2])>;
 }
 
 /// The directional albedo of a family of microfacet lobes with Fresnel 1 whose shape one
 /// roughness α sets: E(α, μ) for a view at cosine μ, and its cosine-weighted average
-/// E_avg(α) = 2 ∫₀¹ E(α, μ) μ dμ (models/albedotable.rs tabulates them).
-pub trait DirectionalAlbedo: Send + Sync + fmt::Debug {
+/// E_avg(α) = 2 ∫₀¹ E(α, μ) μ dμ (models/albedotable.rs tabulates them), over `T`.
+pub trait DirectionalAlbedoOf<T: Real>: Send + Sync + fmt::Debug {
     /// E(α, μ).
-    fn e(&self, alpha: f64, mu: f64) -> f64;
+    fn e_of(&self, alpha: T, mu: T) -> T;
     /// E_avg(α).
-    fn e_avg(&self, alpha: f64) -> f64;
+    fn e_avg_of(&self, alpha: T) -> T;
 }
 
 impl fmt::Display for dyn Bsdf + '_ {

@@ -1,8 +1,8 @@
 //! What a model file needs, in one import.
 
 pub use crate::bsdf::{
-    Bsdf, BsdfSample, Component, DirectionalAlbedo, MicrofacetLobe, ModelError, ModelRegistration,
-    TransportMode,
+    Bsdf, BsdfSample, Component, DirectionalAlbedoOf, MicrofacetLobeOf, ModelError,
+    ModelRegistration, TransportMode,
 };
 pub use crate::math::frame::Frame;
 pub use crate::math::rgb::Rgb;

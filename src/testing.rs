@@ -9,7 +9,8 @@
 //!   engine's re-run of a suspect test;
 //! - sample/pdf consistency ([`assert_sample_matches_pdf`] and its sweeps);
 //! - finiteness sweeps over the stress directions ([`stress_directions`]) and parameter sets
-//!   ([`parameter_sets`]) ([`assert_finite_at`], [`non_finite`] and their sweeps);
+//!   ([`parameter_sets`]) ([`assert_finite_at`], [`non_finite`] and their sweeps), and the
+//!   registry's property tests' parameter sets ([`property_parameter_sets`]);
 //! - planted defects ([`Broken`], [`Defect`], from the checks).
 
 use crate::math::chi2::{self, Batch, ChiSquareTest, Domain, Draw, SphericalDomain, TestResult};
@@ -863,6 +864,105 @@ pub fn parameter_sets(specs: &'static [ParamSpec], random: usize) -> Vec<Params>
                 })
                 .collect(),
         ));
+    }
+    sets
+}
+
+/// Where an upper bound is "none" (FLT_MAX), random values stop here: thousands cover Ngan's
+/// fitted sharpness values.
+pub const OPEN_BOUND_CAP: f64 = 1e4;
+
+/// The range random values of number `k` of `p` are drawn from: the typical range if the model
+/// gives one, else the bounds, with a sane cap for open-ended bounds.
+fn property_range(p: &ParamSpec, k: usize) -> (f64, f64) {
+    if let Some(t) = p.typical {
+        return t;
+    }
+    let lo = p.lower.as_ref().map_or(0.0, |v| v.numbers()[k]);
+    let hi = p.upper.as_ref().map_or(1.0, |v| v.numbers()[k]);
+    let lo = lo.max(-OPEN_BOUND_CAP);
+    let hi = hi.min(lo.max(0.0) + OPEN_BOUND_CAP);
+    (lo, hi)
+}
+
+/// One number in `[lo, hi]`: sometimes an end of the range, else uniform, or log-uniform for
+/// ranges over several decades.
+fn draw(rng: &mut Xoshiro256PlusPlus, (lo, hi): (f64, f64)) -> f64 {
+    if hi <= lo {
+        return lo;
+    }
+    let r: f64 = rng.gen();
+    if r < 0.1 {
+        lo
+    } else if r < 0.2 {
+        hi
+    } else if r < 0.6 && hi > 100.0 * lo.max(1e-3) && hi > 10.0 {
+        let a = lo.max(1e-3).ln();
+        (a + rng.gen::<f64>() * (hi.ln() - a)).exp().clamp(lo, hi)
+    } else {
+        (lo + rng.gen::<f64>() * (hi - lo)).clamp(lo, hi)
+    }
+}
+
+/// Random values for a parameter table (every number independently, so anisotropic and
+/// per-channel parameters vary independently). The dependent parameters that a model computes
+/// when they are not given (Bagher's K, Λ, c, θ0, k) are given together or left out together,
+/// as a fit gives them.
+pub fn random_values(specs: &[ParamSpec], rng: &mut Xoshiro256PlusPlus) -> Vec<ParamValue> {
+    let leave_computed = rng.gen::<bool>();
+    specs
+        .iter()
+        .map(|p| {
+            let d = p.default.as_ref().unwrap();
+            if d.is_computed() && leave_computed {
+                return d.clone();
+            }
+            let n: Vec<f64> = (0..ParamValue::count(p.kind))
+                .map(|k| draw(rng, property_range(p, k)))
+                .collect();
+            ParamValue::from_numbers(p.kind, &n).unwrap()
+        })
+        .collect()
+}
+
+/// Each bound corner: every number at its lower (resp. capped upper) end.
+fn corner_values(specs: &[ParamSpec], upper: bool) -> Vec<ParamValue> {
+    specs
+        .iter()
+        .map(|p| {
+            let n: Vec<f64> = (0..ParamValue::count(p.kind))
+                .map(|k| {
+                    let (lo, hi) = property_range(p, k);
+                    if upper {
+                        hi
+                    } else {
+                        lo
+                    }
+                })
+                .collect();
+            ParamValue::from_numbers(p.kind, &n).unwrap()
+        })
+        .collect()
+}
+
+/// The parameter sets the registry's property tests (tests/registry.rs) give every model:
+/// the defaults, the two corners of the capped ranges and `random` random sets from `seed`.
+/// Unlike [`parameter_sets`], which goes to the bounds themselves (FLT_MAX included) to find
+/// non-finite values, these stay where a property (reciprocity, energy, sampling) is asked of
+/// the model: the typical range, else the bounds capped at [`OPEN_BOUND_CAP`].
+pub fn property_parameter_sets(
+    specs: &[ParamSpec],
+    random: usize,
+    seed: u64,
+) -> Vec<Vec<ParamValue>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut sets = vec![
+        specs.iter().map(|p| p.default.clone().unwrap()).collect(),
+        corner_values(specs, false),
+        corner_values(specs, true),
+    ];
+    for _ in 0..random {
+        sets.push(random_values(specs, &mut rng));
     }
     sets
 }

@@ -77,6 +77,17 @@ impl Probe<'_> {
         richardson(f, self.input(j), scale)
     }
 
+    /// The plain central difference along input `j` with the relative step `scale`.
+    fn fine(&self, j: usize, scale: f64) -> [f64; 4] {
+        let h = scale * self.input(j).abs().max(0.05);
+        let (a, b) = (self.at(j, h), self.at(j, -h));
+        let (a, b) = (
+            values(a.0.as_ref(), a.1, a.2),
+            values(b.0.as_ref(), b.1, b.2),
+        );
+        [0, 1, 2, 3].map(|k| (a[k] - b[k]) / (2.0 * h))
+    }
+
     /// The one-sided difference along input `j`, from the right (`side` 1) or the left (−1).
     fn one_sided(&self, j: usize, side: f64) -> [f64; 4] {
         let f = |h| {
@@ -185,6 +196,13 @@ fn exact(d: &Differentiable, wi: DVec3, wo: DVec3) -> ([f64; 4], Vec<[f64; 4]>) 
     (value, rows)
 }
 
+/// A seed from a model's name (FNV-1a).
+fn name_seed(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 fn differentiable_models() -> Vec<Box<dyn Bsdf>> {
     Registry::global()
         .unwrap()
@@ -200,8 +218,9 @@ fn derivatives_agree_with_differences_for_every_differentiable_model() {
     let models = differentiable_models();
     assert!(!models.is_empty());
     let mut failures = vec![];
-    for (m, base) in models.iter().enumerate() {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(20 + m as u64);
+    for base in &models {
+        // Seeded by the name, so that a new model does not move every other model's points.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(name_seed(base.name()));
         let transmits = bbm::registry::declared_transmission(base.as_ref());
         let base = ModelTree::from_bsdf(base.as_ref()).unwrap();
         let (mut refracted, mut compared, mut unresolved) = (0, 0, 0);
@@ -284,7 +303,14 @@ fn check_pair(d: &Differentiable, probe: &Probe, b: &dyn Bsdf) -> (Option<String
 /// - A step (He's series and Bagher's adaptive quadrature choose their terms and intervals on
 ///   the values, so the value jumps by about 1e-7 of itself where a choice changes): central
 ///   differences with two step sizes disagree with each other; no difference can then check the
-///   derivative to 1e-6, and the comparison is left out.
+///   derivative to 1e-6, and the comparison is left out. Where such steps are dense (He's
+///   series at large roughness changes terms every ~1e-5 in a direction), the differences over
+///   1e-3 and 1e-4 see the same staircase and agree with each other, so a step of 1e-5 is
+///   tried too.
+///
+/// Before either, plain central differences with steps of 1e-6 and 5e-7 (a stencil that rarely
+/// holds a step or a kink; truncation error ~1e-13, round-off ~1e-10 relative) that agree with
+/// each other verify the derivative where the wider stencils could not.
 ///
 /// A wrong derivative where the value is smooth is caught: there the differences agree with
 /// each other and not with it.
@@ -304,10 +330,16 @@ fn compare(
             if agrees(row[k], numeric[j][k], value[k]) {
                 continue;
             }
+            // Verified after all where the value is smooth within a stencil of 1e-6.
+            let fine = [1e-6, 5e-7].map(|scale| probe.fine(j, scale)[k]);
+            if agrees(fine[0], fine[1], value[k]) && agrees(row[k], fine[0], value[k]) {
+                numeric[j][k] = row[k];
+                continue;
+            }
             let (l, r) = (probe.one_sided(j, -1.0)[k], probe.one_sided(j, 1.0)[k]);
             let kink = !agrees(l, r, value[k])
                 && (agrees(row[k], l, value[k]) || agrees(row[k], r, value[k]));
-            let step = [3e-4, 1e-4]
+            let step = [3e-4, 1e-4, 1e-5]
                 .iter()
                 .any(|&scale| !agrees(numeric[j][k], probe.central(j, scale)[k], value[k]));
             if kink || step {
@@ -389,14 +421,7 @@ fn models_without_derivatives_and_bad_shapes_are_errors() {
 }
 
 /// Registered models without derivatives, and why: everything else must have them.
-const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[
-    ("Merl", "measured data: no parameters"),
-    (
-        "EnergyCompensated",
-        "open: its tables are differentiable (albedotable.rs), but BsdfOf has no way to reach \
-         the inner lobe's roughness and white lobe over dual numbers yet",
-    ),
-];
+const WITHOUT_DERIVATIVES: &[(&str, &str)] = &[("Merl", "measured data: no parameters")];
 
 #[test]
 fn every_analytic_model_has_derivatives() {

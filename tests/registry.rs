@@ -64,8 +64,9 @@ fn registry_holds_exactly_the_bbm_catalogue_and_the_added_models() {
 mod common;
 
 use bbm::math::DVec3;
-use bbm::params::{ParamKind, ParamSpec, ParamValue, Params};
+use bbm::params::{ParamKind, ParamValue, Params};
 use bbm::registry::ModelRegistration;
+use bbm::testing::{property_parameter_sets, random_values};
 use bbm::{Bsdf, BsdfSample, Component, Spectrum, TransportMode};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -73,10 +74,6 @@ use std::collections::BTreeMap;
 
 /// Random parameter sets per model (besides the defaults and the bounds' corners).
 const RANDOM_SETS: usize = 48;
-
-/// Where an upper bound is "none" (FLT_MAX), random values stop here: thousands cover Ngan's
-/// fitted sharpness values.
-const CAP: f64 = 1e4;
 
 /// The models that can be built from their parameter table alone (not Merl, whose file name
 /// is required, and not composites).
@@ -98,96 +95,6 @@ fn plain_models() -> (Vec<&'static ModelRegistration>, Vec<&'static str>) {
         plain.push(*m);
     }
     (plain, skipped)
-}
-
-/// The range random values of number `k` of `p` are drawn from: the typical range if the model
-/// gives one, else the bounds, with a sane cap for open-ended bounds.
-fn range(p: &ParamSpec, k: usize) -> (f64, f64) {
-    if let Some(t) = p.typical {
-        return t;
-    }
-    let lo = p.lower.as_ref().map_or(0.0, |v| v.numbers()[k]);
-    let hi = p.upper.as_ref().map_or(1.0, |v| v.numbers()[k]);
-    let lo = lo.max(-CAP);
-    let hi = hi.min(lo.max(0.0) + CAP);
-    (lo, hi)
-}
-
-/// One number in `[lo, hi]`: sometimes an end of the range, else uniform, or log-uniform for
-/// ranges over several decades.
-fn draw(rng: &mut Xoshiro256PlusPlus, (lo, hi): (f64, f64)) -> f64 {
-    if hi <= lo {
-        return lo;
-    }
-    let r: f64 = rng.gen();
-    if r < 0.1 {
-        lo
-    } else if r < 0.2 {
-        hi
-    } else if r < 0.6 && hi > 100.0 * lo.max(1e-3) && hi > 10.0 {
-        let a = lo.max(1e-3).ln();
-        (a + rng.gen::<f64>() * (hi.ln() - a)).exp().clamp(lo, hi)
-    } else {
-        (lo + rng.gen::<f64>() * (hi - lo)).clamp(lo, hi)
-    }
-}
-
-/// Random values for a parameter table (every number independently, so anisotropic and
-/// per-channel parameters vary independently). The dependent parameters that a model computes
-/// when they are not given (Bagher's K, Λ, c, θ0, k) are given together or left out together,
-/// as a fit gives them.
-fn random_values(specs: &[ParamSpec], rng: &mut Xoshiro256PlusPlus) -> Vec<ParamValue> {
-    let leave_computed = rng.gen::<bool>();
-    specs
-        .iter()
-        .map(|p| {
-            let d = p.default.as_ref().unwrap();
-            if d.is_computed() && leave_computed {
-                return d.clone();
-            }
-            let n: Vec<f64> = (0..ParamValue::count(p.kind))
-                .map(|k| draw(rng, range(p, k)))
-                .collect();
-            ParamValue::from_numbers(p.kind, &n).unwrap()
-        })
-        .collect()
-}
-
-/// Each bound corner: every number at its lower (resp. capped upper) end.
-fn corner_values(specs: &[ParamSpec], upper: bool) -> Vec<ParamValue> {
-    specs
-        .iter()
-        .map(|p| {
-            let n: Vec<f64> = (0..ParamValue::count(p.kind))
-                .map(|k| {
-                    let (lo, hi) = range(p, k);
-                    if upper {
-                        hi
-                    } else {
-                        lo
-                    }
-                })
-                .collect();
-            ParamValue::from_numbers(p.kind, &n).unwrap()
-        })
-        .collect()
-}
-
-/// The parameter sets every model is tested with: defaults, the two corners, random sets.
-fn parameter_sets(m: &ModelRegistration, seed: u64) -> Vec<Vec<ParamValue>> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut sets = vec![
-        m.params
-            .iter()
-            .map(|p| p.default.clone().unwrap())
-            .collect(),
-        corner_values(m.params, false),
-        corner_values(m.params, true),
-    ];
-    for _ in 0..RANDOM_SETS {
-        sets.push(random_values(m.params, &mut rng));
-    }
-    sets
 }
 
 fn build(m: &ModelRegistration, values: &[ParamValue]) -> Result<Box<dyn Bsdf>, String> {
@@ -251,7 +158,7 @@ fn every_model_prints_what_parses_back_to_the_same_model() {
     );
     let mut failures: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for (i, m) in plain.iter().enumerate() {
-        for values in parameter_sets(m, 0x7001 + i as u64) {
+        for values in property_parameter_sets(m.params, RANDOM_SETS, 0x7001 + i as u64) {
             let b = match build(m, &values) {
                 Ok(b) => b,
                 Err(e) => {
@@ -335,7 +242,7 @@ fn every_model_is_finite_everywhere() {
     let pairs = bbm::testing::stress_pairs(&dirs);
     let mut failures: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for (i, m) in plain.iter().enumerate() {
-        for values in parameter_sets(m, 0xf1a + i as u64) {
+        for values in property_parameter_sets(m.params, RANDOM_SETS, 0xf1a + i as u64) {
             let Ok(b) = build(m, &values) else {
                 // Reported by the round-trip test.
                 continue;

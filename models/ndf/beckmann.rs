@@ -23,7 +23,7 @@
 //! uses the rational G1 and, for Cook's form, the unnormalised D in the pdf: its samples do
 //! not follow its pdf. See docs/deviations.md.)
 
-use super::{density_or_zero, Distribution, Ndf};
+use super::{density_or_zero, Distribution, FamilyVisitor, Ndf};
 use crate::math::special::erfc;
 use crate::math::{DVec3, Real, V3};
 use std::f64::consts::PI;
@@ -142,6 +142,16 @@ impl<T: Real> Distribution<T> for Beckmann<T> {
     fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T {
         let p = self.pdf_with_g1_of(wo, m, self.g1_exact_of(wo));
         T::select(m.z.le(0.0) | wo.z.le(0.0), T::from(0.0), p)
+    }
+
+    /// Only the normalised distribution (Cook & Torrance's unnormalised form is not a
+    /// distribution of normals).
+    fn roughness_of(&self) -> Option<[T; 2]> {
+        (self.d_scale == 1.0 / PI).then_some([self.alpha_x, self.alpha_y])
+    }
+
+    fn visit_family<V: FamilyVisitor>(&self, visitor: V) -> Option<V::Output> {
+        (self.d_scale == 1.0 / PI).then(|| visitor.visit(&Beckmann::isotropic(1.0)))
     }
 }
 
@@ -321,12 +331,6 @@ impl Ndf for Beckmann {
                 self.pdf_with_g1_of(wo.into(), m.into(), g1)
             };
         }
-    }
-
-    /// Only the normalised distribution (Cook & Torrance's unnormalised form is not a
-    /// distribution of normals).
-    fn roughness(&self) -> Option<[f64; 2]> {
-        (self.d_scale == 1.0 / PI).then_some([self.alpha_x, self.alpha_y])
     }
 
     fn with_roughness(&self, alpha: f64) -> Option<Self> {

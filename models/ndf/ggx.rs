@@ -7,7 +7,7 @@
 //! G1 = 1 / (1 + Λ). Visible normals are sampled with Heitz 2018, "Sampling the GGX
 //! Distribution of Visible Normals", JCGT 7(4); pdf = D G1(wo) |wo·m| / wo.z.
 
-use super::{Distribution, Ndf};
+use super::{Distribution, FamilyVisitor, Ndf};
 use crate::math::{safe_sqrt, DVec3, Real, EPS, V3};
 use std::f64::consts::PI;
 
@@ -71,6 +71,12 @@ impl<T: Real> Distribution<T> for Ggx<T> {
     fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T {
         let p = self.pdf_with_g1_of(wo, m, T::from(1.0) / (self.lambda_of(wo) + 1.0));
         T::select(m.z.le(0.0) | wo.z.le(0.0), T::from(0.0), p)
+    }
+    fn roughness_of(&self) -> Option<[T; 2]> {
+        Some([self.alpha_x, self.alpha_y])
+    }
+    fn visit_family<V: FamilyVisitor>(&self, visitor: V) -> Option<V::Output> {
+        Some(visitor.visit(&Ggx::isotropic(1.0)))
     }
 }
 
@@ -144,10 +150,6 @@ impl Ndf for Ggx {
                 self.pdf_with_g1_of(wo.into(), m.into(), g1)
             };
         }
-    }
-
-    fn roughness(&self) -> Option<[f64; 2]> {
-        Some([self.alpha_x, self.alpha_y])
     }
 
     fn with_roughness(&self, alpha: f64) -> Option<Self> {

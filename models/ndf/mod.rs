@@ -22,6 +22,27 @@ pub trait Distribution<T: Real> {
     fn g1_of(&self, v: V3<T>, m: V3<T>) -> T;
     /// The density of [`Ndf::sample`] at m (solid angle over m).
     fn pdf_of(&self, wo: V3<T>, m: V3<T>) -> T;
+    /// The roughness (αx, αy) of a distribution whose shape the roughness alone sets (GGX,
+    /// normalised Beckmann), so that [`Ndf::with_roughness`] spans its family; `None` for
+    /// the others. The energy-compensation tables (models/albedotable.rs) rely on it.
+    fn roughness_of(&self) -> Option<[T; 2]> {
+        None
+    }
+    /// Hand `visitor` an f64 member of this distribution's one-parameter family (see
+    /// [`Distribution::roughness_of`]), so that code over dual numbers finds the family's
+    /// f64 tables; `None` for a distribution of no such family.
+    fn visit_family<V: FamilyVisitor>(&self, _visitor: V) -> Option<V::Output>
+    where
+        Self: Sized,
+    {
+        None
+    }
+}
+
+/// What [`Distribution::visit_family`] calls with the family's f64 member.
+pub trait FamilyVisitor {
+    type Output;
+    fn visit<N: Ndf + 'static>(self, member: &N) -> Self::Output;
 }
 
 /// A microfacet normal distribution.
@@ -56,13 +77,8 @@ pub trait Ndf: Distribution<f64> + Send + Sync + std::fmt::Debug + Clone {
             *p = self.pdf(wo, m);
         }
     }
-    /// The roughness (αx, αy) of a distribution whose shape the roughness alone sets (GGX,
-    /// normalised Beckmann), so that [`Ndf::with_roughness`] spans its family; `None` for
-    /// the others. The energy-compensation tables (models/albedotable.rs) rely on it.
-    fn roughness(&self) -> Option<[f64; 2]> {
-        None
-    }
-    /// The member of this family with isotropic roughness α (see [`Ndf::roughness`]).
+    /// The member of this family with isotropic roughness α (see
+    /// [`Distribution::roughness_of`]).
     fn with_roughness(&self, _alpha: f64) -> Option<Self> {
         None
     }

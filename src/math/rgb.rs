@@ -19,6 +19,11 @@ impl<T: Real> Rgb<T> {
     pub fn zero() -> Self {
         Rgb::splat(T::from(0.0))
     }
+    /// The mean of the channels (as [`Spectrum::mean`]).
+    #[inline(always)]
+    pub fn mean(self) -> T {
+        (self.0[0] + self.0[1] + self.0[2]) / 3.0
+    }
     #[inline(always)]
     pub fn map(self, f: impl Fn(T) -> T) -> Self {
         Rgb(self.0.map(f))
