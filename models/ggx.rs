@@ -18,7 +18,7 @@ use crate::prelude::*;
 const PARAMS: &[ParamSpec] = &[SPECULAR_ALBEDO, ROUGHNESS.describe("GGX α"), ETA];
 
 /// The model over the number type `T`.
-fn ggx<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
+pub fn ggx<T: Real>(p: &dyn ParamsOf<T>) -> Microfacet<Ggx<T>, Uncorrelated, Cook<T>, T> {
     Microfacet::walter_cook(
         "GGX",
         p,

@@ -5,6 +5,7 @@ pub mod cubature;
 pub mod dual;
 pub mod exp4;
 pub mod frame;
+pub mod packet;
 pub mod quadrature;
 pub mod real;
 pub mod rgb;

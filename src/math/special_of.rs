@@ -4,6 +4,7 @@
 //! [`Real`] and [`Dual`] use, depend on neither.
 
 use super::dual::Dual;
+use super::packet::F64x4;
 use super::real::Real;
 use super::special::{digamma, ln_gamma};
 
@@ -29,5 +30,12 @@ impl<const N: usize> SpecialOf for Dual<N> {
             v: ln_gamma(self.v),
             d: self.d.map(|p| p * dv),
         }
+    }
+}
+
+impl SpecialOf for F64x4 {
+    #[inline(always)]
+    fn ln_gamma_of(self) -> Self {
+        self.map(ln_gamma)
     }
 }
