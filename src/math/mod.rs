@@ -6,6 +6,7 @@ pub mod dual;
 pub mod exp4;
 pub mod frame;
 pub mod marginal2d;
+pub mod packet;
 pub mod quadrature;
 pub mod real;
 pub mod rgb;
