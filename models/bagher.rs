@@ -302,6 +302,24 @@ mod tests {
     }
 
     #[test]
+    fn default_normalisation_is_7_7436() {
+        // docs/deviations.md quotes Bagher()'s K: 1/(α Γ(1 − p, α)) at the default α = 0.1,
+        // p = 0.64 (mpmath: 7.74363005120283).
+        let default = |name: &str| {
+            super::PARAMS
+                .iter()
+                .find(|p| p.name == name)
+                .unwrap()
+                .default
+                .clone()
+        };
+        assert_eq!(default("alpha"), Some(ParamValue::Rgb([0.1; 3])));
+        assert_eq!(default("p"), Some(ParamValue::Rgb([0.64; 3])));
+        let k = crate::models::ndf::sgd::ln_normalisation(0.1f64, 0.64).exp();
+        assert!((k - 7.74363005120283).abs() < 1e-9, "{k}");
+    }
+
+    #[test]
     fn dependents_not_given_make_every_alpha_and_p_normalised() {
         // BBM's fixed K = 7.5 (normalising α ≈ 0.1, p = 0.64 only) and θ0 = π/2 (no masking)
         // let Bagher(alpha = 0.4) reflect more than it receives; with the paper's K and

@@ -28,10 +28,12 @@
 //! (0), `anisotropic` (0), `sheen` (0), `sheenTint` (0.5), `clearcoat` (0), `clearcoatGloss`
 //! (1), all in [0, 1].
 //!
-//! Differences from Mitsuba 3's `principled` (which follows Burley 2015, with transmission):
-//! its diffuse lobe adds a retro-reflection term and its sheen and specular Fresnel differ for
-//! dielectrics; for `metallic = 1` the two define the same specular lobe (pinned by
-//! python/tests/test_mitsuba_principled.py).
+//! Against Mitsuba 3's `principled` (which follows Burley 2015, with transmission): its diffuse
+//! lobe is Burley 2015's split form, Lambert plus a retro-reflection term, which is the same
+//! function as Burley 2012's diffuse here (Mitsuba's `flatness` 0, bbm's `subsurface` 0): the
+//! two diffuse lobes agree to 5e-7, Mitsuba's float32 (measured in issue 22's sweep). Its
+//! sheen and its specular Fresnel for dielectrics differ. For `metallic = 1` the two define
+//! the same specular lobe (pinned by python/tests/test_mitsuba_principled.py).
 
 use crate::generic::{BsdfOf, ParamsOf};
 use crate::models::fresnel::schlick::Schlick;

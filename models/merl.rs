@@ -179,9 +179,32 @@ pub fn decode(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>, ModelError> {
 
 /// Read and decode a MERL file (the whole file at once).
 pub fn load(path: &Path) -> Result<Vec<[f64; 3]>, ModelError> {
+    use std::io::Read;
     let name = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| ModelError(format!("{name}: cannot read MERL BRDF file: {e}")))?;
+    let cannot = |e: std::io::Error| ModelError(format!("{name}: cannot read MERL BRDF file: {e}"));
+    let too_long = |len: u64| {
+        ModelError(format!(
+            "{name}: MERL BRDF file too long: {len} bytes, expected {FILE_SIZE} (12-byte header + 3 × {ENTRIES} doubles)"
+        ))
+    };
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    // A larger file is refused before it is read, and a device without end after one byte
+    // more than a MERL file: never read into memory whole.
+    let regular = file
+        .metadata()
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
+    if let Some(len) = regular.filter(|&l| l > FILE_SIZE as u64) {
+        return Err(too_long(len));
+    }
+    let mut bytes = Vec::with_capacity(regular.map_or(1 << 16, |l| l as usize));
+    file.take(FILE_SIZE as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() > FILE_SIZE {
+        return Err(too_long(bytes.len() as u64));
+    }
     decode(&bytes, &name)
 }
 

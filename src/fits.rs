@@ -16,6 +16,7 @@
 use crate::error::Error;
 use crate::importer::{BsdfImporter, Diagnostic, ImportError, Imported, Span, StringImporter};
 use std::borrow::Cow;
+use std::collections::HashMap;
 use std::ops::Range;
 
 /// The fit files shipped with bbm: (name, contents).
@@ -90,6 +91,9 @@ pub struct FitFile {
     /// The comment lines (without `#`), e.g. the source paper.
     pub comments: Vec<String>,
     entries: Vec<FitEntry>,
+    /// Material name to its index in `entries`: finding a material (and refusing a repeated
+    /// one while parsing) costs the same in a file of 100 materials as in one of 10^6.
+    index: HashMap<String, usize>,
 }
 
 /// Split `FILE:MATERIAL` (a fit reference) from a BSDF argument; `None` for anything that
@@ -186,6 +190,7 @@ impl FitFile {
         let origin = Self::origin_of(name, shipped);
         let mut comments = vec![];
         let mut entries: Vec<FitEntry> = vec![];
+        let mut index: HashMap<String, usize> = HashMap::new();
         let mut offset = 0;
         for (i, raw) in text.split_inclusive('\n').enumerate() {
             let start = offset;
@@ -239,9 +244,10 @@ impl FitFile {
                 ));
             }
             // The first entry of a material name wins, as in BBM.
-            if entries.iter().any(|e| e.material == key) {
+            if index.contains_key(key) {
                 continue;
             }
+            index.insert(key.to_string(), entries.len());
             entries.push(FitEntry {
                 material: key.to_string(),
                 line: i + 1,
@@ -254,6 +260,7 @@ impl FitFile {
             text,
             comments,
             entries,
+            index,
         })
     }
 
@@ -272,7 +279,7 @@ impl FitFile {
 
     /// The entry of a material.
     pub fn get(&self, material: &str) -> Option<&FitEntry> {
-        self.entries.iter().find(|e| e.material == material)
+        self.index.get(material).map(|&i| &self.entries[i])
     }
 
     /// The BSDF string of an entry.
@@ -416,6 +423,23 @@ mod tests {
         assert_eq!(f.entries()[0].line, 3);
         assert_eq!(f.bsdf_string(&f.entries()[1]), "Lambertian()");
         assert_eq!(f.comments, ["header", "note = x"]);
+    }
+
+    #[test]
+    fn a_file_of_100000_materials_parses_and_finds_each() {
+        // Finding repeated names by scanning every earlier entry made this ~5·10^9 string
+        // comparisons (minutes); with the index it is one hash per line.
+        let n = 100_000;
+        let mut text = String::from("# big\n");
+        for i in 0..n {
+            text += &format!("m{i} = Lambertian(albedo = 0.{})\n", 1 + i % 9);
+        }
+        text += "m7 = Lambertian(albedo = 0.9)\n";
+        let f = FitFile::parse("big.fit", Cow::Owned(text), false).unwrap();
+        assert_eq!(f.entries().len(), n);
+        assert_eq!(f.get("m7").unwrap().line, 9, "the first m7 wins");
+        assert_eq!(f.get("m99999").unwrap().line, n + 1);
+        assert!(f.get("m100000").is_none());
     }
 
     #[test]

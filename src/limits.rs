@@ -18,6 +18,11 @@ pub const MAX_PIXELS: usize = 1 << 28;
 /// costly model on one core.
 pub const MAX_PLOT_QUERIES: u64 = 1 << 36;
 
+/// Address space a worker thread takes besides what it allocates: its stack (2 MB) and the
+/// malloc arena glibc reserves for it (64 MB on 64-bit systems), which count against
+/// `ulimit -v` as soon as the thread first allocates.
+pub const THREAD_RESERVE: u64 = 72 << 20;
+
 /// Longest line of `bbm eval` input, in bytes.
 pub const MAX_INPUT_LINE: usize = 4096;
 

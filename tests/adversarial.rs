@@ -353,6 +353,38 @@ fn memory_beyond_the_limit_is_refused_with_the_amount() {
         .quick(Duration::from_secs(10));
 }
 
+#[test]
+fn a_large_sample_plot_fits_the_address_space_or_is_refused() {
+    // 8192 x 4096 pixels: 268 MB per sample-count histogram. Rayon's free splitting made one
+    // histogram per stolen piece, beyond the estimate, and the run aborted with "memory
+    // allocation of 268435456 bytes failed" under the 4 GB limit. With 4 workers it fits;
+    // with 64 the estimate refuses it.
+    let args = |threads: &'static str| {
+        [
+            "--threads",
+            threads,
+            "-q",
+            "plot",
+            "--plot",
+            "sample",
+            "--bsdf",
+            "GGX()",
+            "-o",
+            "out.pfm",
+            "--width",
+            "8192",
+            "--height",
+            "4096",
+            "--samples",
+            "1",
+        ]
+    };
+    let o = bbm(&args("4")).run();
+    o.succeeded();
+    let o = bbm(&args("64")).run();
+    o.refused("needs about");
+}
+
 // 3. Runaway time.
 
 #[test]

@@ -1,11 +1,13 @@
 """DisneyPrincipled against Mitsuba 3's `principled` (a peer's values) where the two define the
 same lobe, and Mitsuba's chi-square test on its sampler.
 
-Mitsuba's `principled` follows Burley 2015 (with transmission): its diffuse lobe adds a
-retro-reflection term and its sheen and clearcoat differ, so only the metallic specular lobe
-(metallic = 1: Schlick's Fresnel of the base colour, anisotropic GGX with
-α = max(0.001, r²/a), max(0.001, r² a), a = √(1 − 0.9 anisotropic), separable Smith masking) is
-the same BSDF in both; models/disneyprincipled.rs lists the differences."""
+Mitsuba's `principled` follows Burley 2015 (with transmission): its diffuse lobe is written as
+Lambert plus a retro-reflection term, the same function as Burley 2012's diffuse for flatness 0
+(the two agree to 5e-7, Mitsuba's float32, in issue 22's sweep), but its sheen, clearcoat and
+dielectric specular Fresnel differ, so the whole BSDF is the same in both only for the metallic
+specular lobe (metallic = 1: Schlick's Fresnel of the base colour, anisotropic GGX with
+α = max(0.001, r²/a), max(0.001, r² a), a = √(1 − 0.9 anisotropic), separable Smith masking),
+which these tests compare; models/disneyprincipled.rs lists the differences."""
 
 import numpy as np
 import pytest

@@ -279,6 +279,21 @@ fn unknown_keywords(cmd: &Command, path: &[String], unknown: &[String]) -> Error
     ))
 }
 
+/// A `key=value` word that is not UTF-8 and whose key names an argument of `cmd` (BBM's
+/// `filename=` with a non-UTF-8 name): say so, rather than leave clap to call the whole word
+/// an unexpected argument. bbm's file names are UTF-8 (they are echoed in messages and in
+/// fit-file and report text).
+fn refuse_non_utf8_keyword(cmd: &Command, word: &std::ffi::OsStr) -> Result<()> {
+    let lossy = word.to_string_lossy();
+    match split_key_value(&lossy) {
+        Some((key, value)) if find_keyword(cmd, key).is_some() => Err(Error::Usage(format!(
+            "the value of `{key}=` is not valid UTF-8 (`{}`, with U+FFFD for its invalid bytes); bbm takes UTF-8 names: rename the file or choose another name",
+            crate::text::quote(value)
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Translate argv (program name first) into ordinary clap arguments for `cmd` (which is
 /// built here, so that global options are visible on every subcommand).
 pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>> {
@@ -290,6 +305,7 @@ pub fn translate(cmd: &mut Command, argv: Vec<OsString>) -> Result<Vec<OsString>
     select_subcommand(cur, &mut toks);
     while let Some(t) = toks.pop_front() {
         let Some(s) = t.to_str().map(str::to_string) else {
+            refuse_non_utf8_keyword(cur, &t)?;
             out.push(t);
             continue;
         };
@@ -515,6 +531,28 @@ mod tests {
             out,
             ["bbm", "render-sphere", "--bsdf=GGX()", "--output=a.pfm"]
         );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_non_utf8_keyword_value_is_named_as_such() {
+        use std::os::unix::ffi::OsStringExt;
+        let mut cmd = <T as clap::CommandFactory>::command();
+        let argv = vec![
+            OsString::from("t"),
+            OsString::from("do"),
+            OsString::from_vec(b"filename=a\xff.pfm".to_vec()),
+        ];
+        let e = translate(&mut cmd, argv).unwrap_err().to_string();
+        assert!(e.contains("`filename=` is not valid UTF-8"), "{e}");
+        assert!(e.contains("a\u{FFFD}.pfm"), "{e}");
+        // A non-UTF-8 word that names no keyword is left to clap, as before.
+        let argv = vec![
+            OsString::from("t"),
+            OsString::from("do"),
+            OsString::from_vec(b"a\xff".to_vec()),
+        ];
+        assert!(translate(&mut cmd, argv).is_ok());
     }
 
     #[test]

@@ -505,11 +505,13 @@ pub fn preflight(inv: &Invocation) -> Result<()> {
         Job::Plot(c) => {
             check_output(&c.output)?;
             let o = &c.options;
-            // The sample plot counts in integer histograms, one per worker and a few more.
+            // The sample plot counts in integer histograms, one per worker; each worker's
+            // stack and malloc arena take address space too (what `ulimit -v` limits).
             let histograms = match o.kind {
                 PlotKind::Sample => (o.width as u64 * o.height as u64)
                     .saturating_mul(8)
-                    .saturating_mul(2 * threads + 2),
+                    .saturating_mul(crate::tools::plot::sample_histograms(threads as usize))
+                    .saturating_add(threads.saturating_mul(crate::limits::THREAD_RESERVE)),
                 _ => 0,
             };
             image(o.width, o.height, c.format, histograms, "a plot")

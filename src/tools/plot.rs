@@ -357,11 +357,20 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
     let (w, h) = (o.width, o.height);
     let total = total_draws(o);
     let chunks = total.div_ceil(PLOT_SAMPLE_UNIT);
+    // One histogram per worker: rayon splits the chunks into at most `threads` runs (each at
+    // least chunks / threads long), and the runs' histograms are added into one another, so
+    // the plot holds at most `threads` histograms, as the memory estimate says
+    // ([`sample_histograms`]). Left to split freely, rayon made one per stolen piece.
+    // (A usize range: rayon splits only those by length; a plot has at most 2^36 / unit.)
+    let runs = rayon::current_num_threads().max(1);
+    let chunks = chunks as usize;
     let counts = (0..chunks)
         .into_par_iter()
+        .with_min_len(chunks.div_ceil(runs).max(1))
         .fold(
             || written_zeros(w * h),
             |mut hist, chunk| {
+                let chunk = chunk as u64;
                 let mut rng = crate::stream::for_plot(o.seed, STREAM_PLOT_SAMPLES, chunk);
                 let start = chunk * PLOT_SAMPLE_UNIT;
                 let n = ((start + PLOT_SAMPLE_UNIT).min(total) - start) as usize;
@@ -398,19 +407,23 @@ fn plot_samples(bsdf: &dyn Bsdf, o: &PlotOptions, img: &mut Image, progress: &Pr
                 hist
             },
         )
-        .reduce(
-            || written_zeros(w * h),
-            |mut a, b| {
-                for (x, y) in a.iter_mut().zip(b) {
-                    *x += y;
-                }
-                a
-            },
-        );
+        .reduce_with(|mut a, b| {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+            a
+        })
+        .unwrap_or_else(|| written_zeros(w * h));
     let unit = 1.0 / total as f64;
     for (px, c) in img.pixels_mut().iter_mut().zip(counts) {
         *px = [c as f64 * unit; 3];
     }
+}
+
+/// The most sample-count histograms (of `width × height` u64) a sample plot on `threads`
+/// workers holds at once: one per worker (see `plot_samples`).
+pub fn sample_histograms(threads: usize) -> u64 {
+    threads.max(1) as u64
 }
 
 /// The pixel of a direction (θ and φ clamped into the image).
