@@ -68,10 +68,16 @@ pub struct FitArgs {
     /// Iterations per start
     #[arg(long, default_value_t = 2000, value_name = "N")]
     pub max_iterations: u64,
-    /// Convergence: relative loss tolerance (Nelder-Mead, L-BFGS) or smallest step (compass)
+    /// Convergence: relative loss tolerance (Nelder-Mead, L-BFGS; of the loss itself, not of the
+    /// starting loss) or smallest step (compass)
     /// [default: 1e-10; compass: 1.1920929e-7, BBM's]
     #[arg(long, value_name = "T")]
     pub tolerance: Option<f64>,
+    /// Convergence: absolute loss tolerance (Nelder-Mead, L-BFGS), for losses near zero; a
+    /// start stops when its loss improved by at most tolerance·|loss| + this over its last
+    /// iterations [default: 1e-20]
+    #[arg(long, value_name = "A")]
+    pub abs_tolerance: Option<f64>,
     /// Initial step: compass's, in the parameters' units, or Nelder-Mead's simplex edge in
     /// unbounded coordinates [default: compass 1 (BBM's), else 0.5]
     #[arg(long, value_name = "S")]
@@ -199,6 +205,14 @@ fn settings(a: &FitArgs, seed: u64) -> Result<FitSettings> {
         .tolerance
         .unwrap_or(if compass { f32::EPSILON as f64 } else { 1e-10 });
     let step = a.step.unwrap_or(if compass { 1.0 } else { 0.5 });
+    let abs_tolerance = a
+        .abs_tolerance
+        .unwrap_or(crate::tools::fit::driver::DEFAULT_ABS_TOLERANCE);
+    if !(abs_tolerance.is_finite() && abs_tolerance >= 0.0) {
+        return Err(Error::Usage(format!(
+            "--abs-tolerance must be a finite number ≥ 0, got {abs_tolerance}"
+        )));
+    }
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         return Err(Error::Usage(format!(
             "--tolerance must be a finite number ≥ 0, got {tolerance}"
@@ -241,6 +255,8 @@ fn settings(a: &FitArgs, seed: u64) -> Result<FitSettings> {
         options: OptOptions {
             max_iterations: a.max_iterations,
             tolerance,
+            abs_tolerance,
+            x_tolerance: f64::EPSILON,
             step,
         },
         closed_form: !a.no_closed_form,

@@ -253,7 +253,7 @@ fn summary(j: &FitJob, rep: &FitReport) -> String {
         .map(|p| format!(" -> {}", p.display()))
         .unwrap_or_default();
     format!(
-        "{}: {} loss {:.6e} (from {:.6e}; {}{}, best of {} starts, {} evaluations, {:.2} s){to}",
+        "{}: {} loss {:.6e} (from {:.6e}; {}{}, best of {} starts, {} reached it, {} evaluations, {:.2} s){to}",
         j.name,
         rep.loss_kind.name(),
         rep.loss,
@@ -265,6 +265,7 @@ fn summary(j: &FitJob, rep: &FitReport) -> String {
             _ => "",
         },
         rep.starts.len(),
+        rep.reached_best,
         rep.starts
             .iter()
             .map(|s| s.outcome.evaluations)

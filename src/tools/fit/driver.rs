@@ -3,9 +3,14 @@
 //!
 //! Start 0 is the model as given (clamped into the bounds); start s ≥ 1 draws every moving
 //! number uniformly from its typical range (log-uniformly for a positive range spanning more
-//! than 50×) from a stream seeded by (seed, s). Starts run in parallel and each loss sums over
-//! fixed work units, so the result depends on the seed, never on the thread count. Ties go to
-//! the lower start index.
+//! than 50×, and for a roughness-like number, flagged `ROUGHNESS`, log-uniformly over the top
+//! two decades of its range, where the loss of a sampled grid still sees the lobe) from a
+//! stream seeded by (seed, s). A drawn point where the loss is flat (no gradient: a lobe too
+//! narrow for any direction pair) is drawn again, up to [`MAX_DRAWS`] times; a random start
+//! that stops at once or ends short of the best start's loss is restarted once from a new
+//! draw, keeping the better run. The report says how many starts reached the best loss.
+//! Starts run in parallel and each loss sums over fixed work units, so the result depends on
+//! the seed, never on the thread count. Ties go to the lower start index.
 
 use super::directions::{DirectionSet, Samples};
 use super::loss::{LossKind, Target};
@@ -32,6 +37,11 @@ pub enum DirectionChoice {
     /// Jittered strata uniform in solid angle (--strata)
     Stratified,
 }
+
+/// The default absolute tolerance on the loss: far below any loss a real fit reaches (the
+/// relative tolerance decides there), above the rounding noise of a fit that starts at its
+/// minimum (a model refitted to its own published material: 1e-26 under l2).
+pub const DEFAULT_ABS_TOLERANCE: f64 = 1e-20;
 
 /// Everything that defines a fit besides the model and the reference.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,6 +79,8 @@ impl FitSettings {
             options: OptOptions {
                 max_iterations: 2000,
                 tolerance: 1e-10,
+                abs_tolerance: DEFAULT_ABS_TOLERANCE,
+                x_tolerance: f64::EPSILON,
                 step: 0.5,
             },
             closed_form: true,
@@ -127,10 +139,25 @@ pub fn target_for(reference: &dyn Bsdf, s: &FitSettings) -> Result<Target> {
     Ok(t)
 }
 
+/// Most points a random start draws looking for one where the loss has a gradient.
+pub const MAX_DRAWS: usize = 16;
+
+/// A start reached the best loss when its loss is within this (relative) of it, or within
+/// [`REACH_ABSOLUTE`].
+pub const REACH_TOLERANCE: f64 = 1e-3;
+
+/// Losses this close are the same result: a fit at its minimum ends at the rounding level of
+/// the loss (E2 4e-17 and 5e-17 for two starts of one Löw fit).
+pub const REACH_ABSOLUTE: f64 = 1e-15;
+
 /// How one start went.
 #[derive(Clone, Debug)]
 pub struct StartReport {
     pub index: usize,
+    /// Points drawn (the flat ones redrawn) for its last run; 1 for start 0.
+    pub draws: usize,
+    /// Whether it was restarted from a new draw after it stalled.
+    pub restarted: bool,
     /// The moving numbers it started from.
     pub from: Vec<f64>,
     pub initial_loss: f64,
@@ -155,6 +182,8 @@ pub struct FitReport {
     pub closed_form_note: Option<String>,
     pub starts: Vec<StartReport>,
     pub best_start: usize,
+    /// How many starts reached the best loss (within [`REACH_TOLERANCE`]).
+    pub reached_best: usize,
     pub samples: usize,
     pub directions: String,
     /// The optimiser that ran (`Auto` resolved).
@@ -194,14 +223,15 @@ pub fn fit(
         ..s.clone()
     };
     let s = &settings;
-    if let Some(x) = warm_start(&problem, s, ticker) {
+    if let Some(x) = warm_start(&problem, s, ticker, &problem.base) {
         problem.base = x;
     }
     let best_seen = Arc::new(AtomicU64::new(f64::INFINITY.to_bits()));
-    let starts: Vec<StartReport> = (0..s.starts.max(1))
+    let mut starts: Vec<StartReport> = (0..s.starts.max(1))
         .into_par_iter()
-        .map(|k| run_start(&problem, s, k, ticker, &best_seen))
+        .map(|k| run_start(&problem, s, k, 0, ticker, &best_seen))
         .collect();
+    restart_stalled(&problem, s, &mut starts, ticker, &best_seen);
     let best = starts
         .iter()
         .filter(|r| r.outcome.loss.is_finite() && r.outcome.loss < PENALTY)
@@ -239,6 +269,10 @@ pub fn fit(
         closed_form: solved.iter().map(|&i| free[i].name.clone()).collect(),
         closed_form_note: problem.scales_note.clone(),
         best_start: best.index,
+        reached_best: starts
+            .iter()
+            .filter(|r| reached(r.outcome.loss, best.outcome.loss, &s.options))
+            .count(),
         starts,
         samples: target.len(),
         directions: target.description.clone(),
@@ -256,14 +290,23 @@ pub fn fit(
 /// same weights (its scales solved exactly, its shape parameters by Nelder-Mead): a start
 /// close to the log loss's minimum, which an optimiser moving every parameter of the log loss
 /// at once often misses from the model's own values.
-fn warm_start(problem: &Problem, s: &FitSettings, ticker: &Ticker) -> Option<Vec<f64>> {
+///
+/// Random starts get the same warm start from their drawn point: without it the Löw fit's
+/// random starts stalled at E2 losses of 0.03-0.06 where the warm start 0 reaches 4e-17.
+fn warm_start(
+    problem: &Problem,
+    s: &FitSettings,
+    ticker: &Ticker,
+    from: &[f64],
+) -> Option<Vec<f64>> {
     let paired = s.loss.paired_l2()?;
     if !s.closed_form {
         return None;
     }
     let l2 = problem.target.with_loss(paired);
-    let warm = Problem::new(problem.space.clone(), &l2, true);
+    let mut warm = Problem::new(problem.space.clone(), &l2, true);
     warm.scales.as_ref()?;
+    warm.base = from.to_vec();
     let mut ws = s.clone();
     // Exact gradients make L-BFGS the quicker warm start where the user's fit uses them.
     ws.optimizer = match (s.optimizer, warm.has_gradient()) {
@@ -272,7 +315,7 @@ fn warm_start(problem: &Problem, s: &FitSettings, ticker: &Ticker) -> Option<Vec
     };
     ws.options.step = 0.5;
     let seen = Arc::new(AtomicU64::new(f64::INFINITY.to_bits()));
-    let r = run_start(&warm, &ws, 0, ticker, &seen);
+    let r = run_start(&warm, &ws, 0, 0, ticker, &seen);
     r.outcome.loss.is_finite().then_some(r.x)
 }
 
@@ -290,21 +333,65 @@ fn non_finite_error(problem: &Problem) -> Error {
     })
 }
 
-/// The moving numbers of start `k`.
-fn start_point(problem: &Problem, seed: u64, k: usize) -> Vec<f64> {
-    let z0 = problem.moving_of(&problem.base);
-    if k == 0 {
-        return z0;
+/// Whether `loss` counts as reaching `best`.
+fn reached(loss: f64, best: f64, o: &OptOptions) -> bool {
+    loss.is_finite()
+        && loss <= best + REACH_TOLERANCE * best.abs() + REACH_ABSOLUTE.max(o.abs_tolerance)
+}
+
+/// Restart, once, every random start that stopped at once or ended short of the best loss,
+/// from a new draw of its own stream; the better of its two runs stays.
+fn restart_stalled(
+    problem: &Problem,
+    s: &FitSettings,
+    starts: &mut [StartReport],
+    ticker: &Ticker,
+    best_seen: &Arc<AtomicU64>,
+) {
+    let best = starts
+        .iter()
+        .map(|r| r.outcome.loss)
+        .filter(|l| l.is_finite() && *l < PENALTY)
+        .fold(f64::INFINITY, f64::min);
+    let stalled = |r: &StartReport| {
+        r.index > 0 && (r.outcome.iterations == 0 || !reached(r.outcome.loss, best, &s.options))
+    };
+    let again: Vec<StartReport> = starts
+        .par_iter()
+        .filter(|r| stalled(r))
+        .map(|r| {
+            let mut n = run_start(problem, s, r.index, r.draws, ticker, best_seen);
+            n.restarted = true;
+            n
+        })
+        .collect();
+    for n in again {
+        let old = &mut starts[n.index];
+        if n.outcome.loss < old.outcome.loss || !old.outcome.loss.is_finite() {
+            *old = n;
+        } else {
+            old.restarted = true;
+        }
     }
-    let mut rng = crate::stream::for_fit_start(seed, k);
+}
+
+/// One random draw of the moving numbers.
+fn draw(problem: &Problem, rng: &mut impl Rng) -> Vec<f64> {
     problem
         .moving
         .iter()
         .map(|&i| {
             let f = &problem.space.free[i];
-            let (lo, hi) = f.typical;
+            let (mut lo, hi) = f.typical;
+            // A roughness far below its range's top gives a lobe that a sampled grid misses:
+            // the loss is flat there (NganCookTorrance at roughness 1.3e-4 stopped after 0
+            // iterations). Its top two decades, log-uniformly.
+            let rough = f.flags.contains(crate::params::ParamFlags::ROUGHNESS) && hi > 0.0;
+            if rough {
+                lo = lo.max(1e-2 * hi);
+            }
             let u: f64 = rng.gen();
-            let v = if lo > 0.0 && hi / lo > 50.0 {
+            let v = if lo > 0.0 && (rough || hi / lo > 50.0) {
                 (lo.ln() + u * (hi.ln() - lo.ln())).exp()
             } else {
                 lo + u * (hi - lo)
@@ -314,14 +401,64 @@ fn start_point(problem: &Problem, seed: u64, k: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The moving numbers of start `k` and the number of points drawn: the first draw after
+/// `skip` (a restart continues its stream) where the loss has a gradient, else the last.
+fn start_point(problem: &Problem, s: &FitSettings, k: usize, skip: usize) -> (Vec<f64>, usize) {
+    let z0 = problem.moving_of(&problem.base);
+    if k == 0 {
+        return (z0, 1);
+    }
+    let mut rng = crate::stream::for_fit_start(s.seed, k);
+    for _ in 0..skip {
+        draw(problem, &mut rng);
+    }
+    let mut z = draw(problem, &mut rng);
+    for n in 1..MAX_DRAWS {
+        if has_slope(problem, &z, &s.options) {
+            return (z, n);
+        }
+        z = draw(problem, &mut rng);
+    }
+    (z, MAX_DRAWS)
+}
+
+/// Whether the loss changes near `z` (moving numbers): its exact gradient is not zero, or
+/// (no derivatives) a step of 1e-3 along some unbounded coordinate changes it by more than
+/// the tolerances.
+fn has_slope(problem: &Problem, z: &[f64], o: &OptOptions) -> bool {
+    let y = problem.to_y(z);
+    if problem.has_gradient() {
+        let (loss, g) = gradient_in_y(problem, &y);
+        return loss.is_finite() && g.iter().any(|v| v.is_finite() && *v != 0.0);
+    }
+    let f = |y: &[f64]| problem.evaluate(&problem.to_x(y)).0;
+    let f0 = f(&y);
+    let tol = o.tolerance * f0.abs() + o.abs_tolerance;
+    (0..y.len()).any(|i| {
+        [1e-3, -1e-3].iter().any(|h| {
+            let mut q = y.clone();
+            q[i] += h;
+            let v = f(&q);
+            v.is_finite() && (v - f0).abs() > tol
+        })
+    })
+}
+
 fn run_start(
     problem: &Problem,
     s: &FitSettings,
     k: usize,
+    skip: usize,
     ticker: &Ticker,
     best_seen: &Arc<AtomicU64>,
 ) -> StartReport {
-    let from = start_point(problem, s.seed, k);
+    let (mut from, draws) = start_point(problem, s, k, skip);
+    if k > 0 {
+        let (_, x) = problem.evaluate(&from);
+        if let Some(w) = warm_start(problem, s, ticker, &x) {
+            from = problem.moving_of(&w);
+        }
+    }
     let (initial_loss, _) = problem.evaluate(&from);
     let tick = ticker.on_tick.clone();
     let seen = best_seen.clone();
@@ -365,6 +502,8 @@ fn run_start(
     let (_, x) = problem.evaluate(&outcome.point);
     StartReport {
         index: k,
+        draws: skip + draws,
+        restarted: false,
         from,
         initial_loss,
         outcome,
@@ -400,6 +539,8 @@ impl FitReport {
             .map(|r| {
                 serde_json::json!({
                     "start": r.index,
+                    "draws": r.draws,
+                    "restarted": r.restarted,
                     "from": r.from,
                     "initial_loss": finite_or_null(r.initial_loss),
                     "loss": finite_or_null(r.outcome.loss),
@@ -419,6 +560,7 @@ impl FitReport {
             "optimizer": self.optimizer.name(),
             "gradients": self.gradients,
             "best_start": self.best_start,
+            "starts_at_best": self.reached_best,
             "starts": starts,
             "samples": self.samples,
             "directions": self.directions,

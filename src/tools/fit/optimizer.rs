@@ -12,10 +12,14 @@
 //! best point it evaluated, even when argmin stops on an error (a failed line search).
 
 use argmin::core::observers::{Observe, ObserverMode};
-use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State, KV};
+use argmin::core::{
+    CostFunction, Error as ArgminError, Executor, Gradient, IterState, Problem as ArgminProblem,
+    Solver, State, TerminationReason, TerminationStatus, KV,
+};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::quasinewton::LBFGS;
+use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 /// Which optimiser.
@@ -58,8 +62,17 @@ impl OptimizerKind {
 pub struct OptOptions {
     /// Iterations per start (Nelder-Mead: summed over its restarts).
     pub max_iterations: u64,
-    /// Relative tolerance on the loss (Nelder-Mead's simplex spread, L-BFGS's change).
+    /// Relative tolerance on the loss: a start stops when its best loss improved by at most
+    /// `tolerance`·|loss| + `abs_tolerance` over its last few iterations (compass: the
+    /// smallest step, BBM's rule).
     pub tolerance: f64,
+    /// Absolute tolerance on the loss (its units), for losses near zero, where a relative
+    /// tolerance never stops (a model refitted to its own published material).
+    pub abs_tolerance: f64,
+    /// Tolerance on the parameters (L-BFGS): a start stops when a step moves no unbounded
+    /// coordinate by more than `x_tolerance`·(1 + its largest magnitude), i.e. relative for
+    /// large coordinates and absolute for small ones.
+    pub x_tolerance: f64,
     /// Compass: initial step (BBM: 1.0); Nelder-Mead: initial simplex edge in unbounded
     /// coordinates.
     pub step: f64,
@@ -233,20 +246,18 @@ pub fn minimize_unbounded(
             on_iteration: on_iteration.clone(),
         };
         let before = history.lock().map(|h| h.len()).unwrap_or(0);
-        // Tolerances are relative to the starting loss: a fit that drives the loss to (near)
-        // zero stops once it is negligible against where it began.
-        let scale = initial.abs().max(1e-300);
         let round = Round {
             start: &start,
             budget,
-            tolerance: tol * scale,
-            scale,
+            rule: StopRule::of(&opts, kind, y0.len()),
             step: opts.step / (1 << round.min(3)) as f64,
         };
         run_round(kind, &tracked, round, recorder);
         iterations += (history.lock().map(|h| h.len()).unwrap_or(before) - before) as u64;
         let (best, point, _) = tracked.best();
-        let improved = last - best > tol.max(1e-15) * scale && best > tol * tol * scale;
+        // Tolerances on the loss itself (not on the starting loss: a fit that starts near zero
+        // would never stop), as scipy and argmin use them.
+        let improved = last - best > tol * best.abs() + opts.abs_tolerance.max(0.0);
         start = point;
         last = best;
         if !improved || best == 0.0 {
@@ -264,15 +275,124 @@ pub fn minimize_unbounded(
     }
 }
 
-/// One run of an argmin solver: where it starts, its iteration budget, its absolute
-/// tolerance, the loss scale the tolerances are relative to, and (Nelder-Mead) its simplex
-/// edge.
+/// One run of an argmin solver: where it starts, its iteration budget, when it stops, and
+/// (Nelder-Mead) its simplex edge.
 struct Round<'a> {
     start: &'a [f64],
     budget: u64,
-    tolerance: f64,
-    scale: f64,
+    rule: StopRule,
     step: f64,
+}
+
+/// When a round stops besides its budget: the best loss improved by at most
+/// `rel`·|loss| + `abs` over the last `window` iterations (20 for L-BFGS; Nelder-Mead's best vertex may rest
+/// for several iterations while the simplex contracts, so its window is longer), or
+/// (`x_tol` > 0, L-BFGS) a step moved no coordinate by more than `x_tol`·(1 + max |y|).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StopRule {
+    rel: f64,
+    abs: f64,
+    x_tol: f64,
+    window: usize,
+}
+
+impl StopRule {
+    fn of(o: &OptOptions, kind: OptimizerKind, n: usize) -> StopRule {
+        let lbfgs = kind == OptimizerKind::Lbfgs;
+        StopRule {
+            rel: o.tolerance.max(0.0),
+            abs: o.abs_tolerance.max(0.0),
+            x_tol: if lbfgs { o.x_tolerance.max(0.0) } else { 0.0 },
+            // L-BFGS's first iterations may not improve the loss (a start at its minimum:
+            // 5 of them did not), so the window is not shorter than 20.
+            window: if lbfgs { 20 } else { 10 * (n + 1) },
+        }
+    }
+
+    /// Whether the loss stalled: `best` holds the best loss of the last window + 1
+    /// iterations.
+    fn loss_stalled(&self, best: &VecDeque<f64>) -> bool {
+        match (best.front(), best.back()) {
+            (Some(&old), Some(&new)) if best.len() > self.window => {
+                old - new <= self.rel * new.abs() + self.abs
+            }
+            _ => false,
+        }
+    }
+
+    fn step_negligible(&self, from: &[f64], to: &[f64]) -> bool {
+        let size = to.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let step = from
+            .iter()
+            .zip(to)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        self.x_tol > 0.0 && step <= self.x_tol * (1.0 + size)
+    }
+}
+
+/// An argmin solver with [`StopRule`]'s stopping rule added to its own (argmin's solvers
+/// stop on one tolerance each; this gives each the loss and parameter tolerances of both).
+struct Stopping<S> {
+    inner: S,
+    rule: StopRule,
+    best: VecDeque<f64>,
+    last_param: Option<Vec<f64>>,
+}
+
+impl<S> Stopping<S> {
+    fn new(inner: S, rule: StopRule) -> Self {
+        Stopping {
+            inner,
+            rule,
+            best: VecDeque::new(),
+            last_param: None,
+        }
+    }
+}
+
+impl<O, I, S> Solver<O, I> for Stopping<S>
+where
+    S: Solver<O, I>,
+    I: State<Param = Vec<f64>, Float = f64>,
+{
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn init(
+        &mut self,
+        problem: &mut ArgminProblem<O>,
+        state: I,
+    ) -> Result<(I, Option<KV>), ArgminError> {
+        self.inner.init(problem, state)
+    }
+    fn next_iter(
+        &mut self,
+        problem: &mut ArgminProblem<O>,
+        state: I,
+    ) -> Result<(I, Option<KV>), ArgminError> {
+        self.inner.next_iter(problem, state)
+    }
+    fn terminate(&mut self, state: &I) -> TerminationStatus {
+        let own = self.inner.terminate(state);
+        if own.terminated() {
+            return own;
+        }
+        self.best.push_back(state.get_best_cost());
+        if self.best.len() > self.rule.window + 1 {
+            self.best.pop_front();
+        }
+        let param = state.get_param().cloned();
+        let stepped = match (&self.last_param, &param) {
+            (Some(a), Some(b)) if state.get_iter() > 0 => self.rule.step_negligible(a, b),
+            _ => false,
+        };
+        self.last_param = param;
+        if stepped || self.rule.loss_stalled(&self.best) {
+            TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        } else {
+            TerminationStatus::NotTerminated
+        }
+    }
 }
 
 /// Run Nelder-Mead or L-BFGS for one round; the tracker keeps the best point.
@@ -286,24 +406,32 @@ fn run_round(kind: OptimizerKind, tracked: &Tracked<'_>, r: Round<'_>, recorder:
                 simplex.push(p);
             }
             let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(r.tolerance)
+                .with_sd_tolerance(r.rule.abs)
                 .expect("a non-negative tolerance");
-            let _ = Executor::new(tracked, solver)
-                .configure(|s| s.max_iters(r.budget))
-                .add_observer(recorder, ObserverMode::Always)
-                .timer(false)
-                .run();
+            let _ = Executor::<_, _, IterState<Vec<f64>, (), (), (), (), f64>>::new(
+                tracked,
+                Stopping::new(solver, r.rule),
+            )
+            .configure(|s| s.max_iters(r.budget))
+            .add_observer(recorder, ObserverMode::Always)
+            .timer(false)
+            .run();
         }
         OptimizerKind::Lbfgs => {
+            // argmin's own tests: an absolute change of the loss, and a zero gradient (a flat
+            // start, which the driver redraws).
             let solver = LBFGS::new(MoreThuenteLineSearch::new(), 7)
-                .with_tolerance_cost(r.tolerance)
-                .and_then(|s| s.with_tolerance_grad(1e-14 * r.scale))
+                .with_tolerance_cost(r.rule.abs)
+                .and_then(|s| s.with_tolerance_grad(0.0))
                 .expect("valid tolerances");
-            let _ = Executor::new(tracked, solver)
-                .configure(|s| s.param(r.start.to_vec()).max_iters(r.budget))
-                .add_observer(recorder, ObserverMode::Always)
-                .timer(false)
-                .run();
+            let _ = Executor::<_, _, IterState<Vec<f64>, Vec<f64>, (), (), (), f64>>::new(
+                tracked,
+                Stopping::new(solver, r.rule),
+            )
+            .configure(|s| s.param(r.start.to_vec()).max_iters(r.budget))
+            .add_observer(recorder, ObserverMode::Always)
+            .timer(false)
+            .run();
         }
         OptimizerKind::Compass | OptimizerKind::Auto => {
             unreachable!("compass works in bounded numbers; auto is resolved before")
@@ -394,6 +522,8 @@ mod tests {
         let opts = OptOptions {
             max_iterations: 5000,
             tolerance: 1e-14,
+            abs_tolerance: 0.0,
+            x_tolerance: 0.0,
             step: 0.5,
         };
         for kind in [OptimizerKind::NelderMead, OptimizerKind::Lbfgs] {
@@ -420,10 +550,69 @@ mod tests {
         let opts = OptOptions {
             max_iterations: 500,
             tolerance: 1e-12,
+            abs_tolerance: 0.0,
+            x_tolerance: 0.0,
             step: 0.5,
         };
         let o = minimize_unbounded(OptimizerKind::NelderMead, &f, None, &[1.0], opts, quiet());
         assert!((o.point[0] - 0.5).abs() < 1e-5, "{o:?}");
+    }
+
+    #[test]
+    fn the_stop_rule_uses_the_loss_itself_not_the_starting_loss() {
+        let opts = OptOptions {
+            max_iterations: 100,
+            tolerance: 1e-10,
+            abs_tolerance: 1e-20,
+            x_tolerance: f64::EPSILON,
+            step: 0.5,
+        };
+        let rule = StopRule::of(&opts, OptimizerKind::Lbfgs, 3);
+        let window = |v: &[f64]| v.iter().copied().collect::<VecDeque<f64>>();
+        // Too few iterations to judge, then a stall of 20 iterations at 5e-17 (a loss whose
+        // start was 8e-14: relative to that start, 1e-10 of it is 8e-24, never reached).
+        assert!(!rule.loss_stalled(&window(&[5e-17; 20])));
+        assert!(rule.loss_stalled(&window(&[5e-17; 21])));
+        // Still falling by a fraction of itself: not stalled, however small.
+        let falling: Vec<f64> = (0..21).map(|k| 1e-16 * 0.9f64.powi(k)).collect();
+        assert!(!rule.loss_stalled(&window(&falling)));
+        assert!(rule.step_negligible(&[1.0, 2.0], &[1.0, 2.0 + 1e-16]));
+        assert!(!rule.step_negligible(&[1.0, 2.0], &[1.0, 2.0 + 1e-12]));
+        let nm = StopRule::of(&opts, OptimizerKind::NelderMead, 3);
+        assert_eq!(nm.window, 40);
+        assert!(
+            !nm.step_negligible(&[1.0], &[1.0]),
+            "no parameter rule for a simplex"
+        );
+    }
+
+    #[test]
+    fn a_cone_shaped_minimum_at_the_start_stops_early() {
+        // An RMS-type loss (E2) near its zero is a cone: each step removes a fraction of the
+        // loss, so a tolerance relative to the starting loss never stopped it.
+        let f = |p: &[f64]| ((p[0] - 0.3).powi(2) + (p[1] + 0.2).powi(2)).sqrt();
+        let fg = |p: &[f64]| {
+            let v = f(p);
+            let g = if v > 0.0 {
+                vec![(p[0] - 0.3) / v, (p[1] + 0.2) / v]
+            } else {
+                vec![0.0, 0.0]
+            };
+            (v, g)
+        };
+        let opts = OptOptions {
+            max_iterations: 2000,
+            tolerance: 1e-10,
+            abs_tolerance: 1e-20,
+            x_tolerance: f64::EPSILON,
+            step: 0.5,
+        };
+        for kind in [OptimizerKind::Lbfgs, OptimizerKind::NelderMead] {
+            let exact: Option<&GradientFn<'_>> = (kind == OptimizerKind::Lbfgs).then_some(&fg);
+            let o = minimize_unbounded(kind, &f, exact, &[0.3 + 1e-13, -0.2], opts, quiet());
+            assert!(o.iterations < 200, "{kind:?}: {} iterations", o.iterations);
+            assert!(o.loss <= 1e-13, "{kind:?}: {}", o.loss);
+        }
     }
 
     #[test]
@@ -434,6 +623,8 @@ mod tests {
         let opts = OptOptions {
             max_iterations: 3,
             tolerance: f32::EPSILON as f64,
+            abs_tolerance: 0.0,
+            x_tolerance: 0.0,
             step: 1.0,
         };
         let o = compass(&f, &[0.3], &[0.0], &[1.0], opts, quiet());
