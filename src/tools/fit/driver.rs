@@ -223,7 +223,7 @@ pub fn fit(
         ..s.clone()
     };
     let s = &settings;
-    if let Some(x) = warm_start(&problem, s, ticker, &problem.base) {
+    if let Some(x) = warm_start(&problem, s, ticker, None) {
         problem.base = x;
     }
     let best_seen = Arc::new(AtomicU64::new(f64::INFINITY.to_bits()));
@@ -297,7 +297,7 @@ fn warm_start(
     problem: &Problem,
     s: &FitSettings,
     ticker: &Ticker,
-    from: &[f64],
+    from: Option<&[f64]>,
 ) -> Option<Vec<f64>> {
     let paired = s.loss.paired_l2()?;
     if !s.closed_form {
@@ -306,7 +306,10 @@ fn warm_start(
     let l2 = problem.target.with_loss(paired);
     let mut warm = Problem::new(problem.space.clone(), &l2, true);
     warm.scales.as_ref()?;
-    warm.base = from.to_vec();
+    // Start 0 from the warm problem's own start (its scales solved under L2), as before.
+    if let Some(x) = from {
+        warm.base = x.to_vec();
+    }
     let mut ws = s.clone();
     // Exact gradients make L-BFGS the quicker warm start where the user's fit uses them.
     ws.optimizer = match (s.optimizer, warm.has_gradient()) {
@@ -455,7 +458,7 @@ fn run_start(
     let (mut from, draws) = start_point(problem, s, k, skip);
     if k > 0 {
         let (_, x) = problem.evaluate(&from);
-        if let Some(w) = warm_start(problem, s, ticker, &x) {
+        if let Some(w) = warm_start(problem, s, ticker, Some(&x)) {
             from = problem.moving_of(&w);
         }
     }
