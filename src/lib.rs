@@ -28,6 +28,7 @@ pub use registry::Registry;
 pub use spectrum::Spectrum;
 pub mod cli;
 pub mod console;
+pub mod envmap;
 pub mod error;
 pub mod files;
 pub mod fits;

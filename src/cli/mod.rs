@@ -80,7 +80,7 @@ pub struct GlobalArgs {
 
 #[derive(Subcommand, Debug)]
 pub enum Commands {
-    /// Render a sphere lit by a directional light (BBM's renderSphere)
+    /// Render a sphere lit by a directional light (BBM's renderSphere) or an environment map
     #[command(alias = "renderSphere")]
     RenderSphere(RenderArgs),
     /// Plot eval, pdf or samples of a BSDF in latitude-longitude (BBM's plotBsdf)
@@ -105,7 +105,8 @@ pub enum Commands {
 #[derive(Args, Debug, Clone)]
 #[command(
     after_help = "Examples:\n  bbm render-sphere --bsdf 'GGX(roughness = 0.2)' -o sphere.png\n  \
-    bbm render-sphere bsdfmodel='Lambertian()' filename=sphere.pfm light=[1,1,1] width=256"
+    bbm render-sphere bsdfmodel='Lambertian()' filename=sphere.pfm light=[1,1,1] width=256\n  \
+    bbm render-sphere --bsdf 'GGX(roughness = 0.2)' --envmap sky --spp 256 -o sky.png"
 )]
 pub struct RenderArgs {
     /// The BSDF: a model string, @FILE, or FILE.fit:MATERIAL
@@ -121,8 +122,17 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 512, value_name = "N")]
     pub height: usize,
     /// Direction toward the light in camera space (x right, y up, z toward the viewer)
-    #[arg(long, default_value = "0,0,1", value_name = "X,Y,Z", value_parser = parse_vec3)]
-    pub light: Vec3Arg,
+    /// [default: 0,0,1]
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, conflicts_with = "envmap")]
+    pub light: Option<Vec3Arg>,
+    /// Light the sphere by an environment map instead: a latitude-longitude .exr or .hdr
+    /// file, or a built-in map (white, sky, studio)
+    #[arg(long, value_name = "FILE|NAME")]
+    pub envmap: Option<String>,
+    /// Samples per pixel of an --envmap render (each one BSDF and one map sample)
+    /// [default: 64]
+    #[arg(long, value_name = "N", requires = "envmap")]
+    pub spp: Option<u32>,
     #[command(flatten)]
     pub display: DisplayArgs,
 }
@@ -388,9 +398,20 @@ impl RenderArgs {
         let options = RenderOptions {
             width: self.width,
             height: self.height,
-            light: self.light.unit(),
+            light: self.light.map_or(DVec3::Z, Vec3Arg::unit),
         };
         options.validate()?;
+        let env = match self.envmap {
+            None => None,
+            Some(arg) => {
+                let env = crate::tools::render_env::EnvConfig {
+                    source: crate::envmap::load::EnvSource::parse(&arg)?,
+                    spp: self.spp.unwrap_or(crate::tools::render_env::DEFAULT_SPP),
+                };
+                env.options(&options).validate()?;
+                Some(env)
+            }
+        };
         let display = self.display.resolve(
             format,
             &self.output,
@@ -402,6 +423,7 @@ impl RenderArgs {
             format,
             display,
             options,
+            env,
         })
     }
 }

@@ -33,5 +33,6 @@ pub mod fit;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod render_env;
 pub mod report;
 pub mod wasted;

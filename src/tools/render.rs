@@ -62,6 +62,8 @@ pub struct RenderConfig {
     /// How a PNG or PPM shows the values.
     pub display: crate::image::DisplayOptions,
     pub options: RenderOptions,
+    /// Light by an environment map instead of `options.light`.
+    pub env: Option<crate::tools::render_env::EnvConfig>,
 }
 
 /// The sphere's normal (camera space) at pixel (x, y), or `None` for the background.
@@ -260,6 +262,9 @@ fn write_in_order(
 /// Run `render-sphere`: load the BSDF, render, write the image (a PFM file straight from the
 /// render, block by block).
 pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
+    if let Some(env) = &cfg.env {
+        return crate::tools::render_env::run(cfg, env, ctx);
+    }
     let imported = ctx.load_bsdf(&cfg.bsdf)?;
     let progress = Progress::new(cfg.options.height as u64, "render", ctx.quiet);
     let bsdf = imported.bsdf.as_ref();
