@@ -8,6 +8,7 @@
 //! [`exit_code`].
 
 pub mod check;
+pub mod explore;
 pub mod fit;
 pub mod legacy;
 pub mod list;
@@ -97,6 +98,8 @@ pub enum Commands {
     Fit(fit::FitArgs),
     /// List the models and their parameters
     List(ListArgs),
+    /// An interactive explorer of BSDFs in the browser (a server on 127.0.0.1)
+    Explore(explore::ExploreArgs),
     /// Create renderSphere, plotBsdf and checkBsdf links to this binary in DIR
     InstallLinks(InstallLinksArgs),
 }
@@ -365,6 +368,7 @@ pub enum Job {
     Eval(EvalConfig),
     Fit(crate::tools::fit::FitConfig),
     List(crate::tools::list::ListOptions),
+    Explore(crate::tools::explore::ExploreConfig),
     InstallLinks { dir: PathBuf, force: bool },
 }
 
@@ -491,6 +495,7 @@ pub fn validate(cli: Cli) -> Result<Invocation> {
         Commands::Eval(a) => Job::Eval(a.config()),
         Commands::Fit(a) => Job::Fit(fit::validate(a, importer, cli.global.seed)?),
         Commands::List(a) => Job::List(a.options()),
+        Commands::Explore(a) => Job::Explore(a.config()?),
         Commands::InstallLinks(a) => Job::InstallLinks {
             dir: a.dir,
             force: a.force,
@@ -551,7 +556,7 @@ pub fn preflight(inv: &Invocation) -> Result<()> {
             )
         }
         Job::Fit(c) => crate::tools::fit::batch::preflight(c, threads as usize),
-        Job::Eval(_) | Job::List(_) | Job::InstallLinks { .. } => Ok(()),
+        Job::Eval(_) | Job::List(_) | Job::Explore(_) | Job::InstallLinks { .. } => Ok(()),
     }
 }
 
@@ -589,6 +594,7 @@ pub fn run(inv: &Invocation) -> Result<i32> {
             out.finish()?;
             Ok(0)
         }
+        Job::Explore(c) => crate::tools::explore::run(c, &ctx).map(|_| 0),
         Job::InstallLinks { dir, force } => install_links(dir, *force, inv.quiet).map(|_| 0),
     })
 }

@@ -29,6 +29,7 @@ impl Context {
     }
 }
 pub mod eval;
+pub mod explore;
 pub mod fit;
 pub mod plot;
 pub mod progress;
