@@ -23,6 +23,9 @@ fn get(port: u16, target: &str) -> u16 {
         .unwrap_or(0)
 }
 
+/// (name, target, the request targets of run k).
+type Case = (&'static str, &'static str, fn(usize) -> Vec<String>);
+
 fn main() {
     let runs: usize = std::env::var("BENCH_RUNS")
         .ok()
@@ -44,7 +47,7 @@ fn main() {
         .to_string();
     let (port, token) = rest.split_once("/?token=").unwrap();
     let port: u16 = port.parse().unwrap();
-    let cases: [(&str, &str, fn(usize) -> Vec<String>); 3] = [
+    let cases: [Case; 3] = [
         ("GGX sphere 256² + polar", "50 ms", |k| {
             let s = format!("GGX(roughness%3D{:.4})", 0.1 + 0.001 * k as f64);
             vec![

@@ -262,30 +262,40 @@ pub fn serve(server: &tiny_http::Server, state: Arc<State>, port: u16) {
             .name(format!("bbm-explore-{k}"))
             .spawn(move || work(&rx, &state));
     }
-    for request in server.incoming_requests() {
-        match admit(request, &state, port) {
-            Ok(job) => {
-                if let Err(std::sync::mpsc::TrySendError::Full(job)) = tx.try_send(job) {
-                    respond(job.request, api::Reply::error(503, "busy: try again"));
-                }
+    for mut request in server.incoming_requests() {
+        let job = match admit(&mut request, &state, port) {
+            Ok((path, query, view)) => Job {
+                request,
+                path,
+                query,
+                view,
+            },
+            Err(reply) => {
+                respond(request, reply);
+                continue;
             }
-            Err((request, reply)) => respond(request, reply),
+        };
+        if let Err(std::sync::mpsc::TrySendError::Full(job)) = tx.try_send(job) {
+            respond(job.request, api::Reply::error(503, "busy: try again"));
         }
     }
 }
 
+/// What a checked request asks for: its path, query and (view, seq).
+type Admitted = (String, HashMap<String, String>, Option<(String, u64)>);
+
 /// Check a request before it is queued: its size, host, target and token.
 fn admit(
-    mut request: tiny_http::Request,
+    request: &mut tiny_http::Request,
     state: &State,
     port: u16,
-) -> std::result::Result<Job, (tiny_http::Request, api::Reply)> {
-    let refuse = |r: tiny_http::Request, s: u16, m: &str| Err((r, api::Reply::error(s, m)));
+) -> std::result::Result<Admitted, api::Reply> {
+    let refuse = |s: u16, m: &str| Err(api::Reply::error(s, m));
     if request.url().len() > api::MAX_URL {
-        return refuse(request, 414, "the request target is too long");
+        return refuse(414, "the request target is too long");
     }
     if request.body_length().is_some_and(|n| n > api::MAX_BODY) {
-        return refuse(request, 413, "the request body is too large");
+        return refuse(413, "the request body is too large");
     }
     let mut body = Vec::new();
     let read = request
@@ -293,21 +303,16 @@ fn admit(
         .take(api::MAX_BODY as u64 + 1)
         .read_to_end(&mut body);
     if read.is_err() || body.len() > api::MAX_BODY {
-        return refuse(request, 413, "the request body is too large");
+        return refuse(413, "the request body is too large");
     }
-    if !host_is_local(&request, port) {
-        return refuse(
-            request,
-            403,
-            "requests must be addressed to 127.0.0.1 or localhost",
-        );
+    if !host_is_local(request, port) {
+        return refuse(403, "requests must be addressed to 127.0.0.1 or localhost");
     }
     let Some((path, query)) = api::parse_target(request.url()) else {
-        return refuse(request, 400, "a malformed request target");
+        return refuse(400, "a malformed request target");
     };
     if !api::token_matches(query.get("token"), &state.token) {
         return refuse(
-            request,
             403,
             "a missing or wrong token: open the URL bbm explore printed",
         );
@@ -318,18 +323,12 @@ fn admit(
     ) {
         (Some(v), Some(Ok(seq))) => Some((v.clone(), seq)),
         (None, None) => None,
-        _ => return refuse(request, 400, "`view` and `seq` (a number) go together"),
+        _ => return refuse(400, "`view` and `seq` (a number) go together"),
     };
     if let Some((v, seq)) = &view {
         state.note_seq(v, *seq);
     }
-    let path = path.to_string();
-    Ok(Job {
-        request,
-        path,
-        query,
-        view,
-    })
+    Ok((path.to_string(), query, view))
 }
 
 /// The Host header names this server (a page of another site cannot reach it through DNS
