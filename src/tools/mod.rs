@@ -29,10 +29,12 @@ impl Context {
     }
 }
 pub mod eval;
+pub mod explore;
 pub mod export;
 pub mod fit;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod render_env;
 pub mod report;
 pub mod wasted;
