@@ -15,6 +15,7 @@ pub mod importer;
 pub mod math;
 pub mod params;
 pub mod prelude;
+pub mod query;
 pub mod registry;
 pub mod spectrum;
 pub mod stream;

@@ -486,6 +486,24 @@ impl ParamSpec {
         self
     }
 
+    /// `v` with every number clamped to the bounds (a value without bounds or numbers is
+    /// returned as it is).
+    pub fn clamp(&self, v: &ParamValue) -> ParamValue {
+        let (Some(lo), Some(hi)) = (&self.lower, &self.upper) else {
+            return v.clone();
+        };
+        let (nums, lo, hi) = (v.numbers(), lo.numbers(), hi.numbers());
+        if nums.is_empty() || nums.len() != lo.len() || lo.len() != hi.len() {
+            return v.clone();
+        }
+        let c: Vec<f64> = nums
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(&x, (&l, &h))| x.clamp(l, h))
+            .collect();
+        ParamValue::from_numbers(v.kind(), &c).unwrap_or_else(|| v.clone())
+    }
+
     /// True when every number of `v` lies within the bounds.
     pub fn in_bounds(&self, v: &ParamValue) -> bool {
         let (Some(lo), Some(hi)) = (&self.lower, &self.upper) else {
@@ -496,6 +514,32 @@ impl ParamSpec {
             .zip(lo.iter().zip(hi.iter()))
             .all(|(x, (l, h))| x >= l && x <= h)
     }
+}
+
+/// The policy for values outside their bounds: they are used as given (BBM does, and
+/// published fits have such values, e.g. every Bagher fit), as long as the model built with
+/// them gives finite values; where it does not (`GGX(roughness = 1e-300)`: α² underflows),
+/// every number outside its bounds is clamped to them, with a warning that says so. The
+/// importer applies it to every model through the registry ([`crate::registry::representable`]
+/// decides). These are the values clamped: `None` when every value is within its bounds.
+pub fn clamped_to_bounds(specs: &[ParamSpec], values: &[ParamValue]) -> Option<Vec<ParamValue>> {
+    let outside = specs
+        .iter()
+        .zip(values)
+        .any(|(s, v)| !v.is_computed() && !s.in_bounds(v));
+    outside.then(|| {
+        specs
+            .iter()
+            .zip(values)
+            .map(|(s, v)| {
+                if v.is_computed() {
+                    v.clone()
+                } else {
+                    s.clamp(v)
+                }
+            })
+            .collect()
+    })
 }
 
 /// Resolved parameter values of one model instance, in table order.
@@ -638,6 +682,26 @@ mod tests {
         assert_eq!(
             ParamValue::Text("a.binary".into()).to_string(),
             "\"a.binary\""
+        );
+    }
+
+    #[test]
+    fn values_are_clamped_per_number_and_only_outside_the_bounds() {
+        let s = ParamSpec::rgb("albedo", 0.5, 0.0, 1.0, ParamFlags::DIFFUSE_SCALE);
+        assert_eq!(
+            s.clamp(&ParamValue::Rgb([-1.0, 0.5, 1e300])),
+            ParamValue::Rgb([0.0, 0.5, 1.0])
+        );
+        let t = [
+            s.clone(),
+            ParamSpec::scalar("r", 0.1, 1e-7, 1.0, ParamFlags::ROUGHNESS),
+        ];
+        let inside = [ParamValue::Rgb([0.5; 3]), ParamValue::Scalar(0.2)];
+        assert_eq!(clamped_to_bounds(&t, &inside), None);
+        let outside = [ParamValue::Rgb([0.5; 3]), ParamValue::Scalar(1e-300)];
+        assert_eq!(
+            clamped_to_bounds(&t, &outside),
+            Some(vec![ParamValue::Rgb([0.5; 3]), ParamValue::Scalar(1e-7)])
         );
     }
 

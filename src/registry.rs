@@ -10,6 +10,41 @@ use crate::bsdf::Bsdf;
 pub use crate::bsdf::{BuildFn, ModelError, ModelRegistration};
 use std::sync::OnceLock;
 
+/// Whether a model gives finite values at a fixed set of probe queries (eval and pdf over
+/// pairs of directions above, at and below the horizon, samples at a few random numbers):
+/// what decides that parameter values outside their bounds are used as given
+/// ([`crate::params::clamped_to_bounds`]).
+pub fn representable(b: &dyn Bsdf) -> bool {
+    use crate::bsdf::{Component, TransportMode};
+    use crate::math::DVec3;
+    let dirs = [
+        DVec3::Z,
+        DVec3::new(0.6, 0.0, 0.8),
+        DVec3::new(-0.28, 0.96, 0.0),
+        DVec3::new(0.0, -0.6, 0.8),
+        DVec3::new(1.0, 0.0, 1e-12).normalize(),
+        DVec3::new(-1.0, 0.0, 1e-12).normalize(),
+        DVec3::new(1.0, 0.0, 1e-300),
+        DVec3::new(-1.0, 0.0, 1e-300),
+        DVec3::new(0.0, 0.8, -0.6),
+        -DVec3::Z,
+    ];
+    let us = [[0.5, 0.5], [0.01, 0.99], [0.99, 0.25], [0.0, 0.0]];
+    let (c, t) = (Component::ALL, TransportMode::Radiance);
+    let mut pairs = dirs.iter().flat_map(|&i| dirs.iter().map(move |&o| (i, o)));
+    let values_ok = pairs.all(|(i, o)| {
+        b.eval(i, o, c, t).0.iter().all(|v| v.is_finite()) && b.pdf(i, o, c, t).is_finite()
+    });
+    let samples_ok = dirs.iter().all(|&o| {
+        b.reflectance(o, c, t).0.iter().all(|v| v.is_finite())
+            && us.iter().all(|&u| {
+                b.sample(o, u, c, t)
+                    .is_none_or(|s| s.direction.is_finite() && s.pdf.is_finite())
+            })
+    });
+    values_ok && samples_ok
+}
+
 /// A registry problem: raised once, when the registry is built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RegistryError {

@@ -140,9 +140,11 @@ fn pdf_check_catches_mismatch_negative_and_below_horizon() {
     );
     // BBM's maxError: the run stops after 10 failures.
     assert!(r.lines.iter().any(|l| l.contains("Stopped after")));
+    // A negative sample pdf: the `values` criterion finds it and stops the check at that
+    // batch (before the check's own `non-negative` count sees it).
     assert_fails(
         "pdf",
-        "non-negative",
+        "values",
         broken("Lambertian()", Defect::SamplePdfScale(-1.0)).as_ref(),
         &o,
     );
@@ -488,4 +490,229 @@ fn btdf_checks_use_generalised_reciprocity_and_split_the_energy() {
         Defect::RadianceForImportance,
     );
     assert_fails("adjoint", "adjoint", adj.as_ref(), &o);
+}
+
+/// Every check fails a model that is negative, or non-finite, in part of the sphere only, on
+/// its `values` criterion with the offending query in the report (text and JSON); the
+/// unbroken model passes it.
+#[test]
+fn every_check_fails_a_model_negative_or_non_finite_somewhere() {
+    let o = AllOptions::default()
+        .with_samples(Some(20_000))
+        .with_trials(Some(2));
+    for m in ["Lambertian()", "GGX(roughness = 0.3)"] {
+        for check in bbm::tools::check::CHECKS {
+            let clean = run(check, model(m).as_ref(), &o);
+            assert_eq!(status(&clean, "values"), Status::Pass, "{}", clean.text());
+            for (defect, what) in [
+                (Defect::NegativeWhere(0.5), "negative"),
+                (Defect::NonFiniteWhere(0.5), "non-finite"),
+            ] {
+                let b = broken(m, defect);
+                let r = assert_fails(check, "values", b.as_ref(), &o);
+                let line = r
+                    .criteria
+                    .iter()
+                    .find(|c| c.name == "values")
+                    .unwrap()
+                    .line();
+                assert!(line.contains("(at ") && line.contains("out = ["), "{line}");
+                let j = &r.json()["figures"]["values"];
+                let key = if what == "negative" {
+                    "negative"
+                } else {
+                    "non_finite"
+                };
+                assert!(j[key].as_u64().unwrap() > 0, "{check} {what}: {j}");
+                assert!(j["examples"][0]["out"].is_array(), "{j}");
+            }
+        }
+    }
+}
+
+/// A model with the defect a check would have missed (negative where in.x > 0.5): only the
+/// `values` criterion fails it; the others, judged on a stopped model, are not judged.
+#[test]
+fn without_the_values_criterion_a_negative_model_passes_reciprocity() {
+    let o = AllOptions::default().with_samples(Some(20_000));
+    let b = broken("Lambertian()", Defect::NegativeWhere(0.5));
+    let r = run("reciprocity", b.as_ref(), &o);
+    let others: Vec<_> = r.criteria.iter().filter(|c| c.name != "values").collect();
+    assert!(
+        !others.is_empty() && others.iter().all(|c| c.passed()),
+        "{}",
+        r.text()
+    );
+    assert!(r.failed());
+}
+
+/// Counts the batch calls a check makes.
+#[derive(Debug)]
+struct Calls {
+    inner: Box<dyn Bsdf>,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl Calls {
+    fn count(&self) {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+    fn n(&self) -> usize {
+        self.calls.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Bsdf for Calls {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+    fn param_values(&self) -> Vec<bbm::params::ParamValue> {
+        self.inner.param_values()
+    }
+    fn eval(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> bbm::Spectrum {
+        self.count();
+        self.inner.eval(wi, wo, c, u)
+    }
+    fn sample(
+        &self,
+        wo: DVec3,
+        u: [f64; 2],
+        c: Component,
+        m: TransportMode,
+    ) -> Option<bbm::BsdfSample> {
+        self.count();
+        self.inner.sample(wo, u, c, m)
+    }
+    fn pdf(&self, wi: DVec3, wo: DVec3, c: Component, u: TransportMode) -> f64 {
+        self.count();
+        self.inner.pdf(wi, wo, c, u)
+    }
+    fn reflectance(&self, wo: DVec3, c: Component, u: TransportMode) -> bbm::Spectrum {
+        self.count();
+        self.inner.reflectance(wo, c, u)
+    }
+    fn eval_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [bbm::Spectrum],
+    ) {
+        self.count();
+        for ((r, &i), &o) in out.iter_mut().zip(wi).zip(wo) {
+            *r = self.inner.eval(i, o, c, u);
+        }
+    }
+    fn pdf_batch(
+        &self,
+        wi: &[DVec3],
+        wo: &[DVec3],
+        c: Component,
+        u: TransportMode,
+        out: &mut [f64],
+    ) {
+        self.count();
+        for ((r, &i), &o) in out.iter_mut().zip(wi).zip(wo) {
+            *r = self.inner.pdf(i, o, c, u);
+        }
+    }
+    fn sample_batch(
+        &self,
+        wo: &[DVec3],
+        u: &[[f64; 2]],
+        c: Component,
+        m: TransportMode,
+        out: &mut [Option<bbm::BsdfSample>],
+    ) {
+        self.count();
+        for ((r, &o), &u) in out.iter_mut().zip(wo).zip(u) {
+            *r = self.inner.sample(o, u, c, m);
+        }
+    }
+}
+
+/// A check stops asking a model at its first invalid batch: the sample check of a model that
+/// is NaN everywhere makes at most one batch call per thread (in flight when the first one
+/// came back), where the run of a valid model makes dozens.
+#[test]
+fn a_check_stops_at_the_first_invalid_batch() {
+    let o = AllOptions::default()
+        .with_samples(Some(20_000))
+        .with_trials(Some(4));
+    let calls = |defect: Option<Defect>| {
+        let inner = match defect {
+            Some(d) => broken("GGX(roughness = 0.3)", d),
+            None => model("GGX(roughness = 0.3)"),
+        };
+        let b = Calls {
+            inner,
+            calls: 0.into(),
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let r = pool.install(|| run_check("sample", &b, &o).unwrap());
+        (b.n(), r)
+    };
+    let (valid, _) = calls(None);
+    let (nan, r) = calls(Some(Defect::NonFiniteWhere(-2.0)));
+    assert!(valid > 20, "{valid}");
+    assert!(nan <= 2, "{nan} batch calls after the first invalid one");
+    assert_eq!(status(&r, "values"), Status::Fail);
+    assert!(r
+        .criteria
+        .iter()
+        .filter(|c| c.name != "values")
+        .all(|c| c.status != Status::Pass));
+    assert!(r.json()["figures"]["values"]["stopped"].as_bool().unwrap());
+}
+
+/// Renders and plots count the negative and non-finite values of the model (the CLI warns
+/// with them, `--strict` refuses; tests/cli_render.rs); a valid model gives none.
+#[test]
+fn renders_and_plots_count_invalid_values() {
+    use bbm::tools::plot::{plot, PlotKind, PlotOptions};
+    use bbm::tools::progress::Progress;
+    use bbm::tools::render::{render_sphere, RenderOptions};
+    use bbm::tools::watch::counted;
+    let r = RenderOptions {
+        width: 32,
+        height: 32,
+        light: DVec3::new(0.6, 0.0, 0.8),
+    };
+    let p = |kind| PlotOptions {
+        kind,
+        width: 32,
+        height: 16,
+        view: DVec3::new(0.6, 0.0, 0.8),
+        samples: 1,
+        scale: 1.0,
+        mask_zero: false,
+        seed: 1,
+    };
+    let hidden = Progress::hidden();
+    let tallies = |b: &dyn Bsdf| {
+        let mut t = vec![counted(b, |b| render_sphere(b, &r, &hidden)).1];
+        for kind in [PlotKind::Eval, PlotKind::Pdf, PlotKind::Sample] {
+            t.push(counted(b, |b| plot(b, &p(kind), &hidden)).1);
+        }
+        t
+    };
+    for t in tallies(model("GGX(roughness = 0.3)").as_ref()) {
+        assert!(t.clean() && t.values > 0, "{t:?}");
+    }
+    let neg = tallies(broken("Lambertian()", Defect::NegativeWhere(0.3)).as_ref());
+    let nan = tallies(broken("Lambertian()", Defect::NonFiniteWhere(0.3)).as_ref());
+    // The render asks eval only, the plots eval, pdf, and samples (whose pdf NegativeWhere
+    // leaves alone).
+    for (k, t) in neg[..3].iter().enumerate() {
+        assert!(t.negative > 0 && t.non_finite == 0, "{k}: {t:?}");
+        assert!(t.warning("x").contains("(at "), "{}", t.warning("x"));
+    }
+    for (k, t) in nan.iter().enumerate() {
+        assert!(t.non_finite > 0, "{k}: {t:?}");
+    }
 }

@@ -186,3 +186,41 @@ fn grad_prints_the_derivative_columns_named_in_a_header() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no derivatives"));
     assert!(out.stdout.is_empty());
 }
+
+/// The direction policy `bbm eval` shares with the Python methods (src/query.rs): a
+/// non-unit, zero, NaN or infinite direction is refused naming its line, in or out alike (so
+/// eval and pdf cannot disagree on it); a unit vector with a tiny or subnormal z is a valid
+/// direction with finite values; a direction within 1e-3 of unit length is used as given.
+#[test]
+fn directions_follow_the_shared_policy() {
+    for (input, what) in [
+        (
+            "0 0 2 0 0 1\n",
+            "the in direction [0, 0, 2] is not a unit vector",
+        ),
+        (
+            "0 0 1 0 0 1e-8\n",
+            "the out direction [0, 0, 1e-8] is not a unit vector",
+        ),
+        ("0 0 5e-324 0 0 1\n", "is not a unit vector"),
+        ("0 0 0 0 0 1\n", "a zero vector has no direction"),
+        ("0 0 1 nan 0 1\n", "not a finite number"),
+        ("inf 0 1 0 0 1\n", "not a finite number"),
+    ] {
+        let out = eval("GGX(roughness = 0.2)", &[], input);
+        assert_eq!(out.status.code(), Some(2), "{input}");
+        let e = stderr(&out);
+        assert!(
+            e.contains("input line 1") && e.contains(what),
+            "{input}: {e}"
+        );
+    }
+    let out = ok(eval(
+        "WalterDielectric()",
+        &[],
+        "1 0 5e-324 0 0 1\n0 0 1 0 -1 -1e-310\n0.707 0 0.707 0 0 1\n",
+    ));
+    for row in numbers(&stdout(&out)) {
+        assert!(row.iter().all(|v| v.is_finite()), "{row:?}");
+    }
+}

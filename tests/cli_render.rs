@@ -391,3 +391,114 @@ fn quiet_silences_stderr_and_no_progress_bar_without_a_terminal() {
         std::fs::read(p.join("b.pfm")).unwrap()
     );
 }
+
+/// A BSDF that is negative (albedo -0.5: outside its bounds, finite, so used as given) gives
+/// a warning line that counts its negative values; `--strict` makes it an error (exit code
+/// 2) and no image is written, PFM (streamed) or PNG.
+#[test]
+fn negative_values_are_counted_and_refused_with_strict() {
+    let d = tempdir();
+    let p = d.path();
+    let neg = "Lambertian(albedo = -0.5)";
+    let args = |out: &str, strict: bool| {
+        let mut a = vec![
+            "render-sphere",
+            "--bsdf",
+            neg,
+            "-o",
+            out,
+            "--width",
+            "16",
+            "--height",
+            "16",
+        ];
+        if strict {
+            a.push("--strict");
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |a: Vec<String>| run_in(p, &a.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    let o = ok(run(args("a.pfm", false)));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning: render-sphere: the BSDF gave")
+            && e.contains(" negative and 0 non-finite of "),
+        "{e}"
+    );
+    assert!(e.contains("eval(in = ["), "{e}");
+    assert!(p.join("a.pfm").exists());
+    for out in ["b.pfm", "b.png"] {
+        let o = run(args(out, true));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("a strict run refuses negative and non-finite values"),
+            "{}",
+            stderr(&o)
+        );
+        let left: Vec<_> = std::fs::read_dir(p)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(!p.join(out).exists(), "{out} written: {left:?}");
+        assert_eq!(left.len(), 1, "a temporary file is left: {left:?}");
+    }
+    // A valid model: no warning, strict or not.
+    let o = ok(run_in(
+        p,
+        &[
+            "render-sphere",
+            "--bsdf",
+            LAMBERT,
+            "-o",
+            "c.pfm",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--strict",
+        ],
+    ));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+/// The same for plots (BBM-style keyword `strict` too).
+#[test]
+fn plots_count_negative_values_and_strict_refuses_them() {
+    let d = tempdir();
+    let p = d.path();
+    let o = ok(run_in(
+        p,
+        &[
+            "plot",
+            "--plot",
+            "eval",
+            "--bsdf",
+            "Lambertian(albedo = -0.5)",
+            "-o",
+            "a.pfm",
+            "--width",
+            "16",
+            "--height",
+            "8",
+        ],
+    ));
+    assert!(
+        stderr(&o).contains("warning: plot: the BSDF gave"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run_in(
+        p,
+        &[
+            "plotBsdf",
+            "plot=eval",
+            "bsdfmodel=Lambertian(albedo = -0.5)",
+            "filename=b.pfm",
+            "width=16",
+            "height=8",
+            "strict",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!p.join("b.pfm").exists());
+}

@@ -123,6 +123,10 @@ pub struct RenderArgs {
     /// Direction toward the light in camera space (x right, y up, z toward the viewer)
     #[arg(long, default_value = "0,0,1", value_name = "X,Y,Z", value_parser = parse_vec3)]
     pub light: Vec3Arg,
+    /// Fail (exit code 2, no image written) when the BSDF gives a negative or non-finite
+    /// value; without it such values are counted in a warning on stderr
+    #[arg(long)]
+    pub strict: bool,
     #[command(flatten)]
     pub display: DisplayArgs,
 }
@@ -220,6 +224,10 @@ pub struct PlotArgs {
     /// Mask directions below the horizon to zero (and, for --plot sample, samples of zero pdf)
     #[arg(long)]
     pub mask_zero: bool,
+    /// Fail (exit code 2, no image written) when the BSDF gives a negative or non-finite
+    /// value; without it such values are counted in a warning on stderr
+    #[arg(long)]
+    pub strict: bool,
     #[command(flatten)]
     pub display: DisplayArgs,
 }
@@ -402,6 +410,7 @@ impl RenderArgs {
             format,
             display,
             options,
+            strict: self.strict,
         })
     }
 }
@@ -432,6 +441,7 @@ impl PlotArgs {
             format,
             display,
             options,
+            strict: self.strict,
         })
     }
 }

@@ -45,10 +45,63 @@ impl<'a> Resolver<'a> {
         let (children, own) = self.children(m, reg)?;
         let slots = self.bind(m, reg.params, own)?;
         let values = self.with_defaults(m, reg.params, slots)?;
+        let clamped = crate::params::clamped_to_bounds(reg.params, &values);
+        let b = self.construct(m, reg, values.clone(), children)?;
+        // Values outside their bounds are used as given where the model is finite with them
+        // (the params layer's policy, crate::params::clamped_to_bounds).
+        let Some(clamped) = clamped.filter(|_| !crate::registry::representable(b.as_ref())) else {
+            return Ok(b);
+        };
+        let warnings = self.warnings.len();
+        let (children, _) = self.children(m, reg)?;
+        self.warnings.truncate(warnings);
+        self.warn_clamped(m, reg.params, &values, &clamped);
+        self.construct(m, reg, clamped, children)
+    }
+
+    fn construct(
+        &self,
+        m: &ModelExpr,
+        reg: &ModelRegistration,
+        values: Vec<ParamValue>,
+        children: Vec<Box<dyn Bsdf>>,
+    ) -> Result<Box<dyn Bsdf>, ImportError> {
         (reg.build)(&Params::new(reg.params, values), children).map_err(|e| {
             self.diag(format!("cannot build `{}`: {e}", m.name), m.span)
                 .into()
         })
+    }
+
+    /// The warning of values clamped to their bounds: the model is not finite with them.
+    fn warn_clamped(
+        &mut self,
+        m: &ModelExpr,
+        specs: &[ParamSpec],
+        given: &[ParamValue],
+        clamped: &[ParamValue],
+    ) {
+        let changed: Vec<String> = specs
+            .iter()
+            .zip(given.iter().zip(clamped))
+            .filter(|(_, (g, c))| g != c)
+            .map(|(s, (g, c))| format!("`{} = {g}` to {c}", s.name))
+            .collect();
+        let d = self.diag(
+            format!(
+                "`{}` gives non-finite values with {}: clamped {}",
+                m.name,
+                if changed.len() == 1 {
+                    "this value"
+                } else {
+                    "these values"
+                },
+                changed.join(", ")
+            ),
+            m.span,
+        );
+        self.warnings.push(Warning(d.with_help(
+            "a value outside its bounds is used as given only where the model stays finite",
+        )));
     }
 
     /// The registration of the model a tree names.

@@ -3,7 +3,8 @@
 //! Input (stdin): one pair per line, `ix iy iz ox oy oz` (whitespace separated, local frame).
 //! The directions are used as given, as BBM's models take them, so they must be unit vectors:
 //! a direction whose length is off 1 by more than [`UNIT_TOLERANCE`] (a zero vector, say) is
-//! an error naming its line, not a value. Blank lines and lines starting with `#` are
+//! an error naming its line, not a value (the policy the Python methods share,
+//! [`crate::query`]). Blank lines and lines starting with `#` are
 //! skipped; text after a `#` is a comment. A line is UTF-8 text of at most
 //! [`crate::limits::MAX_INPUT_LINE`] bytes. Output (stdout): one line per pair,
 //! `eval_r eval_g eval_b pdf refl_r refl_g refl_b` with refl = reflectance(out), for the
@@ -56,29 +57,18 @@ pub fn format_f64(v: f64) -> String {
 }
 
 /// How far from 1 the length of an input direction may be (hand-typed `0.707 0 0.707` is
-/// within it).
-pub const UNIT_TOLERANCE: f64 = 1e-3;
+/// within it): the shared policy's ([`crate::query`]).
+pub use crate::query::UNIT_TOLERANCE;
 
-/// A direction of line `number` checked to be a unit vector.
+/// A direction of line `number` checked by the shared policy ([`crate::query`]).
 fn unit_direction(v: DVec3, which: &str, number: usize) -> Result<DVec3> {
-    let len = v.length();
-    if (len - 1.0).abs() <= UNIT_TOLERANCE {
-        return Ok(v);
+    match crate::query::direction_problem(v) {
+        None => Ok(crate::query::flushed(v)),
+        Some(p) => Err(Error::Input(format!(
+            "input line {number}: the {which} direction {p}; \
+             bbm eval uses directions as given, so give unit vectors"
+        ))),
     }
-    let hint = if len == 0.0 {
-        "a zero vector has no direction".to_string()
-    } else {
-        format!(
-            "normalised it is [{}]",
-            (v / len).to_array().map(format_f64).join(", ")
-        )
-    };
-    Err(Error::Input(format!(
-        "input line {number}: the {which} direction [{}] is not a unit vector (length {}; {hint}); \
-         bbm eval uses directions as given, so give unit vectors",
-        v.to_array().map(format_f64).join(", "),
-        format_f64(len)
-    )))
 }
 
 /// Parse one input line: `None` for a blank or comment line.

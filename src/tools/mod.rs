@@ -35,3 +35,4 @@ pub mod progress;
 pub mod render;
 pub mod report;
 pub mod wasted;
+pub mod watch;

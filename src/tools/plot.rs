@@ -31,6 +31,7 @@ use crate::math::{spherical, DVec3, EPS};
 use crate::stream::{MIN_IMAGE_UNITS, PLOT_SAMPLE_UNIT, PLOT_UNIT_QUERIES};
 use crate::tools::progress::Progress;
 use crate::tools::scratch::{with_scratch, Scratch};
+use crate::tools::watch::counted;
 use crate::tools::Context;
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -129,6 +130,8 @@ pub struct PlotConfig {
     /// How a PNG or PPM shows the values.
     pub display: crate::image::DisplayOptions,
     pub options: PlotOptions,
+    /// A negative or non-finite BSDF value is an error (else a warning), `--strict`.
+    pub strict: bool,
 }
 
 /// The seed used when `--seed` is not given.
@@ -499,8 +502,11 @@ pub fn run(cfg: &PlotConfig, ctx: &Context) -> Result<()> {
     let mut o = cfg.options;
     o.seed = ctx.seed;
     let progress = Progress::new(progress_units(&o), o.kind.name(), ctx.quiet);
-    let img = plot(imported.bsdf.as_ref(), &o, &progress);
+    let (img, tally) = counted(imported.bsdf.as_ref(), |b| plot(b, &o, &progress));
     progress.finish();
+    if cfg.strict && !tally.clean() {
+        return Err(tally.strict_error("plot"));
+    }
     let shown = crate::image::write_output(
         &cfg.output,
         cfg.format,
@@ -508,6 +514,7 @@ pub fn run(cfg: &PlotConfig, ctx: &Context) -> Result<()> {
         &cfg.display,
         crate::image::Layout::LatLong,
     )?;
+    crate::tools::render::warn_invalid(&tally, "plot");
     if !ctx.quiet {
         let v = o.view;
         crate::console::note(format_args!(

@@ -22,6 +22,7 @@ use crate::math::DVec3;
 use crate::stream::{MIN_IMAGE_UNITS, RENDER_UNIT_PIXELS};
 use crate::tools::progress::Progress;
 use crate::tools::scratch::with_scratch;
+use crate::tools::watch::{Tally, Watched};
 use crate::tools::Context;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -62,6 +63,8 @@ pub struct RenderConfig {
     /// How a PNG or PPM shows the values.
     pub display: crate::image::DisplayOptions,
     pub options: RenderOptions,
+    /// A negative or non-finite BSDF value is an error (else a warning), `--strict`.
+    pub strict: bool,
 }
 
 /// The sphere's normal (camera space) at pixel (x, y), or `None` for the background.
@@ -262,16 +265,32 @@ fn write_in_order(
 pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
     let imported = ctx.load_bsdf(&cfg.bsdf)?;
     let progress = Progress::new(cfg.options.height as u64, "render", ctx.quiet);
-    let bsdf = imported.bsdf.as_ref();
+    let watched = Watched::counting(imported.bsdf.as_ref());
+    let bsdf: &dyn Bsdf = &watched;
+    // Strict: refused before the image is in place (the temporary file is removed).
+    let refuse = |t: &Tally| (cfg.strict && !t.clean()).then(|| t.strict_error("render-sphere"));
     let shown = if cfg.format == ImageFormat::Pfm {
-        crate::image::write_atomic(&cfg.output, |f| {
-            render_sphere_pfm(bsdf, &cfg.options, &progress, f)
-        })?;
+        let mut refused = None;
+        let written = crate::image::write_atomic(&cfg.output, |f| {
+            render_sphere_pfm(bsdf, &cfg.options, &progress, f)?;
+            refused = refuse(&watched.tally());
+            match &refused {
+                Some(e) => Err(std::io::Error::other(e.to_string())),
+                None => Ok(()),
+            }
+        });
         progress.finish();
+        if let Some(e) = refused {
+            return Err(e);
+        }
+        written?;
         None
     } else {
         let img = render_sphere(bsdf, &cfg.options, &progress);
         progress.finish();
+        if let Some(e) = refuse(&watched.tally()) {
+            return Err(e);
+        }
         crate::image::write_output(
             &cfg.output,
             cfg.format,
@@ -280,6 +299,7 @@ pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
             crate::image::Layout::Picture,
         )?
     };
+    warn_invalid(&watched.tally(), "render-sphere");
     if !ctx.quiet {
         let l = cfg.options.light;
         crate::console::note(format_args!(
@@ -295,6 +315,14 @@ pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// The warning line (stderr, even with `--quiet`) of a run whose BSDF gave negative or
+/// non-finite values.
+pub fn warn_invalid(t: &Tally, what: &str) {
+    if !t.clean() {
+        crate::console::note(t.warning(what));
+    }
 }
 
 /// The summary line's account of the display transform (nothing for raw outputs).

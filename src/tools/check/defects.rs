@@ -27,6 +27,10 @@ pub enum Defect {
     /// Directions drawn by another model (e.g. a 5% different roughness); pdf(), eval and the
     /// returned pdf stay those of the wrapped model.
     SampleFrom(Box<dyn Bsdf>),
+    /// eval and pdf negated where in.x > the threshold (negative in part of the sphere only).
+    NegativeWhere(f64),
+    /// eval and pdf NaN where in.y > the threshold, and infinite sample pdfs there.
+    NonFiniteWhere(f64),
 }
 
 /// A model with a planted [`Defect`]. Its name is the wrapped model's, so registry flags
@@ -62,6 +66,8 @@ impl Bsdf for Broken {
         match self.defect {
             Defect::Asymmetry(k) => f * (1.0 + k * wi.z),
             Defect::EvalScale(k) => f * k,
+            Defect::NegativeWhere(t) if wi.x > t => f * -1.0,
+            Defect::NonFiniteWhere(t) if wi.y > t => Spectrum::splat(f64::NAN),
             _ => f,
         }
     }
@@ -105,6 +111,15 @@ impl Bsdf for Broken {
                 }
                 Some(s)
             }
+            Defect::NonFiniteWhere(t) => {
+                let s = self.inner.sample(wo, u, c, unit)?;
+                let pdf = if s.direction.y > *t {
+                    f64::INFINITY
+                } else {
+                    s.pdf
+                };
+                Some(BsdfSample { pdf, ..s })
+            }
             _ => self.inner.sample(wo, u, c, unit),
         }
     }
@@ -112,6 +127,8 @@ impl Bsdf for Broken {
         let p = self.inner.pdf(wi, wo, c, unit);
         match self.defect {
             Defect::PdfScale(k) => p * k,
+            Defect::NegativeWhere(t) if wi.x > t => -p,
+            Defect::NonFiniteWhere(t) if wi.y > t => f64::NAN,
             _ => p,
         }
     }
@@ -127,6 +144,8 @@ impl Bsdf for Broken {
             Defect::RadianceForImportance => "importance = radiance".into(),
             Defect::EvalScale(k) => format!("eval x {k}"),
             Defect::SampleFrom(m) => format!("sampled from {m}"),
+            Defect::NegativeWhere(t) => format!("eval and pdf negated where in.x > {t}"),
+            Defect::NonFiniteWhere(t) => format!("NaN eval and pdf where in.y > {t}"),
         };
         write!(f, "{} [broken: {d}]", self.inner)
     }

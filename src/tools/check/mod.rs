@@ -22,6 +22,7 @@ pub mod reciprocity;
 pub mod reflectance;
 pub mod sample;
 mod symmetry;
+pub mod values;
 pub mod verdict;
 
 pub use symmetry::RECIPROCITY_TOLERANCE;
@@ -58,20 +59,23 @@ pub fn canonical_check(name: &str) -> Option<&'static str> {
 }
 
 /// Run one check by name with its options from `opts`. They are checked first (values,
-/// bounds, memory; see `options.rs` and `limits.rs`).
+/// bounds, memory; see `options.rs` and `limits.rs`). The model runs under a watch that
+/// adds the `values` criterion (`values.rs`).
 pub fn run_check(name: &str, bsdf: &dyn Bsdf, opts: &AllOptions) -> Result<CheckResult> {
     let check = canonical_check(name).ok_or_else(|| unknown_test(name))?;
     if check == "all" {
         return Err(Error::Usage("`all` is not a single test".into()));
     }
     opts.validate_check(check)?;
-    Ok(match check {
-        "reflectance" => reflectance::reflectance(bsdf, &opts.reflectance),
-        "reciprocity" => reciprocity::reciprocity(bsdf, &opts.reciprocity),
-        "adjoint" => adjoint::adjoint(bsdf, &opts.adjoint),
-        "pdf" => pdf::pdf(bsdf, &opts.pdf),
-        "pdfInt" => pdf_int::pdf_int(bsdf, &opts.pdf_int),
-        _ => sample::sample(bsdf, &opts.sample)?,
+    values::watched(bsdf, |bsdf| {
+        Ok(match check {
+            "reflectance" => reflectance::reflectance(bsdf, &opts.reflectance),
+            "reciprocity" => reciprocity::reciprocity(bsdf, &opts.reciprocity),
+            "adjoint" => adjoint::adjoint(bsdf, &opts.adjoint),
+            "pdf" => pdf::pdf(bsdf, &opts.pdf),
+            "pdfInt" => pdf_int::pdf_int(bsdf, &opts.pdf_int),
+            _ => sample::sample(bsdf, &opts.sample)?,
+        })
     })
 }
 
