@@ -21,10 +21,11 @@ from . import _bbm
 from ._bbm import (ALL, CHECKS, DIFFUSE, NONE, PARAM_KINDS, SPECULAR, Aggregate, Bsdf, as_bsdf,
                    get_num_threads, parse, plot, render_sphere, set_num_threads)
 from ._types import CheckResult, CheckSuite, Criterion, ModelInfo, Param
-from .errors import BsdfError, BsdfSyntaxError, BsdfWarning
+from .errors import BsdfError, BsdfSyntaxError, BsdfValueWarning, BsdfWarning
 
 __all__ = [
-    "Aggregate", "Bsdf", "BsdfError", "BsdfSyntaxError", "BsdfWarning", "CheckResult",
+    "Aggregate", "Bsdf", "BsdfError", "BsdfSyntaxError", "BsdfValueWarning", "BsdfWarning",
+    "CheckResult",
     "CheckSuite", "Criterion", "ModelInfo", "Param", "as_bsdf", "check", "get_num_threads",
     "models", "parse", "plot", "render_sphere", "set_num_threads", "CHECKS", "NONE", "DIFFUSE",
     "SPECULAR", "ALL", "PARAM_KINDS", "WORK_UNIT", "DERIVED_REFLECTANCE_STRATA",

@@ -11,6 +11,7 @@ from ._types import ModelInfo as ModelInfo
 from ._types import Param as Param
 from .errors import BsdfError as BsdfError
 from .errors import BsdfSyntaxError as BsdfSyntaxError
+from .errors import BsdfValueWarning as BsdfValueWarning
 from .errors import BsdfWarning as BsdfWarning
 
 ArrayLike = npt.ArrayLike
@@ -37,6 +38,13 @@ class PythonBsdf(Protocol):
 BsdfLike = Union["Bsdf", PythonBsdf]
 
 class Bsdf:
+    """A BSDF. Its query methods (eval, pdf, sample, reflectance, eval_grad, pdf_grad) share
+    the input policy of `bbm eval` (docs/python.md, "Inputs"): every direction must be finite
+    and of unit length within 1e-3 (it is used as given; a unit vector with a tiny or
+    subnormal z is valid), else ValueError naming the first bad row (`wi[k]`, `wo[k]`); the
+    random numbers `u` of sample must lie in [0, 1] (1 is taken as the largest float below
+    1, so u = (1, 1) is a proper draw), else ValueError (NaN too)."""
+
     @property
     def name(self) -> str: ...
     @property
@@ -84,13 +92,22 @@ def parse(text: str, importer: Literal["string", "json"] | None = None) -> Bsdf:
 def Aggregate(*models: BsdfLike) -> Bsdf: ...
 def as_bsdf(obj: BsdfLike) -> Bsdf: ...
 def models() -> list[ModelInfo]: ...
-def set_num_threads(n: int) -> None: ...
+def set_num_threads(n: int) -> None:
+    """Use n threads (0: one per core); at most 512, as the CLI's --threads. ValueError for a
+    negative or larger n."""
+    ...
 def get_num_threads() -> int: ...
 def render_sphere(bsdf: BsdfLike, width: int = 512, height: int = 512,
-                  light: ArrayLike | None = None) -> F64: ...
+                  light: ArrayLike | None = None, strict: bool = False) -> F64:
+    """The render-sphere image. Negative or non-finite BSDF values give a BsdfValueWarning
+    with their count and first directions; strict=True makes them a ValueError."""
+    ...
 def plot(bsdf: BsdfLike, kind: Literal["eval", "pdf", "sample"], width: int = 512,
          height: int = 256, view: ArrayLike | None = None, samples: int = 1,
-         scale: float = 1.0, mask_zero: bool = False, seed: int = 1) -> F64: ...
+         scale: float = 1.0, mask_zero: bool = False, seed: int = 1,
+         strict: bool = False) -> F64:
+    """The plot image; negative or non-finite BSDF values as in render_sphere."""
+    ...
 @overload
 def check(bsdf: BsdfLike, test: Literal["all"], *, samples: int | None = ...,
           theta: int | None = ..., phi: int | None = ..., trials: int | None = ...,

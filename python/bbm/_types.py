@@ -150,11 +150,25 @@ class CheckSuite:
                           tuple(CheckResult._from(c) for c in env["checks"]), d,
                           d["outcome"], env["text"])
 
-    def __getitem__(self, name: str) -> CheckResult:
+    def __getitem__(self, key: Union[str, int]) -> CheckResult:
+        """The check of that name (``suite["pdf"]``, any case), or the ``key``-th in BBM's
+        order (``suite[0]``)."""
+        if isinstance(key, int) and not isinstance(key, bool):
+            return self.checks[key]
+        if not isinstance(key, str):
+            raise TypeError(f"a CheckSuite is indexed by a check's name or position, "
+                            f"not {type(key).__name__}")
         for c in self.checks:
-            if c.check.lower() == name.lower():
+            if c.check.lower() == key.lower():
                 return c
-        raise KeyError(name)
+        raise KeyError(f"{key!r}: the suite has " + ", ".join(c.check for c in self.checks))
+
+    def __iter__(self):
+        """The checks' results, in BBM's order."""
+        return iter(self.checks)
+
+    def __len__(self) -> int:
+        return len(self.checks)
 
     @property
     def text(self) -> str:

@@ -48,3 +48,8 @@ class BsdfSyntaxError(BsdfError, ValueError):
 
 class BsdfWarning(UserWarning):
     """A remark of the importer, e.g. a parameter value outside its bounds (used as given)."""
+
+
+class BsdfValueWarning(BsdfWarning):
+    """A render or plot whose BSDF gave negative or non-finite values: the message counts
+    them and names the first offending directions (``strict=True`` makes it a ValueError)."""

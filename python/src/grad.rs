@@ -11,6 +11,7 @@ use bbm::Spectrum;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// The queried pairs and the model, ready for derivatives.
@@ -38,10 +39,17 @@ impl Query {
         let bsdf = node
             .instantiate(&Default::default())
             .map_err(PyValueError::new_err)?;
+        // The policy of eval and pdf (bbm::query): unit vectors, finite.
+        let used = |v: Cow<'_, [DVec3]>, name: &str| {
+            bbm::query::directions(v, name)
+                .map(Cow::into_owned)
+                .map_err(|e| PyValueError::new_err(e.to_string()))
+        };
+        let (wi, wo) = (used(i.view(n)?, "wi")?, used(o.view(n)?, "wo")?);
         Ok(Query {
             bsdf,
-            wi: i.view(n)?.into_owned(),
-            wo: o.view(n)?.into_owned(),
+            wi,
+            wo,
             c,
             mode,
         })

@@ -51,9 +51,19 @@ pub fn python() -> PyResult<Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// Use `n` threads from now on (0: rayon's default). Results do not depend on it.
+/// Use `n` threads from now on (0: rayon's default). Results do not depend on it. Bounded
+/// like the CLI's `--threads` (at most [`bbm::limits::MAX_THREADS`]); a negative or larger
+/// number is a ValueError.
 #[pyfunction]
-pub fn set_num_threads(n: usize) -> PyResult<()> {
+pub fn set_num_threads(n: &Bound<'_, PyAny>) -> PyResult<()> {
+    let n = crate::values::count(n, "set_num_threads")?;
+    let max = bbm::limits::MAX_THREADS;
+    if n > max {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "set_num_threads({n}) is more than bbm runs ({max} at most, as the CLI's --threads; \
+             0 gives one per core)"
+        )));
+    }
     let p = build(n)?;
     *POOL.lock().unwrap_or_else(|e| e.into_inner()) = Some(p);
     Ok(())

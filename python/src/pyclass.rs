@@ -10,11 +10,13 @@ use crate::python_bsdf::PyModel;
 use crate::values::{param_dict, value_text};
 use bbm::bsdf::{to_bsdf_string, BsdfSample, Component, TransportMode};
 use bbm::importer::{select_importer_from_env, BsdfImporter, StringImporter};
+use bbm::math::DVec3;
 use bbm::registry::Registry;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// A BSDF: a bbm model (from `bbm.parse`) or a composite of models, some of which may be
@@ -168,6 +170,19 @@ impl<'py> Pairs<'py> {
     }
 }
 
+/// The directions of a query on pairs as used by the policy `bbm eval` shares
+/// ([`bbm::query`]): unit vectors, finite, subnormal components taken as 0.
+fn checked<'a>(
+    py: Python<'_>,
+    wi: Cow<'a, [DVec3]>,
+    wo: Cow<'a, [DVec3]>,
+) -> PyResult<(Cow<'a, [DVec3]>, Cow<'a, [DVec3]>)> {
+    Ok((
+        bbm::query::directions(wi, "wi").py_err(py)?,
+        bbm::query::directions(wo, "wo").py_err(py)?,
+    ))
+}
+
 impl PyBsdf {
     fn string(&self) -> PyResult<String> {
         match &self.node {
@@ -248,7 +263,8 @@ impl PyBsdf {
         unit: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
         let q = Pairs::read(py, wi, wo, component, unit)?;
-        let (n, c, u, wi, wo) = (q.n, q.c, q.u, q.wi.view(q.n)?, q.wo.view(q.n)?);
+        let (n, c, u) = (q.n, q.c, q.u);
+        let (wi, wo) = checked(py, q.wi.view(n)?, q.wo.view(n)?)?;
         let (arr, out) = spectra_buffer(py, n, q.single)?;
         run(py, &self.node, "eval", n > PYTHON_UNIT, |b| {
             fill_into(out, |r, o| b.eval_batch(&wi[r.clone()], &wo[r], c, u, o))
@@ -268,7 +284,8 @@ impl PyBsdf {
         unit: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
         let q = Pairs::read(py, wi, wo, component, unit)?;
-        let (n, c, u, wi, wo) = (q.n, q.c, q.u, q.wi.view(q.n)?, q.wo.view(q.n)?);
+        let (n, c, u) = (q.n, q.c, q.u);
+        let (wi, wo) = checked(py, q.wi.view(n)?, q.wo.view(n)?)?;
         let out = run(py, &self.node, "pdf", n > PYTHON_UNIT, |b| {
             fill(n, |r, o: &mut [f64]| {
                 b.pdf_batch(&wi[r.clone()], &wo[r], c, u, o)
@@ -293,8 +310,9 @@ impl PyBsdf {
         let (wo, u) = (directions(py, wo, "wo")?, rows::<2>(py, u, "u")?);
         let n = broadcast(&["wo", "u"], &[wo.len, u.rows.len()])?;
         let single = wo.single && u.single;
-        let wo = wo.view(n)?;
-        let u: Vec<[f64; 2]> = (0..n).map(|k| at(&u.rows, k)).collect();
+        let wo = bbm::query::directions(wo.view(n)?, "wo").py_err(py)?;
+        let mut u: Vec<[f64; 2]> = (0..n).map(|k| at(&u.rows, k)).collect();
+        bbm::query::uniform_pairs(&mut u, "u").py_err(py)?;
         let out = run(py, &self.node, "sample", n > PYTHON_UNIT, |b| {
             fill(n, |r, o: &mut [Option<BsdfSample>]| {
                 b.sample_batch(&wo[r.clone()], &u[r], c, un, o)
@@ -316,7 +334,7 @@ impl PyBsdf {
         let (c, u) = (self::component(component)?, self::unit(unit)?);
         let wo = directions(py, wo, "wo")?;
         let (n, single) = (wo.len, wo.single);
-        let wo = wo.view(n)?;
+        let wo = bbm::query::directions(wo.view(n)?, "wo").py_err(py)?;
         let (arr, out) = spectra_buffer(py, n, single)?;
         run(py, &self.node, "reflectance", n > PYTHON_UNIT, |b| {
             fill_into(out, |r, o| b.reflectance_batch(&wo[r], c, u, o))

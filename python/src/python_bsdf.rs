@@ -4,7 +4,8 @@
 //! The batch methods call the object once per batch with numpy arrays; the single-query
 //! methods are batches of one. Each call acquires the GIL (the thread that entered bbm has
 //! released it, so rayon workers can). The first exception a callback raises is kept in the
-//! run's [`ErrorSlot`]; from then on no Python code is called and every answer is zero/None,
+//! run's [`ErrorSlot`]; from then on no Python code is called and every answer is NaN (no
+//! sample), so that the tools' watch (bbm::tools::watch) stops a check at the failed batch,
 //! and the binding re-raises the exception when the tool returns, so a failing model never
 //! yields a verdict, an image or numbers.
 //!
@@ -341,10 +342,13 @@ impl Bsdf for PythonBsdf {
             |py| Ok(vec![dirs_array(py, wi)?, dirs_array(py, wo)?]),
             |py, r| result_array(py, "eval", r, n, Some(3)),
         );
-        if let Some(v) = got {
-            for (o, f) in out.iter_mut().zip(v.chunks(3)) {
-                *o = Spectrum::new(f[0], f[1], f[2]);
+        match got {
+            Some(v) => {
+                for (o, f) in out.iter_mut().zip(v.chunks(3)) {
+                    *o = Spectrum::new(f[0], f[1], f[2]);
+                }
             }
+            None => out.fill(Spectrum::splat(f64::NAN)),
         }
     }
 
@@ -369,8 +373,9 @@ impl Bsdf for PythonBsdf {
             |py| Ok(vec![dirs_array(py, wi)?, dirs_array(py, wo)?]),
             |py, r| result_array(py, "pdf", r, n, None),
         );
-        if let Some(v) = got {
-            out.copy_from_slice(&v);
+        match got {
+            Some(v) => out.copy_from_slice(&v),
+            None => out.fill(f64::NAN),
         }
     }
 
@@ -443,10 +448,13 @@ impl Bsdf for PythonBsdf {
             |py| Ok(vec![dirs_array(py, wo)?]),
             |py, r| result_array(py, "reflectance", r, n, Some(3)),
         );
-        if let Some(v) = got {
-            for (o, f) in out.iter_mut().zip(v.chunks(3)) {
-                *o = Spectrum::new(f[0], f[1], f[2]);
+        match got {
+            Some(v) => {
+                for (o, f) in out.iter_mut().zip(v.chunks(3)) {
+                    *o = Spectrum::new(f[0], f[1], f[2]);
+                }
             }
+            None => out.fill(Spectrum::splat(f64::NAN)),
         }
     }
 

@@ -7,6 +7,7 @@ use crate::arrays::unit_vector;
 use crate::errors::IntoPy;
 use crate::node::run;
 use crate::pyclass::node_of;
+use crate::values::opt_count;
 use bbm::image::Image;
 use bbm::tools::check::{
     canonical_check, catalogue, run_check, suite_json, suite_text, AdjointOptions, AllOptions,
@@ -15,6 +16,7 @@ use bbm::tools::check::{
 use bbm::tools::plot::{PlotKind, PlotOptions};
 use bbm::tools::progress::Progress;
 use bbm::tools::render::RenderOptions;
+use bbm::tools::watch::{counted, Tally};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -27,50 +29,78 @@ fn image_out<'py>(py: Python<'py>, img: &Image) -> PyResult<Bound<'py, PyAny>> {
         .into_any())
 }
 
-/// render_sphere(bsdf, width=512, height=512, light=(0, 0, 1)) -> (height, width, 3): the
-/// `render-sphere` image (radiance, linear).
+/// The counts of a render's or plot's BSDF values: nothing when all were finite and not
+/// negative, else a `bbm.BsdfValueWarning`, or with `strict` a ValueError (as `--strict`).
+fn report_values(py: Python<'_>, t: &Tally, what: &str, strict: bool) -> PyResult<()> {
+    if t.clean() {
+        return Ok(());
+    }
+    if strict {
+        return Err(t.strict_error(what)).py_err(py);
+    }
+    let category = py.import("bbm.errors")?.getattr("BsdfValueWarning")?;
+    let text = t.warning(what);
+    let text = text.strip_prefix("warning: ").unwrap_or(&text).to_string();
+    py.import("warnings")?
+        .getattr("warn")?
+        .call1((text, category, 2))?;
+    Ok(())
+}
+
+/// render_sphere(bsdf, width=512, height=512, light=(0, 0, 1), strict=False) -> (height,
+/// width, 3): the `render-sphere` image (radiance, linear). Negative or non-finite BSDF values
+/// give a `bbm.BsdfValueWarning` with their count, or with `strict` a ValueError.
 #[pyfunction]
-#[pyo3(signature = (bsdf, width = 512, height = 512, light = None))]
+#[pyo3(signature = (bsdf, width = None, height = None, light = None, strict = false))]
 pub fn render_sphere<'py>(
     py: Python<'py>,
     bsdf: &Bound<'py, PyAny>,
-    width: usize,
-    height: usize,
+    width: Option<&Bound<'py, PyAny>>,
+    height: Option<&Bound<'py, PyAny>>,
     light: Option<&Bound<'py, PyAny>>,
+    strict: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let node = node_of(bsdf)?;
     let mut opts = RenderOptions {
-        width,
-        height,
+        width: opt_count(width, "width")?.unwrap_or(512),
+        height: opt_count(height, "height")?.unwrap_or(512),
         light: bbm::math::DVec3::Z,
     };
     opts.validate().py_err(py)?;
     if let Some(l) = light {
         opts.light = unit_vector(py, l, "light")?;
     }
-    let img = run(py, &node, "render_sphere", true, |b| {
-        bbm::tools::render::render_sphere(b, &opts, &Progress::hidden())
+    let (img, tally) = run(py, &node, "render_sphere", true, |b| {
+        counted(b, |b| {
+            bbm::tools::render::render_sphere(b, &opts, &Progress::hidden())
+        })
     })?;
+    report_values(py, &tally, "render_sphere", strict)?;
     image_out(py, &img)
 }
 
 /// plot(bsdf, kind, width=512, height=256, view=(0, 0, 1), samples=1, scale=1, mask_zero=False,
-/// seed=1) -> (height, width, 3): the `plot` image of kind "eval", "pdf" or "sample".
+/// seed=1, strict=False) -> (height, width, 3): the `plot` image of kind "eval", "pdf" or
+/// "sample"; negative or non-finite BSDF values as in `render_sphere`.
 #[pyfunction]
-#[pyo3(signature = (bsdf, kind, width = 512, height = 256, view = None, samples = 1, scale = 1.0, mask_zero = false, seed = bbm::tools::plot::DEFAULT_SEED))]
+#[pyo3(signature = (bsdf, kind, width = None, height = None, view = None, samples = None, scale = 1.0, mask_zero = false, seed = bbm::tools::plot::DEFAULT_SEED, strict = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plot<'py>(
     py: Python<'py>,
     bsdf: &Bound<'py, PyAny>,
     kind: &str,
-    width: usize,
-    height: usize,
+    width: Option<&Bound<'py, PyAny>>,
+    height: Option<&Bound<'py, PyAny>>,
     view: Option<&Bound<'py, PyAny>>,
-    samples: u64,
+    samples: Option<&Bound<'py, PyAny>>,
     scale: f64,
     mask_zero: bool,
     seed: u64,
+    strict: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let width = opt_count(width, "width")?.unwrap_or(512);
+    let height = opt_count(height, "height")?.unwrap_or(256);
+    let samples = opt_count(samples, "samples")?.unwrap_or(1) as u64;
     let node = node_of(bsdf)?;
     let kind = match kind.to_ascii_lowercase().as_str() {
         "eval" => PlotKind::Eval,
@@ -97,9 +127,10 @@ pub fn plot<'py>(
         seed,
     };
     opts.validate().py_err(py)?;
-    let img = run(py, &node, "plot", true, |b| {
-        bbm::tools::plot::plot(b, &opts, &Progress::hidden())
+    let (img, tally) = run(py, &node, "plot", true, |b| {
+        counted(b, |b| bbm::tools::plot::plot(b, &opts, &Progress::hidden()))
     })?;
+    report_values(py, &tally, "plot", strict)?;
     image_out(py, &img)
 }
 
@@ -199,12 +230,12 @@ pub fn check(
     py: Python<'_>,
     bsdf: &Bound<'_, PyAny>,
     test: &str,
-    samples: Option<usize>,
-    theta: Option<usize>,
-    phi: Option<usize>,
-    trials: Option<usize>,
-    pdf_samples: Option<usize>,
-    max_error: Option<usize>,
+    samples: Option<&Bound<'_, PyAny>>,
+    theta: Option<&Bound<'_, PyAny>>,
+    phi: Option<&Bound<'_, PyAny>>,
+    trials: Option<&Bound<'_, PyAny>>,
+    pdf_samples: Option<&Bound<'_, PyAny>>,
+    max_error: Option<&Bound<'_, PyAny>>,
     importance_sampling: bool,
     check_below_horizon: bool,
     sample_sphere: bool,
@@ -222,12 +253,12 @@ pub fn check(
         include_zero_pdf_samples,
     ];
     let opts = check_options(
-        samples,
-        theta,
-        phi,
-        trials,
-        pdf_samples,
-        max_error,
+        opt_count(samples, "samples")?,
+        opt_count(theta, "theta")?,
+        opt_count(phi, "phi")?,
+        opt_count(trials, "trials")?,
+        opt_count(pdf_samples, "pdf_samples")?,
+        opt_count(max_error, "max_error")?,
         flags,
         significance,
         seed,

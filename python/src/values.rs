@@ -6,6 +6,47 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 
+/// A count given from Python (threads, samples, sizes): an int of at least 0. A negative
+/// int is a ValueError (not the OverflowError of a conversion to an unsigned type), as is
+/// one beyond 64 bits; anything else (a bool, a float) a TypeError.
+pub fn count(v: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    let not_int = || {
+        PyTypeError::new_err(format!(
+            "{name} must be an int, got {}",
+            v.get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(not_int());
+    }
+    // Anything an index can be (int, numpy integers), through operator.index.
+    let i = v
+        .py()
+        .import("operator")?
+        .call_method1("index", (v,))
+        .map_err(|_| not_int())?;
+    match i.extract::<i64>() {
+        Ok(n) if n >= 0 => usize::try_from(n)
+            .map_err(|_| PyValueError::new_err(format!("{name} = {n} is too large"))),
+        Ok(n) => Err(PyValueError::new_err(format!(
+            "{name} must be at least 0, got {n}"
+        ))),
+        Err(_) => Err(PyValueError::new_err(format!(
+            "{name} = {} is out of range",
+            i.str()?
+        ))),
+    }
+}
+
+/// An optional count ([`count`]; None stays None).
+pub fn opt_count(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<usize>> {
+    v.filter(|v| !v.is_none())
+        .map(|v| count(v, name))
+        .transpose()
+}
+
 /// A value as Python sees it: float, tuple of floats, pair of RGB tuples, str or bool.
 pub fn value_to_py<'py>(py: Python<'py>, v: &ParamValue) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
