@@ -170,13 +170,12 @@ impl<'py> Pairs<'py> {
     }
 }
 
+/// Directions as a query uses them.
+type Used<'a> = Cow<'a, [DVec3]>;
+
 /// The directions of a query on pairs as used by the policy `bbm eval` shares
 /// ([`bbm::query`]): unit vectors, finite, subnormal components taken as 0.
-fn checked<'a>(
-    py: Python<'_>,
-    wi: Cow<'a, [DVec3]>,
-    wo: Cow<'a, [DVec3]>,
-) -> PyResult<(Cow<'a, [DVec3]>, Cow<'a, [DVec3]>)> {
+fn checked<'a>(py: Python<'_>, wi: Used<'a>, wo: Used<'a>) -> PyResult<(Used<'a>, Used<'a>)> {
     Ok((
         bbm::query::directions(wi, "wi").py_err(py)?,
         bbm::query::directions(wo, "wo").py_err(py)?,
