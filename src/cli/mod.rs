@@ -139,6 +139,10 @@ pub struct RenderArgs {
     /// [default: 64]
     #[arg(long, value_name = "N", requires = "envmap")]
     pub spp: Option<u32>,
+    /// Fail (exit code 2, no image written) when the BSDF gives a negative or non-finite
+    /// value; without it such values are counted in a warning on stderr
+    #[arg(long)]
+    pub strict: bool,
     #[command(flatten)]
     pub display: DisplayArgs,
 }
@@ -236,6 +240,10 @@ pub struct PlotArgs {
     /// Mask directions below the horizon to zero (and, for --plot sample, samples of zero pdf)
     #[arg(long)]
     pub mask_zero: bool,
+    /// Fail (exit code 2, no image written) when the BSDF gives a negative or non-finite
+    /// value; without it such values are counted in a warning on stderr
+    #[arg(long)]
+    pub strict: bool,
     #[command(flatten)]
     pub display: DisplayArgs,
 }
@@ -432,6 +440,7 @@ impl RenderArgs {
             display,
             options,
             env,
+            strict: self.strict,
         })
     }
 }
@@ -462,6 +471,7 @@ impl PlotArgs {
             format,
             display,
             options,
+            strict: self.strict,
         })
     }
 }

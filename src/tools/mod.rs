@@ -38,3 +38,4 @@ pub mod render;
 pub mod render_env;
 pub mod report;
 pub mod wasted;
+pub mod watch;
