@@ -11,7 +11,7 @@
 //! invalid batch (a model defined in Python is not called again), and the counts are then
 //! those of the batches asked before the stop (with several threads, more than one may be).
 
-use crate::bsdf::{Bsdf, BsdfSample, Component, MicrofacetLobe, TransportMode};
+use crate::bsdf::{Bsdf, BsdfSample, Component, MicrofacetLobeOf, TransportMode};
 use crate::format::{fmt_g, fmt_vec3};
 use crate::math::DVec3;
 use crate::params::ParamValue;
@@ -437,7 +437,7 @@ impl Bsdf for Watched<'_> {
     fn interior_ior(&self) -> f64 {
         self.inner.interior_ior()
     }
-    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobe> {
+    fn microfacet_lobe(&self) -> Option<&dyn MicrofacetLobeOf<f64>> {
         self.inner.microfacet_lobe()
     }
     fn children(&self) -> &[Box<dyn Bsdf>] {
