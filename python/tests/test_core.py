@@ -12,6 +12,11 @@ import bbm
 from conftest import random_directions
 
 
+
+def unit(d):
+    """Rows of d normalised (the API refuses non-unit directions)."""
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
 def test_parse_string_json_file_and_fit(tmp_path):
     b = bbm.parse("GGX(roughness = 0.2)")
     assert b.name == "GGX" and b.params["roughness"].value == 0.2
@@ -199,7 +204,7 @@ def test_every_default_model_round_trips_through_str():
         again = bbm.parse(str(b))
         assert str(again) == str(b)
         assert repr(b) == f"bbm.parse({str(b)!r})"
-        d = np.array([[0.3, 0.2, 0.9], [0.0, 0.6, 0.8]])
+        d = unit(np.array([[0.3, 0.2, 0.9], [0.0, 0.6, 0.8]]))
         np.testing.assert_array_equal(again.eval(d, d[::-1]), b.eval(d, d[::-1]))
 
 
@@ -308,7 +313,7 @@ def test_computed_dependents_are_none_and_stay_computed():
     assert "K =" not in str(b) and "alpha = [0.4, 0.4, 0.4]" in str(b)
     c = b.with_params(alpha=0.2)
     assert "K =" not in str(c) and c.params["K"].value is None
-    d = np.array([[0.3, 0.2, 0.9], [0.0, 0.6, 0.8]])
+    d = unit(np.array([[0.3, 0.2, 0.9], [0.0, 0.6, 0.8]]))
     np.testing.assert_array_equal(bbm.parse(str(b)).eval(d, d[::-1]), b.eval(d, d[::-1]))
     given = bbm.parse("Bagher(alpha = 0.4, K = 3)")
     assert given.params["K"].value == (3.0, 3.0, 3.0)

@@ -183,16 +183,18 @@ def test_random_numbers_outside_the_unit_interval_are_refused(u):
 
 
 def test_u_one_one_is_a_proper_draw():
+    # u = 1 is drawn as the largest number below 1 (pbrt's OneMinusEpsilon): the same draw,
+    # not an error (a microfacet reflection may still fall below the horizon: a failed draw).
     for m in ["GGX(roughness = 0.3)", "Lambertian()", "WalterDielectric()"]:
         b = bbm.parse(m)
         wi, pdf, lobe = b.sample(OBLIQUE, [1.0, 1.0])
-        assert lobe != bbm.NONE and pdf > 0, (m, wi, pdf)
-        assert pdf == pytest.approx(b.pdf(wi, OBLIQUE), rel=1e-9)
-        below = wi[2] < 0
-        assert not below or m == "WalterDielectric()", (m, wi)
-        # 1 is the largest number below 1.
-        w2, p2, _ = b.sample(OBLIQUE, [np.nextafter(1.0, 0.0)] * 2)
-        assert np.array_equal(wi, w2) and pdf == p2
+        w2, p2, l2 = b.sample(OBLIQUE, [np.nextafter(1.0, 0.0)] * 2)
+        assert np.array_equal(wi, w2) and pdf == p2 and lobe == l2, m
+        if lobe != bbm.NONE:
+            assert pdf == pytest.approx(b.pdf(wi, OBLIQUE), rel=1e-9)
+    # A lobe that cannot miss draws at u = (1, 1).
+    wi, pdf, lobe = bbm.parse("Lambertian()").sample(OBLIQUE, [1.0, 1.0])
+    assert lobe != bbm.NONE and pdf > 0 and wi[2] > 0
 
 
 # --- parameter values: finite or clamped ---------------------------------------------------

@@ -110,6 +110,8 @@ def test_mitsubas_chi2_test_passes_on_measured(model, exported, tmp_path, monkey
         assert chi2.run(), chi2.messages
 
 
+@pytest.mark.xfail(strict=True, reason="open (issue 23): exported files carry spectral tables, "
+                   "which Mitsuba 3.9's measured plugin refuses in RGB variants")
 @pytest.mark.parametrize("model", MODELS)
 def test_a_sphere_through_measured_renders_like_the_bbm_plugin(model, exported):
     """Sphere renders (sky and sun, see test_mitsuba.py) through `measured` and through the
