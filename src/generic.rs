@@ -10,6 +10,7 @@
 pub use crate::bsdf::{BsdfOf, GradBuildFn, ParamsOf};
 use crate::bsdf::{Component, TransportMode};
 use crate::math::dual::Grad;
+use crate::math::packet::F64x4;
 use crate::math::rgb::Rgb;
 use crate::params::{ParamFlags, ParamKind, ParamSpec, ParamValue, Params};
 
@@ -29,6 +30,28 @@ impl ParamsOf<f64> for Params {
     fn rgb_pair_of(&self, name: &str) -> (Rgb<f64>, Rgb<f64>) {
         let (a, b) = self.rgb_pair(name);
         (a.into(), b.into())
+    }
+}
+
+/// A model's parameters as packets ([`F64x4`]): every lane the parameter's value.
+pub struct Splat<'a>(pub &'a Params);
+
+impl ParamsOf<F64x4> for Splat<'_> {
+    fn params(&self) -> &Params {
+        self.0
+    }
+    fn scalar_of(&self, name: &str) -> F64x4 {
+        self.0.scalar(name).into()
+    }
+    fn rgb_of(&self, name: &str) -> Rgb<F64x4> {
+        Rgb(self.0.rgb(name).0.map(F64x4::from))
+    }
+    fn vec2_of(&self, name: &str) -> [F64x4; 2] {
+        self.0.vec2(name).map(F64x4::from)
+    }
+    fn rgb_pair_of(&self, name: &str) -> (Rgb<F64x4>, Rgb<F64x4>) {
+        let (a, b) = self.0.rgb_pair(name);
+        (Rgb(a.0.map(F64x4::from)), Rgb(b.0.map(F64x4::from)))
     }
 }
 

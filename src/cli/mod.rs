@@ -420,7 +420,7 @@ impl RenderArgs {
         let env = match self.envmap {
             None => None,
             Some(arg) => {
-                let env = crate::tools::render_env::EnvConfig {
+                let env = crate::tools::render::EnvConfig {
                     source: crate::envmap::load::EnvSource::parse(&arg)?,
                     spp: self.spp.unwrap_or(crate::tools::render_env::DEFAULT_SPP),
                 };
@@ -600,7 +600,10 @@ pub fn run(inv: &Invocation) -> Result<i32> {
         seed: inv.seed,
     };
     pool.install(|| match &inv.job {
-        Job::Render(c) => crate::tools::render::run(c, &ctx).map(|_| 0),
+        Job::Render(c) => match &c.env {
+            None => crate::tools::render::run(c, &ctx).map(|_| 0),
+            Some(env) => crate::tools::render_env::run(c, env, &ctx).map(|_| 0),
+        },
         Job::Plot(c) => crate::tools::plot::run(c, &ctx).map(|_| 0),
         Job::Check(a) => check::run_cli(a, &ctx),
         Job::Report(c) => crate::tools::report::run(c, &ctx).map(|_| 0),

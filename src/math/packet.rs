@@ -6,7 +6,7 @@
 //! Every lane computes exactly what f64 computes: arithmetic is lane-wise IEEE (which the
 //! compiler turns into SIMD instructions), and the elementary functions call f64's
 //! [`Real`] implementation per lane, so a packet's lanes are bit-identical to four scalar
-//! evaluations (the test below and the registry's packet tests prove it). Faster packet
+//! evaluations (the tests below and models/ggx.rs's packet test prove it). Faster packet
 //! versions of the transcendental functions, with their error bounds, come on top of this.
 
 use super::real::{Mask, Real};
@@ -206,37 +206,6 @@ impl Real for F64x4 {
     }
 }
 
-/// A model's parameters as packets: every lane the parameter's value.
-pub struct Splat<'a>(pub &'a crate::params::Params);
-
-impl crate::generic::ParamsOf<F64x4> for Splat<'_> {
-    fn params(&self) -> &crate::params::Params {
-        self.0
-    }
-    fn scalar_of(&self, name: &str) -> F64x4 {
-        self.0.scalar_of(name).into()
-    }
-    fn rgb_of(&self, name: &str) -> crate::math::rgb::Rgb<F64x4> {
-        let c: crate::math::rgb::Rgb<f64> = self.0.rgb_of(name);
-        crate::math::rgb::Rgb(c.0.map(F64x4::from))
-    }
-    fn vec2_of(&self, name: &str) -> [F64x4; 2] {
-        let v: [f64; 2] = self.0.vec2_of(name);
-        v.map(F64x4::from)
-    }
-    fn rgb_pair_of(
-        &self,
-        name: &str,
-    ) -> (crate::math::rgb::Rgb<F64x4>, crate::math::rgb::Rgb<F64x4>) {
-        let (a, b): (crate::math::rgb::Rgb<f64>, crate::math::rgb::Rgb<f64>) =
-            self.0.rgb_pair_of(name);
-        (
-            crate::math::rgb::Rgb(a.0.map(F64x4::from)),
-            crate::math::rgb::Rgb(b.0.map(F64x4::from)),
-        )
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -285,54 +254,6 @@ mod tests {
             |x| x.abs().ln_gamma_of(),
             |x| x.abs().ln_gamma_of(),
         );
-    }
-
-    /// A model over packets: GGX's eval and pdf lane by lane equal four scalar queries.
-    #[test]
-    fn a_model_over_packets_gives_its_scalar_values_per_lane() {
-        use crate::generic::BsdfOf;
-        use crate::math::rgb::Rgb;
-        use crate::math::vec3::V3;
-        use crate::models::ggx::ggx;
-        use crate::prelude::*;
-        let reg = crate::registry::Registry::global()
-            .unwrap()
-            .get("GGX")
-            .unwrap();
-        let p = Params::defaults(reg.params);
-        let scalar = ggx::<f64>(&p);
-        let packet = ggx::<F64x4>(&Splat(&p));
-        let dirs = [
-            (0.3, 0.1, 0.9),
-            (-0.5, 0.2, 0.6),
-            (0.0, 0.0, 1.0),
-            (0.9, -0.3, 0.05),
-        ];
-        let d: Vec<DVec3> = dirs
-            .iter()
-            .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-            .collect();
-        let lanes = |f: fn(DVec3) -> f64, rot: usize| F64x4::from_fn(|k| f(d[(k + rot) % 4]));
-        let v = |rot| V3 {
-            x: lanes(|v| v.x, rot),
-            y: lanes(|v| v.y, rot),
-            z: lanes(|v| v.z, rot),
-        };
-        let (wi, wo) = (v(0), v(1));
-        let (c, m) = (Component::ALL, TransportMode::Radiance);
-        let f: Rgb<F64x4> = packet.eval_of(wi, wo, c, m);
-        let pdf = packet.pdf_of(wi, wo, c, m);
-        for k in 0..LANES {
-            let (i, o) = (d[k], d[(k + 1) % 4]);
-            let s = scalar.eval_of(i.into(), o.into(), c, m);
-            for ch in 0..3 {
-                assert_eq!(f.0[ch].0[k].to_bits(), s.0[ch].to_bits(), "lane {k}");
-            }
-            assert_eq!(
-                pdf.0[k].to_bits(),
-                scalar.pdf_of(i.into(), o.into(), c, m).to_bits()
-            );
-        }
     }
 
     #[test]

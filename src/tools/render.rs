@@ -64,7 +64,7 @@ pub struct RenderConfig {
     pub display: crate::image::DisplayOptions,
     pub options: RenderOptions,
     /// Light by an environment map instead of `options.light`.
-    pub env: Option<crate::tools::render_env::EnvConfig>,
+    pub env: Option<EnvConfig>,
     /// A negative or non-finite BSDF value is an error (else a warning), `--strict`.
     pub strict: bool,
 }
@@ -262,12 +262,18 @@ fn write_in_order(
     Ok(())
 }
 
-/// Run `render-sphere`: load the BSDF, render, write the image (a PFM file straight from the
+/// The environment light of a `render-sphere` run (rendered by `tools/render_env.rs`, which
+/// stands above this file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvConfig {
+    pub source: crate::envmap::load::EnvSource,
+    pub spp: u32,
+}
+
+/// Run `render-sphere` under the directional light (`cfg.env` is `None`; an environment-lit
+/// render is `tools::render_env::run`): load the BSDF, render, write the image (a PFM file straight from the
 /// render, block by block).
 pub fn run(cfg: &RenderConfig, ctx: &Context) -> Result<()> {
-    if let Some(env) = &cfg.env {
-        return crate::tools::render_env::run(cfg, env, ctx);
-    }
     let imported = ctx.load_bsdf(&cfg.bsdf)?;
     let progress = Progress::new(cfg.options.height as u64, "render", ctx.quiet);
     let watched = Watched::counting(imported.bsdf.as_ref());

@@ -22,6 +22,7 @@ use crate::math::DVec3;
 use crate::spectrum::Spectrum;
 use crate::stream::{for_check, unit_key, MIN_IMAGE_UNITS};
 use crate::tools::progress::Progress;
+use crate::tools::render::EnvConfig;
 use crate::tools::scratch::{with_scratch, Scratch};
 use rayon::prelude::*;
 
@@ -71,13 +72,6 @@ impl EnvRenderOptions {
         }
         Ok(())
     }
-}
-
-/// The environment light of a `render-sphere` run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EnvConfig {
-    pub source: crate::envmap::load::EnvSource,
-    pub spp: u32,
 }
 
 impl EnvConfig {
